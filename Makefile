@@ -1,0 +1,38 @@
+# Two commands do all the set-up on a fresh machine: `make run` and `make test`.
+# Both create .venv at the repo root (and reinstall when pyproject.toml changes).
+PYTHON ?= python3
+VENV := .venv
+STAMP := $(VENV)/.installed
+BIN := $(VENV)/bin
+
+.PHONY: run test test-all bench lint format clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+run: $(STAMP)  ## the main job on its embedded default: exact MaxEnt IRL on a gridworld
+	$(BIN)/gac-train
+
+test: $(STAMP)  ## the fast suite (excludes @pytest.mark.slow)
+	$(BIN)/python -m pytest -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ''
+
+bench: $(STAMP)  ## benchmarks; results go to bench/results/
+	mkdir -p bench/results
+	$(BIN)/python -m bench.run_all
+
+lint: $(STAMP)
+	$(BIN)/ruff check gac tests bench
+	$(BIN)/ruff format --check gac tests bench
+
+format: $(STAMP)
+	$(BIN)/ruff format gac tests bench
+	$(BIN)/ruff check --fix gac tests bench
+
+clean:
+	rm -rf $(VENV) .pytest_cache

@@ -1,0 +1,8 @@
+# @package _global_
+# Tiny budgets for tests and quick checks: `gac-train experiment=smoke ...`.
+num_steps: 200
+progress: false
+rl:
+  seed_steps: 100
+  batch_size: 32
+  hidden_dim: 32

@@ -1,0 +1,24 @@
+# gac-train: one entry point for every environment family and algorithm.
+#   gac-train env=<name> algo=<name> score=<exact|learned> [seed=..] [num_steps=..]
+defaults:
+  - env: gridworld        # environment (and its family's Workspace)
+  - algo: gac             # IRL / imitation / RL algorithm
+  - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning)
+  - rl: cpu               # SAC preset for DMC families: cpu | paper
+  - logger: jsonl         # jsonl (plain files only) | wandb (also wandb, offline by default)
+  - optional experiment: null   # e.g. experiment=smoke shrinks every budget for tests
+  - _self_
+
+seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
+num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)
+device: cpu               # torch device for learned components
+progress: true            # tqdm progress bar
+
+hydra:
+  run:
+    dir: outputs/${env.name}/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${env.name}__${algo.name}__seed${seed}__${hydra.job.num}
+  job:
+    chdir: false

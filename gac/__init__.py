@@ -1,0 +1,1 @@
+"""gac: Bellman score estimation."""

@@ -1,0 +1,1 @@
+"""One Workspace per environment family."""
