@@ -2,6 +2,6 @@
 # Each environment family reads its own section; `score=` picks exact or learned Q-gradients.
 name: gac
 tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
-  lr: 0.5                 # gradient-ascent step size on the discounted log-likelihood
+  lr: 0.1                 # step size of gradient ascent on the discounted log-likelihood
   optimizer: adam         # adam | sgd
   l2: 0.0                 # optional ridge penalty on theta

@@ -1,0 +1,138 @@
+"""Workspace for tabular MDPs (family `tabular`): exact MaxEnt IRL (GAC with exact Q-gradients).
+
+Builds the environment, samples demonstrations from the soft-optimal policy of the true reward,
+runs gradient ascent on Eq. 6 along Theorem 2's gradient, and reports the identification metric
+(Section 5.1), log-likelihoods and the first-order counterfactual error (Eq. 9).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig
+from tqdm import tqdm
+
+from gac import tabular as gt
+from gac.checkpoint import FINAL, load_checkpoint, save_checkpoint
+from gac.envs.gridworld import make_gridworld
+from gac.tabular.irl import irl_step, make_optimizer
+from gac.workspace import NotAvailableError, Workspace
+
+FORMS = {"gac": "q_gradient", "gcl": "occupancy", "mle": "likelihood"}
+
+
+class TabularWorkspace(Workspace):
+    """`gac-train env=gridworld algo=gac score=exact`."""
+
+    def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
+        super().__init__(cfg, run_dir)
+        env = cfg.env
+        self.world = make_gridworld(
+            size=env.size,
+            slip=env.slip,
+            num_colors=env.num_colors,
+            gamma=env.gamma,
+            horizon=env.horizon,
+            theta_true=None if env.theta_true is None else list(env.theta_true),
+            seed=env.layout_seed,
+        )
+        if cfg.algo.name not in FORMS:
+            raise NotAvailableError(
+                f"algo={cfg.algo.name} is not available for tabular envs; choose from {sorted(FORMS)}"
+            )
+        if cfg.score.name != "exact":
+            raise NotAvailableError(
+                "tabular envs use score=exact (score=learned runs on DMC and KW environments)"
+            )
+        self.algo_cfg = cfg.algo.tabular
+        self.form = self.algo_cfg.get("form", FORMS[cfg.algo.name])
+        mdp, reward = self.world.mdp, self.world.reward
+        self.true_policy = gt.soft_policy(gt.soft_q(mdp, reward, self.world.theta_true))
+        if env.get("demos"):
+            self.demos = gt.Demonstrations.load(env.demos)
+            self.demos.validate(mdp)
+        else:
+            self.demos = gt.sample_demonstrations(
+                mdp, self.true_policy, env.num_demos, self.rng, length=env.demo_length
+            )
+
+    def _metrics(self, theta: np.ndarray) -> dict[str, float]:
+        mdp, reward, demos = self.world.mdp, self.world.reward, self.demos
+        r_true = reward.values(self.world.theta_true)
+        log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, theta))
+        return {
+            "eval/reward_mse": gt.reward_mse_after_shift(
+                r_true, reward.values(theta), demos.states, demos.actions
+            ),
+            "eval/log_likelihood": gt.demo_log_likelihood(mdp, log_pi, demos),
+        }
+
+    def _counterfactual_metrics(self, theta: np.ndarray) -> dict[str, float]:
+        delta = np.asarray(self.cfg.env.counterfactual_delta, dtype=np.float64)
+        mdp, reward = self.world.mdp, self.world.reward
+        cmp = gt.compare_counterfactual(mdp, reward, theta, theta + delta)
+        unchanged = gt.log_soft_policy(gt.soft_q(mdp, reward, theta))
+        return {
+            "eval/counterfactual_max_abs_log_error": cmp.max_abs_log_error,
+            "eval/counterfactual_max_abs_prob_error": cmp.max_abs_prob_error,
+            # what ignoring the change would cost: Eq. 9 should be far below this
+            "eval/counterfactual_no_update_log_error": float(
+                np.max(np.abs(unchanged - cmp.exact_log_policy))
+            ),
+        }
+
+    def train(self) -> dict[str, Any]:
+        mdp, reward = self.world.mdp, self.world.reward
+        cfg, env = self.cfg, self.cfg.env
+        num_steps = int(cfg.num_steps)
+        opt = make_optimizer(self.algo_cfg.optimizer, float(self.algo_cfg.lr))
+        theta, start = np.zeros(reward.dim), 0
+        logger = self.make_logger()
+        if self.latest_checkpoint.exists():
+            state = load_checkpoint(self.latest_checkpoint)
+            theta, start = state["theta"], int(state["step"])
+            opt.load_state_dict(state["optimizer"])
+            self.rng.bit_generator.state = state["rng"]
+            logger.truncate_after(start)
+        bar = tqdm(range(start, num_steps), desc="exact MaxEnt IRL", disable=not cfg.progress)
+        for step in bar:
+            grad, metrics = irl_step(mdp, reward, theta, self.demos, self.form, self.algo_cfg.l2)
+            theta = opt.step(theta, grad)
+            done = step + 1
+            if done % env.log_every_steps == 0 or done == num_steps:
+                logger.log({**metrics, **self._metrics(theta)}, step=done)
+            if done % env.checkpoint_every_steps == 0 or done == num_steps:
+                self._save(self.latest_checkpoint, theta, opt, done)
+            bar.set_postfix(loglik=f"{metrics.get('train/log_likelihood', float('nan')):.4f}", refresh=False)
+        self._save(self.checkpoint_dir / FINAL, theta, opt, num_steps)
+        np.savez(self.run_dir / "reward.npz", theta=theta, theta_true=self.world.theta_true)
+
+        final = {"step": num_steps, **self._metrics(theta), **self._counterfactual_metrics(theta)}
+        true_log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, self.world.theta_true))
+        final["eval/log_likelihood_true_reward"] = gt.demo_log_likelihood(mdp, true_log_pi, self.demos)
+        final["eval/theta_error"] = float(
+            np.linalg.norm(_centered(theta) - _centered(self.world.theta_true))
+        )
+        logger.summary(final)
+        logger.close()
+        return final
+
+    def _save(self, path: Path, theta: np.ndarray, opt, step: int) -> None:
+        save_checkpoint(
+            path,
+            {
+                "theta": theta,
+                "optimizer": opt.state_dict(),
+                "step": step,
+                "rng": self.rng.bit_generator.state,
+            },
+        )
+
+
+def _centered(theta: np.ndarray) -> np.ndarray:
+    """Theta with the colour coefficients' mean removed (a constant reward shift is unidentified)."""
+    out = np.array(theta, dtype=np.float64)
+    out[:-1] -= out[:-1].mean()
+    return out
