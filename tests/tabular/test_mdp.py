@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from gac.tabular import TabularMDP
+from tests.tabular.conftest import random_transitions
+
+
+def _valid(S=4, A=2, seed=0):
+    rng = np.random.default_rng(seed)
+    return random_transitions(rng, S, A), np.full(S, 1.0 / S)
+
+
+def test_dense_and_sparse_inputs_agree():
+    P, p0 = _valid()
+    dense = TabularMDP(P, p0, 0.9)
+    sparse = TabularMDP(sp.csr_matrix(P.reshape(8, 4)), p0, 0.9)
+    assert (dense.num_states, dense.num_actions) == (sparse.num_states, sparse.num_actions) == (4, 2)
+    np.testing.assert_allclose(dense.P.toarray(), sparse.P.toarray())
+
+
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda P, p0: (P * 1.01, p0, 0.9, None), "rows must sum to 1"),
+        (lambda P, p0: (np.where(P == P.max(), -0.1, P), p0, 0.9, None), "negative"),
+        (lambda P, p0: (P, p0, 1.5, None), "gamma must be in"),
+        (lambda P, p0: (P, p0, -0.1, None), "gamma must be in"),
+        (lambda P, p0: (P, p0, 1.0, None), "needs gamma < 1"),
+        (lambda P, p0: (P, p0[:3], 0.9, None), "states but initial has"),
+        (lambda P, p0: (P[:, :, :3], p0, 0.9, None), "shape (S, A, S)"),
+        (lambda P, p0: (P, p0 * 2, 0.9, None), "initial distribution must sum to 1"),
+        (lambda P, p0: (P, p0, 0.9, -1), "horizon"),
+        (lambda P, p0: (P, p0, 0.9, 2.5), "horizon"),
+        (lambda P, p0: (np.full_like(P, np.nan), p0, 0.9, None), "NaN"),
+        (lambda P, p0: (sp.csr_matrix(P.reshape(8, 4)[:7]), p0, 0.9, None), "multiple of S"),
+    ],
+)
+def test_bad_mdps_are_refused(mutate, message):
+    P, p0 = _valid()
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        TabularMDP(*mutate(P, p0))
+
+
+def test_finite_horizon_allows_gamma_one():
+    P, p0 = _valid()
+    assert TabularMDP(P, p0, 1.0, horizon=5).finite
