@@ -1,0 +1,1 @@
+"""Typed batches, the replay buffer and demonstration files."""

@@ -1,0 +1,1 @@
+"""Environments: DeepMind Control (`gac.envs.dmc`) and the families added beside it."""
