@@ -5,3 +5,7 @@ tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   lr: 0.1                 # step size of gradient ascent on the discounted log-likelihood
   optimizer: adam         # adam | sgd
   l2: 0.0                 # optional ridge penalty on theta
+kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with exact Q-gradients
+  lr: 0.05                # Adam step size on u = (theta - theta_init) / scale
+  optimizer: adam         # adam | lbfgs
+  l2: 0.0                 # ridge on u (a prior toward theta_init)

@@ -1,0 +1,6 @@
+# Exact maximum likelihood (nested fixed point with the exact score gradient): Table 1's oracle.
+name: mle
+kw:                       # Keane-Wolpin (gac.algos.kw_estimators.mle_objective)
+  lr: 0.05                # Adam step size (only with optimizer: adam)
+  optimizer: lbfgs        # lbfgs (num_steps = iterations) | adam
+  l2: 0.0

@@ -1,0 +1,8 @@
+# Method of Simulated Moments, the econometric baseline (gac.algos.msm): exact expected moments,
+# diagonal inverse-bootstrap-variance weights, derivative-free optimizer.
+name: msm
+kw:
+  optimizer: powell       # powell | nelder-mead; num_steps = criterion evaluations
+  age_bands: [3, 6]       # period cut points of the lag->choice transition moments
+  num_boot: 200           # bootstrap resamples of the demonstrations for the weights
+  var_floor: 1.0e-4       # floor on the bootstrap variances

@@ -1,0 +1,228 @@
+"""Gradient-based reward estimators on Keane-Wolpin: GAC (exact scores), exact MLE, and GCL.
+
+All three maximise a demonstration log-likelihood by gradient ascent over theta (63,) with one
+shared loop (`ascend`); they differ only in the gradient they hand it:
+- `gac` (score=exact): Theorem 2 / Eq. 7 with exact Q-gradients, the gradient of the discounted
+  log-likelihood (1/N) sum_i sum_k delta^k log pi_k(a_ik | s_ik):
+      (1 / sigma) [ (1/N) sum_i sum_k delta^k dr(s_ik, a_ik) - (1/N) sum_i Gbar_0(s_i0) ];
+- `mle`: the nested-fixed-point oracle, the plain log-likelihood with the exact Bellman scores
+      (1/N) sum_i sum_k (1 / sigma) (G_k(s_ik, a_ik) - Gbar_k(s_ik));
+- `gcl`: the sample-based Monte Carlo estimate of Eq. 8: learner trajectories drawn from the
+  soft-optimal policy of an earlier theta_q, reweighted by self-normalised importance weights
+  w_j ~ exp((R_theta(tau_j) - R_theta_q(tau_j)) / sigma), R = sum_k delta^k r.
+Work is in scaled coordinates u = (theta - theta_init) / scale so one step size fits all
+parameters; `l2` is a ridge on u (a prior toward theta_init).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import minimize
+
+from gac.envs.kw.metrics import log_likelihood
+from gac.envs.kw.paths import PathRewards, discount_weights
+from gac.envs.kw.simulate import Demos, simulate
+from gac.envs.kw.solve import KWModel, backward_pass, solve
+
+
+class KWProblem(NamedTuple):
+    """One identification problem: the model, the demonstrations and the starting point."""
+
+    model: KWModel
+    demos: Demos
+    paths: PathRewards  # rewards along the demonstrations
+    theta_init: np.ndarray  # (63,)
+    scale: np.ndarray  # (63,) step scale per parameter
+
+
+class Step(NamedTuple):
+    """Objective value and gradient w.r.t. theta at one point, plus metrics to log."""
+
+    value: float
+    grad: np.ndarray  # (63,)
+    metrics: dict[str, float]
+
+
+Objective = Callable[[np.ndarray], Step]
+
+
+def gac_exact_objective(problem: KWProblem) -> Objective:
+    """Eq. 7 with exact Q-gradients: gradient of the per-agent discounted log-likelihood."""
+    model, demos = problem.model, problem.demos
+    n, t = demos.state.shape
+    disc = np.tile(discount_weights(t, model.delta), (n, 1)) / n
+    init = demos.initial(model.num_types, len(model.space.periods[0].states))
+
+    def objective(theta: np.ndarray) -> Step:
+        res = backward_pass(model, theta, keep_policy=True, gradient=True)
+        expert = problem.paths.gradient(theta, disc)  # (1/N) sum_i sum_k delta^k dr
+        learner = np.einsum("ts,tsd->d", init, res.gbar0)  # E_{s0}[Gbar_0(s0)]
+        grad = (expert - learner) / model.sigma
+        value = log_likelihood(res, demos, discount=model.delta)
+        return Step(value, grad, {"train/discounted_log_likelihood": value})
+
+    return objective
+
+
+def mle_objective(problem: KWProblem) -> Objective:
+    """The exact maximum-likelihood gradient: (1/N) sum of Bellman scores along the demos."""
+    model, demos = problem.model, problem.demos
+    query = demos.query()
+
+    def objective(theta: np.ndarray) -> Step:
+        res = backward_pass(model, theta, keep_policy=True, gradient=True, query=query)
+        grad = (res.query_g - res.query_gbar).sum(axis=0) / (model.sigma * demos.num_agents)
+        value = log_likelihood(res, demos)
+        return Step(value, grad, {"train/log_likelihood": value})
+
+    return objective
+
+
+class GCLObjective:
+    """Monte Carlo Eq. 8 with importance-weighted learner samples (Finn et al., 2016).
+
+    Every `resample_every` calls, `num_samples` learner paths are drawn from the soft-optimal
+    policy of the current theta (started from the demos' initial states); in between, the same
+    samples are reused with self-normalised weights w_j ~ exp((R_theta - R_theta_q)(tau_j) / sigma).
+    """
+
+    def __init__(
+        self, problem: KWProblem, num_samples: int, resample_every: int, rng: np.random.Generator
+    ) -> None:
+        if num_samples < 1 or resample_every < 1:
+            raise ValueError("num_samples and resample_every must be >= 1")
+        self.problem = problem
+        self.num_samples = num_samples
+        self.resample_every = resample_every
+        self.rng = rng
+        model, demos = problem.model, problem.demos
+        n, t = demos.state.shape
+        self.disc = discount_weights(t, model.delta)
+        self.expert_w = np.tile(self.disc, (n, 1)) / n
+        self.init = demos.initial(model.num_types, len(model.space.periods[0].states))
+        self.calls = 0
+        self.samples: PathRewards | None = None
+        self.sample_return = np.zeros(0)
+
+    def _resample(self, theta: np.ndarray) -> None:
+        model = self.problem.model
+        sol = solve(model, theta)
+        paths = simulate(model, sol, self.num_samples, self.rng, initial=self.init)
+        self.samples = PathRewards(model, paths)
+        self.sample_return = self.samples.values(theta) @ self.disc
+
+    def __call__(self, theta: np.ndarray) -> Step:
+        if self.samples is None or self.calls % self.resample_every == 0:
+            self._resample(theta)
+        self.calls += 1
+        sigma = self.problem.model.sigma
+        log_w = (self.samples.values(theta) @ self.disc - self.sample_return) / sigma
+        w = np.exp(log_w - log_w.max())
+        w /= w.sum()
+        learner = self.samples.gradient(theta, w[:, None] * self.disc[None, :])
+        expert = self.problem.paths.gradient(theta, self.expert_w)
+        ess = 1.0 / float(np.sum(w**2))
+        # Logged value: the discounted return gap between the expert and the weighted learner.
+        expert_return = float((self.problem.paths.values(theta) * self.expert_w).sum())
+        value = (expert_return - float(w @ (self.samples.values(theta) @ self.disc))) / sigma
+        return Step(value, (expert - learner) / sigma, {"train/effective_sample_size": ess})
+
+
+class AdamState(NamedTuple):
+    """Adam moments over the scaled coordinates u, and the step counter."""
+
+    m: np.ndarray
+    v: np.ndarray
+    step: int
+
+
+def adam_update(
+    u: np.ndarray,
+    grad_u: np.ndarray,
+    state: AdamState,
+    lr: float,
+    beta1: float = 0.9,
+    beta2: float = 0.999,
+    eps: float = 1e-8,
+) -> tuple[np.ndarray, AdamState]:
+    """One Adam *ascent* step on u."""
+    step = state.step + 1
+    m = beta1 * state.m + (1 - beta1) * grad_u
+    v = beta2 * state.v + (1 - beta2) * grad_u**2
+    m_hat = m / (1 - beta1**step)
+    v_hat = v / (1 - beta2**step)
+    return u + lr * m_hat / (np.sqrt(v_hat) + eps), AdamState(m, v, step)
+
+
+def ascend(
+    objective: Objective,
+    theta_init: np.ndarray,
+    scale: np.ndarray,
+    num_steps: int,
+    lr: float,
+    optimizer: str = "adam",
+    l2: float = 0.0,
+    theta_start: np.ndarray | None = None,
+    adam_state: AdamState | None = None,
+) -> Iterator[tuple[int, np.ndarray, dict[str, float], AdamState | None]]:
+    """Maximise objective(theta) - (l2 / 2) |u|^2 over u = (theta - theta_init) / scale.
+
+    Yields (step, theta, metrics, adam_state) after every step (`adam`) or every L-BFGS iteration
+    (`lbfgs`, which stops early at convergence). `theta_start` / `adam_state` resume a run.
+    """
+    if optimizer not in ("adam", "lbfgs"):
+        raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
+    theta_init = np.asarray(theta_init, dtype=np.float64)
+    start = theta_init if theta_start is None else np.asarray(theta_start, dtype=np.float64)
+    scale = np.asarray(scale, dtype=np.float64)
+    # scale 0 freezes a parameter (e.g. wage coefficients when only non-pecuniary ones are free)
+    u = np.divide(start - theta_init, scale, out=np.zeros_like(scale), where=scale > 0)
+
+    def evaluate(u_: np.ndarray) -> tuple[Step, np.ndarray]:
+        step = objective(theta_init + scale * u_)
+        grad_u = step.grad * scale - l2 * u_
+        return step, grad_u
+
+    if optimizer == "adam":
+        state = adam_state or AdamState(np.zeros_like(u), np.zeros_like(u), 0)
+        for i in range(state.step, num_steps):
+            step, grad_u = evaluate(u)
+            u, state = adam_update(u, grad_u, state, lr)
+            metrics = {
+                **step.metrics,
+                "train/objective": step.value,
+                "train/grad_norm": float(np.linalg.norm(grad_u)),
+            }
+            yield i + 1, theta_init + scale * u, metrics, state
+        return
+    history: list[tuple[np.ndarray, dict[str, float]]] = []
+
+    def fun(u_: np.ndarray) -> tuple[float, np.ndarray]:
+        step, grad_u = evaluate(u_)
+        history.append(
+            (
+                u_.copy(),
+                {
+                    **step.metrics,
+                    "train/objective": step.value,
+                    "train/grad_norm": float(np.linalg.norm(grad_u)),
+                },
+            )
+        )
+        return -(step.value - 0.5 * l2 * float(u_ @ u_)), -grad_u
+
+    iterates: list[np.ndarray] = []
+    minimize(
+        fun,
+        u,
+        jac=True,
+        method="L-BFGS-B",
+        callback=lambda x: iterates.append(x.copy()),
+        options={"maxiter": num_steps, "gtol": 1e-8, "ftol": 1e-12},
+    )
+    for i, x in enumerate(iterates):
+        metrics = next((m for hu, m in reversed(history) if np.array_equal(hu, x)), {})
+        yield i + 1, theta_init + scale * x, metrics, None

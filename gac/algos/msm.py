@@ -1,0 +1,155 @@
+"""Method of Simulated Moments on Keane-Wolpin, the econometric baseline of Table 1.
+
+Moments (per agent, then averaged): choice shares by period (T x 5); transitions from the lagged
+choice to the choice within age bands (bands x 5 x 5); mean experience in wc, bc, mil and schooling
+at the start of each period (T x 4); the final schooling distribution (7..max_school). The model's
+moments are the *exact* expectations from the forward occupancy recursion, started at the
+demonstrations' initial states (the smooth limit of simulation with common random numbers).
+The criterion is (m(theta) - m_data)' W (m(theta) - m_data) with W diagonal, the inverse bootstrap
+variances of the data moments over the demonstrations (floored), minimised by a derivative-free
+optimizer (Powell or Nelder-Mead) over u = (theta - theta_init) / scale.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+from scipy.optimize import minimize
+
+from gac.algos.kw_estimators import KWProblem
+from gac.envs.kw.params import NUM_ACTIONS, SCHOOL
+from gac.envs.kw.simulate import Demos, state_occupancy
+from gac.envs.kw.solve import KWModel, solve
+from gac.envs.kw.states import LAG, SCHOOLING
+
+
+def _band_of(horizon: int, bands: tuple[int, ...]) -> np.ndarray:
+    """Age band of each period k: bands are the period cut points, e.g. (5, 10) -> 3 bands."""
+    return np.searchsorted(np.asarray(bands), np.arange(horizon), side="right")
+
+
+def agent_moments(model: KWModel, demos: Demos, bands: tuple[int, ...]) -> np.ndarray:
+    """Per-agent moment contributions, (N, M); their mean over agents is the data moment vector."""
+    n, t = demos.state.shape
+    band = _band_of(t, bands)
+    nb = int(band.max()) + 1
+    rows = np.stack([model.space.periods[k].states[demos.state[:, k]] for k in range(t)], 1)
+    eye = np.eye(NUM_ACTIONS)
+    choice = eye[demos.action]  # (N, T, A)
+    trans = np.zeros((n, nb, NUM_ACTIONS, NUM_ACTIONS))
+    counts = np.bincount(band, minlength=nb)
+    for k in range(t):
+        trans[np.arange(n), band[k], rows[:, k, LAG], demos.action[:, k]] += 1.0 / counts[band[k]]
+    exper = rows[:, :, :4].astype(float)  # (N, T, 4)
+    final = rows[:, -1, SCHOOLING] + (demos.action[:, -1] == SCHOOL)
+    s_min = int(model.space.starts.min())
+    school = np.eye(model.space.max_school - s_min + 1)[final - s_min]
+    return np.concatenate(
+        [choice.reshape(n, -1), trans.reshape(n, -1), exper.reshape(n, -1), school], axis=1
+    )
+
+
+def expected_moments(
+    model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray, bands: tuple[int, ...]
+) -> np.ndarray:
+    """The same moments' exact expectations under a policy from `initial` (n_types, S_0), (M,)."""
+    t = model.horizon
+    band = _band_of(t, bands)
+    nb = int(band.max()) + 1
+    counts = np.bincount(band, minlength=nb)
+    occ = state_occupancy(model, log_policy, initial)
+    choice = np.zeros((t, NUM_ACTIONS))
+    trans = np.zeros((nb, NUM_ACTIONS, NUM_ACTIONS))
+    exper = np.zeros((t, 4))
+    for k in range(t):
+        states = model.space.periods[k].states
+        d = occ[k].sum(axis=0)
+        sa = np.einsum("ts,tsa->sa", occ[k], np.exp(log_policy[k].astype(np.float64)))
+        choice[k] = sa.sum(axis=0)
+        lag_onehot = np.eye(NUM_ACTIONS)[states[:, LAG]]
+        trans[band[k]] += lag_onehot.T @ sa / counts[band[k]]
+        exper[k] = d @ states[:, :4]
+    last = model.space.periods[-1].states
+    sa = np.einsum("ts,tsa->sa", occ[-1], np.exp(log_policy[-1].astype(np.float64)))
+    s_min = int(model.space.starts.min())
+    school = np.zeros(model.space.max_school - s_min + 1)
+    np.add.at(school, last[:, SCHOOLING] - s_min, sa.sum(axis=1) - sa[:, SCHOOL])
+    np.add.at(
+        school, np.minimum(last[:, SCHOOLING] + 1, model.space.max_school) - s_min, sa[:, SCHOOL]
+    )
+    return np.concatenate([choice.ravel(), trans.ravel(), exper.ravel(), school])
+
+
+def bootstrap_weights(
+    per_agent: np.ndarray, num_boot: int, rng: np.random.Generator, var_floor: float
+) -> np.ndarray:
+    """Diagonal weights 1 / max(bootstrap variance of the mean moment, var_floor), (M,)."""
+    n = len(per_agent)
+    means = np.stack([per_agent[rng.integers(0, n, n)].mean(axis=0) for _ in range(num_boot)])
+    return 1.0 / np.maximum(means.var(axis=0), var_floor)
+
+
+class MSM:
+    """MSM criterion and its derivative-free minimisation for one `KWProblem`."""
+
+    def __init__(
+        self,
+        problem: KWProblem,
+        rng: np.random.Generator,
+        bands: tuple[int, ...] = (5, 10),
+        num_boot: int = 200,
+        var_floor: float = 1e-4,
+    ) -> None:
+        self.problem = problem
+        self.bands = tuple(int(b) for b in bands)
+        model, demos = problem.model, problem.demos
+        per_agent = agent_moments(model, demos, self.bands)
+        self.data = per_agent.mean(axis=0)
+        self.weights = bootstrap_weights(per_agent, num_boot, rng, var_floor)
+        self.initial = demos.initial(model.num_types, len(model.space.periods[0].states))
+
+    def criterion(self, theta: np.ndarray) -> float:
+        """(m(theta) - m_data)' W (m(theta) - m_data)."""
+        sol = solve(self.problem.model, theta)
+        gap = expected_moments(self.problem.model, sol.log_policy, self.initial, self.bands)
+        gap = gap - self.data
+        return float(gap @ (self.weights * gap))
+
+    def fit(
+        self, max_evals: int, method: str = "powell", theta_start: np.ndarray | None = None
+    ) -> Iterator[tuple[int, np.ndarray, dict[str, float]]]:
+        """Minimise the criterion with at most `max_evals` evaluations; yields (iteration, theta,
+        metrics) after every optimizer iteration."""
+        if method not in ("powell", "nelder-mead"):
+            raise ValueError(f"MSM optimizer must be 'powell' or 'nelder-mead', got {method!r}")
+        p = self.problem
+        free = p.scale > 0
+        start = p.theta_init if theta_start is None else np.asarray(theta_start)
+        u0 = ((start - p.theta_init) / np.where(free, p.scale, 1.0))[free]
+        evals = {"n": 0, "best": np.inf}
+
+        def to_theta(u: np.ndarray) -> np.ndarray:
+            theta = p.theta_init.copy()
+            theta[free] += p.scale[free] * u
+            return theta
+
+        def fun(u: np.ndarray) -> float:
+            evals["n"] += 1
+            value = self.criterion(to_theta(u))
+            evals["best"] = min(evals["best"], value)
+            return value
+
+        iterates: list[tuple[np.ndarray, int, float]] = []
+        options = {"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6}
+        minimize(
+            fun,
+            u0,
+            method="Powell" if method == "powell" else "Nelder-Mead",
+            callback=lambda x: iterates.append((x.copy(), evals["n"], evals["best"])),
+            options=options,
+        )
+        if not iterates:
+            iterates.append((u0, evals["n"], evals["best"]))
+        for i, (u, n, best) in enumerate(iterates):
+            yield i + 1, to_theta(u), {"train/msm_criterion": best, "train/evaluations": n}

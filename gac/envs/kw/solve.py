@@ -1,0 +1,215 @@
+"""Exact soft backward induction and the exact Q-gradient (score) pass for Keane-Wolpin.
+
+Calendar period k = 0..T-1; t = T - k steps remaining. With deterministic transitions
+    Q_k(s, a) = r(s, a) + delta * V_{k+1}(child(s, a)),   V_T = 0,
+    V_k(s) = sigma * logsumexp_a(Q_k(s, a) / sigma),      pi_k = softmax(Q_k / sigma),
+and Theorem 1's Q-gradient (finite horizon)
+    G_k(s, a) = dr(s, a) + delta * Gbar_{k+1}(child(s, a)),  Gbar_k(s) = sum_a pi_k(a|s) G_k(s, a),
+with the Bellman score (1 / sigma) (G_k(s, a) - Gbar_k(s)). Both recursions run backward over
+periods and are fused: one pass holds only periods k and k+1 (never all of G), vectorised over the
+states of a period, one latent type at a time.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from gac.envs.kw.params import NUM_ACTIONS, KWParams
+from gac.envs.kw.reward import Design, KWReward
+from gac.envs.kw.states import KWStateSpace
+
+
+class KWModel:
+    """State space + reward + discount + logit scale; caches per-(period, type) designs."""
+
+    def __init__(
+        self,
+        space: KWStateSpace,
+        params: KWParams,
+        sigma: float,
+        dtype: type = np.float64,
+        cache_designs: bool = True,
+    ) -> None:
+        if not sigma > 0:
+            raise ValueError(f"sigma must be > 0, got {sigma}")
+        self.space = space
+        self.params = params
+        self.reward = KWReward(params)
+        self.delta = float(params.delta)
+        self.sigma = float(sigma)
+        self.dtype = dtype
+        self.horizon = space.horizon
+        self.num_types = space.num_types
+        self.num_params = len(params.theta)
+        self._cache: dict[tuple[int, int], Design] | None = {} if cache_designs else None
+
+    def design(self, period: int, type_id: int) -> Design:
+        """Covariates of all states of `period` for `type_id` (cached when enabled)."""
+        key = (period, type_id)
+        if self._cache is not None and key in self._cache:
+            return self._cache[key]
+        d = self.reward.design(self.space.periods[period].states, period, type_id, self.dtype)
+        if self._cache is not None:
+            self._cache[key] = d
+        return d
+
+    def reward_values(self, theta: np.ndarray, period: int, type_id: int) -> np.ndarray:
+        """r_theta(s, a) for all states of (period, type), (S_k, A)."""
+        return self.reward.values(theta, self.design(period, type_id))
+
+
+class ScoreQuery(NamedTuple):
+    """State-actions at which to return Q-gradients: each (N,) int arrays."""
+
+    period: np.ndarray
+    type_id: np.ndarray
+    state: np.ndarray
+    action: np.ndarray
+
+
+class Solution(NamedTuple):
+    """Result of one backward pass.
+
+    v0: (n_types, S_0) V_0 at the initial states. log_policy: list over periods k of
+    (n_types, S_k, A) log pi_k (None unless kept). gbar0: (n_types, S_0, d) Gbar_0 = dV_0/dtheta
+    (None unless a gradient pass). query_g, query_gbar: (N, d) G_k(s, a) and Gbar_k(s) at the query
+    state-actions (None unless asked).
+    """
+
+    v0: np.ndarray
+    log_policy: list[np.ndarray] | None
+    gbar0: np.ndarray | None
+    query_g: np.ndarray | None
+    query_gbar: np.ndarray | None
+
+
+def soft_backup(
+    reward: np.ndarray, v_next_child: np.ndarray, admissible: np.ndarray, delta: float, sigma: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Q = r + delta V'(child) (Eq. 1, finite horizon); returns V (S,) and log pi (S, A)."""
+    q = reward + delta * v_next_child
+    q = np.where(admissible, q, -np.inf)
+    qmax = q.max(axis=1, keepdims=True)
+    lse = np.log(np.exp((q - qmax) / sigma).sum(axis=1, keepdims=True))
+    v = qmax + sigma * lse
+    log_pi = (q - v) / sigma
+    return v[:, 0], log_pi
+
+
+def backward_pass(
+    model: KWModel,
+    theta: np.ndarray,
+    keep_policy: bool = True,
+    gradient: bool = False,
+    query: ScoreQuery | None = None,
+) -> Solution:
+    """Soft backward induction over all states; with `gradient`, the fused Q-gradient pass.
+
+    Returns V_0, optionally log pi_k for every period, Gbar_0 (n_types, S_0, d) and G / Gbar at
+    `query` state-actions (which needs `gradient=True`).
+    """
+    theta = np.asarray(theta, dtype=np.float64)
+    if theta.shape != (model.num_params,):
+        raise ValueError(f"theta must have shape ({model.num_params},), got {theta.shape}")
+    if query is not None and not gradient:
+        raise ValueError("score queries need gradient=True")
+    space, dt, d = model.space, model.dtype, model.num_params
+    periods = space.periods
+    log_policy: list[np.ndarray | None] = [None] * model.horizon
+    v_next = [np.zeros(1, dt) for _ in range(model.num_types)]
+    g_next = [np.zeros((1, d), dt) for _ in range(model.num_types)]
+    q_g = q_gbar = None
+    if query is not None:
+        q_g = np.zeros((len(query.period), d))
+        q_gbar = np.zeros((len(query.period), d))
+    for k in range(model.horizon - 1, -1, -1):
+        per = periods[k]
+        last = k == model.horizon - 1
+        child = per.child if not last else np.zeros_like(per.child)
+        pol_k = (
+            np.empty((model.num_types, len(per.states), NUM_ACTIONS), dt) if keep_policy else None
+        )
+        for tau in range(model.num_types):
+            design = model.design(k, tau)
+            wages = model.reward.wages(theta, design)
+            r = model.reward.values(theta, design, wages)
+            v, log_pi = soft_backup(r, v_next[tau][child], per.admissible, model.delta, model.sigma)
+            if pol_k is not None:
+                pol_k[tau] = log_pi
+            if gradient:
+                pi = np.exp(log_pi)
+                gbar = model.reward.contract(theta, design, pi, wages)
+                if not last:
+                    for a in range(NUM_ACTIONS):
+                        gbar += (model.delta * pi[:, a : a + 1]) * g_next[tau][child[:, a]]
+                if query is not None:
+                    rows = np.flatnonzero((query.period == k) & (query.type_id == tau))
+                    if rows.size:
+                        s, a = query.state[rows], query.action[rows]
+                        onehot = np.eye(NUM_ACTIONS)[a]
+                        sub = model.reward.design(per.states[s], k, tau, dt)
+                        q_g[rows] = model.reward.contract(theta, sub, onehot)
+                        if not last:
+                            q_g[rows] += model.delta * g_next[tau][child[s, a]]
+                        q_gbar[rows] = gbar[s]
+                g_next[tau] = gbar
+            v_next[tau] = v
+        log_policy[k] = pol_k
+    return Solution(
+        v0=np.stack(v_next),
+        log_policy=log_policy if keep_policy else None,
+        gbar0=np.stack(g_next) if gradient else None,
+        query_g=q_g,
+        query_gbar=q_gbar,
+    )
+
+
+def solve(model: KWModel, theta: np.ndarray) -> Solution:
+    """Soft-optimal policy for every period (log pi_k, (n_types, S_k, A)) and V_0."""
+    return backward_pass(model, theta, keep_policy=True)
+
+
+def directional_scores(
+    model: KWModel, theta: np.ndarray, direction: np.ndarray, solution: Solution
+) -> list[np.ndarray]:
+    """Bellman score along one direction v, s_k(s, a) . v, for all states: list over k of
+    (n_types, S_k, A). One scalar Q-gradient recursion (Theorem 1 contracted with v), used by the
+    first-order counterfactual (Eq. 9)."""
+    if solution.log_policy is None:
+        raise ValueError("directional_scores needs a solution with log_policy")
+    direction = np.asarray(direction, dtype=np.float64)
+    out: list[np.ndarray] = [np.empty(0)] * model.horizon
+    g_next = [np.zeros(1) for _ in range(model.num_types)]
+    for k in range(model.horizon - 1, -1, -1):
+        per = model.space.periods[k]
+        last = k == model.horizon - 1
+        child = per.child if not last else np.zeros_like(per.child)
+        sk = np.empty((model.num_types, len(per.states), NUM_ACTIONS))
+        for tau in range(model.num_types):
+            pi = np.exp(solution.log_policy[k][tau].astype(np.float64))
+            g = model.reward.directional(theta, model.design(k, tau), direction).astype(np.float64)
+            g = g + model.delta * g_next[tau][child]
+            g = np.where(per.admissible, g, 0.0)
+            gbar = (pi * g).sum(axis=1)
+            sk[tau] = np.where(per.admissible, (g - gbar[:, None]) / model.sigma, 0.0)
+            g_next[tau] = gbar
+        out[k] = sk
+    return out
+
+
+def make_model(
+    table: str = "reestimated",
+    horizon: int = 50,
+    sigma: float = 2.5,
+    exp_caps: int | tuple[int, int, int] | None = None,
+    dtype: type = np.float64,
+    cache_designs: bool = True,
+) -> KWModel:
+    """The KW97-extended model from a parameter table (see `gac.envs.kw.params.load_params`)."""
+    from gac.envs.kw.params import load_params
+
+    params = load_params(table)
+    space = KWStateSpace(horizon, params.school_start, params.max_school, exp_caps)
+    return KWModel(space, params, sigma, dtype=dtype, cache_designs=cache_designs)

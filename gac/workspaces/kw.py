@@ -1,0 +1,216 @@
+"""Workspace for `family: kw`: Keane-Wolpin reward identification (Table 1 of the paper).
+
+`gac-train env=kw_edu algo=<gac|gcl|msm|mle> [score=exact] seed=K` simulates the seeded
+demonstrations from the env's true theta, runs the estimator from theta_init for `num_steps`
+steps (gradient steps, L-BFGS iterations, or MSM function evaluations) and writes
+`eval/reward_mse`, `eval/param_mse`, `eval/log_likelihood` to metrics.json and the estimate to
+theta.json. A run that finds checkpoints/latest.pt resumes from its theta (and Adam state).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from gac.algos.kw_estimators import (
+    AdamState,
+    GCLObjective,
+    KWProblem,
+    ascend,
+    gac_exact_objective,
+    mle_objective,
+)
+from gac.algos.msm import MSM
+from gac.checkpoint import FINAL, atomic_write_text, load_checkpoint, save_checkpoint
+from gac.envs.kw.metrics import evaluate_estimate
+from gac.envs.kw.params import edit_theta, parameter_scale
+from gac.envs.kw.paths import PathRewards
+from gac.envs.kw.simulate import Demos, save_demos, simulate
+from gac.envs.kw.solve import KWModel, make_model, solve
+from gac.workspace import NotAvailableError, Workspace
+
+THETA_FILE = "theta.json"
+DEMOS_FILE = "demos.npz"
+ALGOS = ("gac", "gcl", "mle", "msm")
+
+
+def model_from_cfg(env: DictConfig) -> KWModel:
+    """Build the KW model from an env config (table, horizon, sigma, exp_caps)."""
+    caps = env.get("exp_caps")
+    caps = OmegaConf.to_object(caps) if isinstance(caps, DictConfig | list) else caps
+    if hasattr(caps, "__len__"):
+        caps = tuple(caps)
+    return make_model(str(env.table), int(env.horizon), float(env.sigma), caps)
+
+
+def true_theta(model: KWModel, env: DictConfig) -> np.ndarray:
+    """theta* from the table plus the env's additive `theta_edits` (model units)."""
+    edits = OmegaConf.to_container(env.get("theta_edits") or {}, resolve=True)
+    return edit_theta(model.params.theta, model.params.names, edits)
+
+
+def free_scale(model: KWModel, free: str) -> np.ndarray:
+    """Per-parameter step scale; 0 freezes a parameter. free: all | nonpec."""
+    scale = parameter_scale(model.params.names)
+    if free == "nonpec":
+        return scale * np.array([not n.startswith("wage_") for n in model.params.names])
+    if free != "all":
+        raise ValueError(f"env.free must be 'all' or 'nonpec', got {free!r}")
+    return scale
+
+
+class KWWorkspace(Workspace):
+    """Builds the model, the demonstrations and the estimator named by `cfg.algo.name`."""
+
+    def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
+        super().__init__(cfg, run_dir)
+        env = cfg.env
+        self.algo_name = str(cfg.algo.name)
+        if self.algo_name not in ALGOS:
+            raise ValueError(f"algo {self.algo_name!r} has no kw estimator; options: {ALGOS}")
+        if "kw" not in cfg.algo:
+            raise ValueError(f"conf/algo/{self.algo_name}.yaml has no `kw:` section")
+        self.algo_cfg = cfg.algo.kw
+        self.model = model_from_cfg(env)
+        self.theta_true = true_theta(self.model, env)
+        seed = int(cfg.seed)
+        # Separate, explicit streams: demonstrations, initial point, estimator sampling.
+        demo_rng, init_rng, self.algo_rng = (np.random.default_rng([seed, i]) for i in range(3))
+        self.demos = simulate(
+            self.model, solve(self.model, self.theta_true), int(env.num_demos), demo_rng
+        )
+        scale = free_scale(self.model, str(env.get("free", "all")))
+        noise = float(env.get("init_noise", 0.0)) * scale * init_rng.standard_normal(scale.shape)
+        theta_init = self.model.params.theta + noise
+        self.problem = KWProblem(
+            self.model, self.demos, PathRewards(self.model, self.demos), theta_init, scale
+        )
+
+    def _evaluate(self, theta: np.ndarray) -> dict[str, float]:
+        p = self.problem
+        return evaluate_estimate(self.model, self.demos, p.paths, self.theta_true, theta)
+
+    def _iterate(self, num_steps: int, theta_start: np.ndarray | None, adam: AdamState | None):
+        """The configured estimator as an iterator of (step, theta, metrics, adam_state)."""
+        a, p = self.algo_cfg, self.problem
+        if self.algo_name == "msm":
+            msm = MSM(p, self.algo_rng, tuple(a.age_bands), int(a.num_boot), float(a.var_floor))
+            for i, theta, m in msm.fit(num_steps, str(a.optimizer), theta_start):
+                yield i, theta, m, None
+            return
+        if self.algo_name == "gac":
+            score = str(self.cfg.score.name)
+            if score == "learned":
+                raise NotAvailableError(
+                    "gac with score=learned on kw needs the score-learning module (gac.score); "
+                    "use score=exact"
+                )
+            if score != "exact":
+                raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
+            objective = gac_exact_objective(p)
+        elif self.algo_name == "mle":
+            objective = mle_objective(p)
+        else:
+            objective = GCLObjective(p, int(a.num_samples), int(a.resample_every), self.algo_rng)
+        yield from ascend(
+            objective,
+            p.theta_init,
+            p.scale,
+            num_steps,
+            float(a.get("lr", 0.0)),
+            str(a.optimizer),
+            float(a.l2),
+            theta_start,
+            adam,
+        )
+
+    def train(self) -> dict[str, Any]:
+        logger = self.make_logger()
+        num_steps = int(self.cfg.num_steps)
+        eval_every = int(self.cfg.env.get("eval_every", 10))
+        theta, adam, start = self.problem.theta_init, None, 0
+        if self.latest_checkpoint.is_file():
+            state = load_checkpoint(self.latest_checkpoint)
+            theta, start = np.asarray(state["theta"]), int(state["step"])
+            adam = AdamState(**state["adam"]) if state.get("adam") else None
+            logger.truncate_after(start)
+        save_demos(self.run_dir / DEMOS_FILE, self.demos)
+        init_metrics = {
+            k.replace("eval/", "eval/init_"): v
+            for k, v in self._evaluate(self.problem.theta_init).items()
+        }
+        logger.log(init_metrics, step=0)
+        # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
+        resumed_adam = adam is not None
+        remaining = num_steps if resumed_adam or start == 0 else max(num_steps - start, 1)
+        last_step, iterator = start, self._iterate(remaining, theta if start else None, adam)
+        for local_step, theta_k, metrics, adam_k in iterator:
+            step = local_step if adam_k is not None else start + local_step
+            theta, adam, last_step = theta_k, adam_k, step
+            if step % eval_every == 0:
+                metrics = {**metrics, **self._evaluate(theta)}
+                self._save(self.latest_checkpoint, theta, step, adam)
+            logger.log(metrics, step=step)
+        final = {**init_metrics, **self._evaluate(theta), "train/steps": last_step}
+        self._save(self.checkpoint_dir / FINAL, theta, last_step, adam)
+        self._write_theta(theta)
+        logger.log(final, step=last_step)
+        logger.summary(final)
+        logger.close()
+        return final
+
+    def _save(self, path: Path, theta: np.ndarray, step: int, adam: AdamState | None) -> None:
+        save_checkpoint(
+            path,
+            {
+                "theta": np.asarray(theta),
+                "step": int(step),
+                "adam": adam._asdict() if adam is not None else None,
+                "config": OmegaConf.to_container(self.cfg, resolve=True),
+            },
+        )
+
+    def _write_theta(self, theta: np.ndarray) -> None:
+        names = self.model.params.names
+        record = {
+            "names": list(names),
+            "theta_hat": np.asarray(theta).tolist(),
+            "theta_true": self.theta_true.tolist(),
+            "theta_init": self.problem.theta_init.tolist(),
+        }
+        atomic_write_text(self.run_dir / THETA_FILE, json.dumps(record, indent=1) + "\n")
+
+    def evaluate(self, num_episodes: int) -> dict[str, Any]:
+        """Metrics of the run's estimate (theta.json) on its demonstrations, plus the mean
+        log-likelihood of `num_episodes` fresh agents simulated from the true theta."""
+        path = self.run_dir / THETA_FILE
+        if not path.is_file():
+            raise NotAvailableError(f"{path} not found: train the run first")
+        theta = np.array(json.loads(path.read_text())["theta_hat"])
+        from gac.envs.kw.metrics import log_likelihood
+
+        fresh = simulate(
+            self.model,
+            solve(self.model, self.theta_true),
+            num_episodes,
+            np.random.default_rng([int(self.cfg.seed), 99]),
+        )
+        return {
+            **self._evaluate(theta),
+            "eval/heldout_log_likelihood": log_likelihood(solve(self.model, theta), fresh),
+        }
+
+    def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
+        """Simulate `num_episodes` agents from the true theta into an .npz file."""
+        demos: Demos = simulate(
+            self.model,
+            solve(self.model, self.theta_true),
+            num_episodes,
+            np.random.default_rng([int(self.cfg.seed), 0]),
+        )
+        save_demos(path, demos)
+        return Path(path)
