@@ -6,3 +6,7 @@ rl:
   seed_steps: 100
   batch_size: 32
   hidden_dim: 32
+  eval_every_steps: 100
+  num_eval_episodes: 2
+  log_every_steps: 50
+  checkpoint_every_steps: 100

@@ -1,0 +1,10 @@
+# A tiny pure-numpy stand-in for a DMC task (gac.envs.mock.ReachEnv), for fast tests:
+# move a point on [-1, 1] to a random goal; 50-step episodes ending by time limit.
+name: mock_reach
+family: dmc
+workspace: gac.workspaces.rl.DMCWorkspace
+domain: mock
+task: reach
+from_pixels: false
+action_repeat: 1
+num_steps: 3000

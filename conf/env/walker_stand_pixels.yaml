@@ -1,0 +1,13 @@
+# DeepMind Control walker stand, from pixels (Figure 2 of the paper):
+# 84x84x3 frames, 3 stacked, action repeat 2 (the standard visual-control protocol).
+name: walker_stand_pixels
+family: dmc
+workspace: gac.workspaces.rl.DMCWorkspace
+domain: walker
+task: stand
+from_pixels: true         # obs[9, 84, 84] uint8 (3 stacked RGB frames, channels first)
+image_size: 84
+frame_stack: 3
+action_repeat: 2          # 500 agent steps per episode
+num_steps: 500000         # agent steps (= 1M env frames)
+replay_capacity: 100000   # caps rl.replay_capacity: 2 x 63.5 KB per stored transition

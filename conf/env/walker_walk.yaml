@@ -1,0 +1,9 @@
+# DeepMind Control walker walk, from states (Table 2 of the paper).
+name: walker_walk
+family: dmc
+workspace: gac.workspaces.rl.DMCWorkspace
+domain: walker          # dm_control suite domain
+task: walk              # dm_control suite task
+from_pixels: false        # states: obs[D] float32, the observation dict flattened
+action_repeat: 1          # agent steps per 1000-step episode = 1000 / action_repeat
+num_steps: 1000000        # agent steps to train for (pytorch_sac's budget)

@@ -1,0 +1,299 @@
+"""The DeepMind Control Workspace: the RL loop shared by SAC and every algorithm built on it.
+
+The agent comes from the algo config's `dmc:` section, instantiated with `obs_shape` and
+`action_dim` filled at runtime (they are `???` in the YAML). An agent whose section has a
+`demonstrations: ???` key also receives the loaded `Demonstrations` (from the top-level
+`demos=<file>` and `num_demos=<k>` overrides). Agents need only `act(obs, eval_mode)`,
+`update(batch, step) -> dict`, `state_dict()` and `load_state_dict()`.
+
+Loop (per agent step): uniform random actions for `rl.seed_steps` steps, then policy samples
+and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval_every_steps`
+(deterministic actions, a fresh seed per evaluation), `train/*` every `rl.log_every_steps`,
+`checkpoints/latest.pt` at the first episode end after every `rl.checkpoint_every_steps`, and
+`checkpoints/final.pt` at the end. A run that finds `latest.pt` resumes from it: step counters,
+agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
+when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
+
+from gac.checkpoint import FINAL, CheckpointError, load_checkpoint, save_checkpoint
+from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
+from gac.data.replay import ReplayBuffer
+from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
+from gac.workspace import Workspace
+
+# Seed offsets keep training, evaluation and demonstration episodes apart.
+EVAL_SEED_OFFSET = 100_000
+DEMO_SEED_OFFSET = 200_000
+
+
+class DMCWorkspace(Workspace):
+    """Train / evaluate / roll out an agent on a DMC task (`cfg.env.family == "dmc"`)."""
+
+    def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
+        super().__init__(cfg, run_dir)
+        self.env = self.make_env(int(cfg.seed))
+        self.obs_shape = obs_shape(self.env)
+        self.action_dim = action_dim(self.env)
+        self.agent = self.make_agent()
+        capacity = int(cfg.rl.replay_capacity)
+        if cfg.env.get("replay_capacity"):
+            capacity = min(capacity, int(cfg.env.replay_capacity))
+        self.replay = ReplayBuffer(
+            self.obs_shape,
+            self.action_dim,
+            capacity,
+            obs_dtype=np.uint8 if cfg.env.get("from_pixels", False) else np.float32,
+        )
+        self.step = 0
+        self.episode = 0
+        self.update_start_step = int(cfg.rl.seed_steps)
+
+    # ----- construction -------------------------------------------------------------------
+    def make_env(self, seed: int):
+        """The configured task, seeded with `seed`."""
+        e = self.cfg.env
+        return make_env(
+            e.domain,
+            e.task,
+            seed=seed,
+            from_pixels=bool(e.get("from_pixels", False)),
+            action_repeat=int(e.get("action_repeat", 1)),
+            frame_stack=int(e.get("frame_stack", 3)),
+            image_size=int(e.get("image_size", 84)),
+        )
+
+    def make_agent(self) -> Any:
+        """Instantiate `cfg.algo.dmc` with runtime shapes (and demonstrations if it asks)."""
+        agent_cfg = self.cfg.algo.get("dmc")
+        if agent_cfg is None:
+            raise ValueError(f"algo {self.cfg.algo.name!r} has no `dmc:` section")
+        agent_kwargs = OmegaConf.to_container(agent_cfg, resolve=True)  # `???` stay as strings
+        agent_kwargs["obs_shape"] = list(self.obs_shape)
+        agent_kwargs["action_dim"] = self.action_dim
+        objects: dict[str, Any] = {}  # passed as they are (instantiate would convert them)
+        if "demonstrations" in agent_kwargs:
+            del agent_kwargs["demonstrations"]
+            objects["demonstrations"] = self.load_demonstrations()
+        return instantiate(agent_kwargs, **objects)
+
+    def load_demonstrations(self) -> Demonstrations:
+        """The `demos=<file>` demonstrations, checked against this env; `num_demos=<k>` keeps k."""
+        path = self.cfg.get("demos")
+        if not path:
+            raise ValueError(
+                f"algo {self.cfg.algo.name!r} needs demonstrations: pass demos=<file> "
+                "(make one with `gac-demos run=<expert run dir>`)"
+            )
+        num_demos = self.cfg.get("num_demos")
+        return load_demonstrations(
+            path,
+            env_name=self.cfg.env.name,
+            obs_shape=self.obs_shape,
+            action_dim=self.action_dim,
+            num_episodes=None if num_demos is None else int(num_demos),
+        )
+
+    # ----- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resumed run needs; the replay only when `rl.save_replay`."""
+        state = {
+            "step": self.step,
+            "episode": self.episode,
+            "agent": self.agent.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            "env_random": random_state(self.env).get_state(),
+            "config": OmegaConf.to_container(self.cfg, resolve=True),
+        }
+        if self.cfg.rl.get("save_replay", True):
+            state["replay"] = self.replay.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.step = int(state["step"])
+        self.episode = int(state["episode"])
+        self.agent.load_state_dict(state["agent"])
+        self.rng.bit_generator.state = state["rng"]
+        random_state(self.env).set_state(state["env_random"])
+        if "replay" in state:
+            self.replay.load_state_dict(state["replay"])
+        else:  # replay not saved: refill it with fresh random steps before updating again
+            self.update_start_step = self.step + int(self.cfg.rl.seed_steps)
+
+    def load_policy(self) -> int:
+        """Load the agent from `final.pt`, else `latest.pt`; returns the checkpoint's step."""
+        for name in (FINAL, self.latest_checkpoint.name):
+            path = self.checkpoint_dir / name
+            if path.is_file():
+                state = load_checkpoint(path, map_location=self.device)
+                self.agent.load_state_dict(state["agent"])
+                return int(state["step"])
+        raise CheckpointError(f"no checkpoint in {self.checkpoint_dir} (train the run first)")
+
+    # ----- the loop -------------------------------------------------------------------------
+    def train(self) -> dict[str, Any]:
+        """Run to `cfg.num_steps` agent steps (resuming from `latest.pt`); returns final metrics."""
+        rl, num_steps = self.cfg.rl, int(self.cfg.num_steps)
+        logger = self.make_logger()
+        if self.latest_checkpoint.is_file():
+            self.load_state_dict(load_checkpoint(self.latest_checkpoint, self.device))
+            logger.truncate_after(self.step)
+        next_checkpoint = self.step + int(rl.checkpoint_every_steps)
+        last_eval: dict[str, float] = {}
+        update_metrics: dict[str, float] = {}
+        bar = tqdm(
+            total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True)
+        )
+        time_step = self.env.reset()
+        episode_reward, episode_length = 0.0, 0
+        start_time, start_step = time.perf_counter(), self.step
+        while self.step < num_steps:
+            obs = time_step.observation
+            if self.step < self.update_start_step:
+                action = self.rng.uniform(-1.0, 1.0, size=self.action_dim).astype(np.float32)
+            else:
+                action = self.agent.act(obs, eval_mode=False)
+                batch = self.replay.sample(int(rl.batch_size), self.rng, self.device)
+                update_metrics = self.agent.update(batch, self.step)
+            time_step = self.env.step(action)
+            self.replay.add(
+                obs, action, time_step.reward, time_step.observation, time_step.discount
+            )
+            episode_reward += time_step.reward
+            episode_length += 1
+            self.step += 1
+            bar.update(1)
+
+            if self.step % int(rl.log_every_steps) == 0:
+                elapsed = time.perf_counter() - start_time
+                logger.log(
+                    {
+                        **update_metrics,
+                        "train/steps_per_second": (self.step - start_step) / max(elapsed, 1e-9),
+                    },
+                    self.step,
+                )
+            if self.step % int(rl.eval_every_steps) == 0:
+                last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+                logger.log(last_eval, self.step)
+            if time_step.last():
+                self.episode += 1
+                logger.log(
+                    {
+                        "train/episode_reward": episode_reward,
+                        "train/episode_length": episode_length,
+                        "train/episode": self.episode,
+                    },
+                    self.step,
+                )
+                bar.set_postfix(ret=f"{episode_reward:.1f}")
+                if self.step >= next_checkpoint:
+                    save_checkpoint(self.latest_checkpoint, self.state_dict())
+                    next_checkpoint = self.step + int(rl.checkpoint_every_steps)
+                time_step = self.env.reset()
+                episode_reward, episode_length = 0.0, 0
+        bar.close()
+
+        if not last_eval or self.step % int(rl.eval_every_steps) != 0:
+            last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+            logger.log(last_eval, self.step)
+        state = self.state_dict()
+        save_checkpoint(self.checkpoint_dir / FINAL, state)
+        save_checkpoint(self.latest_checkpoint, state)
+        final = {"step": self.step, "episode": self.episode, **last_eval}
+        logger.summary(final)
+        logger.close()
+        return final
+
+    def rollout(self, env, num_episodes: int) -> list[dict[str, Any]]:
+        """Deterministic episodes of the agent in `env`; per step obs, action, reward, discount."""
+        episodes = []
+        for _ in range(num_episodes):
+            time_step = env.reset()
+            steps: dict[str, list] = {"obs": [], "action": [], "reward": [], "discount": []}
+            while not time_step.last():
+                action = self.agent.act(time_step.observation, eval_mode=True)
+                steps["obs"].append(time_step.observation)
+                steps["action"].append(action)
+                time_step = env.step(action)
+                steps["reward"].append(time_step.reward)
+                steps["discount"].append(time_step.discount)
+            steps["obs"].append(time_step.observation)  # the final x_T
+            episodes.append(steps)
+        return episodes
+
+    def run_eval(self, num_episodes: int, step: int) -> dict[str, float]:
+        """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`."""
+        env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET + step)
+        returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
+        return {
+            "eval/episode_reward": float(np.mean(returns)),
+            "eval/episode_reward_std": float(np.std(returns)),
+        }
+
+    # ----- commands on a trained run --------------------------------------------------------
+    def evaluate(self, num_episodes: int) -> dict[str, Any]:
+        """Mean and std of the true return of the trained policy (deterministic actions)."""
+        step = self.load_policy()
+        env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)
+        returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
+        return {
+            "env": self.cfg.env.name,
+            "algo": self.cfg.algo.name,
+            "checkpoint_step": step,
+            "num_episodes": num_episodes,
+            "eval/episode_reward": float(np.mean(returns)),
+            "eval/episode_reward_std": float(np.std(returns)),
+            "returns": returns,
+        }
+
+    def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
+        """Roll the trained policy out (deterministic actions) into a demonstrations file."""
+        import torch
+
+        if num_episodes < 1:
+            raise ValueError(f"num_episodes must be >= 1, got {num_episodes}")
+        step = self.load_policy()
+        env = self.make_env(int(self.cfg.seed) + DEMO_SEED_OFFSET)
+        episodes = self.rollout(env, num_episodes)
+        obs = np.concatenate([np.stack(ep["obs"][:-1]) for ep in episodes])
+        next_obs = np.concatenate([np.stack(ep["obs"][1:]) for ep in episodes])
+        action = np.concatenate([np.stack(ep["action"]) for ep in episodes])
+        next_action = np.concatenate(
+            [
+                np.stack([*ep["action"][1:], self.agent.act(ep["obs"][-1], eval_mode=True)])
+                for ep in episodes
+            ]
+        )
+        demos = Demonstrations(
+            env_name=str(self.cfg.env.name),
+            obs=torch.as_tensor(obs),
+            action=torch.as_tensor(action, dtype=torch.float32),
+            reward=torch.as_tensor(np.concatenate([ep["reward"] for ep in episodes])).float(),
+            next_obs=torch.as_tensor(next_obs),
+            next_action=torch.as_tensor(next_action, dtype=torch.float32),
+            discount=torch.as_tensor(np.concatenate([ep["discount"] for ep in episodes])).float(),
+            episode_lengths=torch.tensor([len(ep["action"]) for ep in episodes]),
+            episode_returns=torch.tensor(
+                [float(np.sum(ep["reward"])) for ep in episodes], dtype=torch.float64
+            ),
+            metadata={
+                "source_run": str(self.run_dir),
+                "checkpoint_step": step,
+                "algo": str(self.cfg.algo.name),
+                "seed": int(self.cfg.seed) + DEMO_SEED_OFFSET,
+                "from_pixels": bool(self.cfg.env.get("from_pixels", False)),
+                "action_repeat": int(self.cfg.env.get("action_repeat", 1)),
+            },
+        )
+        return save_demonstrations(path, demos)
