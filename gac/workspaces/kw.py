@@ -49,7 +49,9 @@ def model_from_cfg(env: DictConfig) -> KWModel:
 
 def true_theta(model: KWModel, env: DictConfig) -> np.ndarray:
     """theta* from the table plus the env's additive `theta_edits` (model units)."""
-    edits = OmegaConf.to_container(env.get("theta_edits") or {}, resolve=True)
+    edits = env.get("theta_edits") or {}
+    if isinstance(edits, DictConfig):
+        edits = OmegaConf.to_container(edits, resolve=True)
     return edit_theta(model.params.theta, model.params.names, edits)
 
 

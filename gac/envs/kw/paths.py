@@ -20,29 +20,30 @@ class PathRewards:
     def __init__(self, model: KWModel, paths: Demos) -> None:
         self.model = model
         self.shape = paths.state.shape
-        self.groups: list[tuple[np.ndarray, np.ndarray, Design]] = []
+        self.groups: list[tuple[np.ndarray, int, np.ndarray, Design]] = []
         n, t = self.shape
         for k in range(t):
             for tau in np.unique(paths.type_id):
                 agents = np.flatnonzero(paths.type_id == tau)
                 states = model.space.periods[k].states[paths.state[agents, k]]
-                design = model.reward.design(states, k, int(tau))
+                design = model.reward.design(states, k)
                 onehot = np.eye(NUM_ACTIONS)[paths.action[agents, k]]
-                self.groups.append((agents * t + k, onehot, design))
+                self.groups.append((agents * t + k, int(tau), onehot, design))
 
     def values(self, theta: np.ndarray) -> np.ndarray:
         """r_theta(s_ik, a_ik), (N, T)."""
         out = np.zeros(self.shape[0] * self.shape[1])
-        for rows, onehot, design in self.groups:
-            out[rows] = (self.model.reward.values(theta, design) * onehot).sum(axis=1)
+        for rows, tau, onehot, design in self.groups:
+            out[rows] = (self.model.reward.values(theta, design, tau) * onehot).sum(axis=1)
         return out.reshape(self.shape)
 
     def gradient(self, theta: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """sum_{i,k} weights[i, k] * d r(s_ik, a_ik) / d theta, (d,)."""
         flat = np.asarray(weights, dtype=np.float64).reshape(-1)
         out = np.zeros(self.model.num_params)
-        for rows, onehot, design in self.groups:
-            out += self.model.reward.contract(theta, design, onehot * flat[rows, None]).sum(axis=0)
+        for rows, tau, onehot, design in self.groups:
+            w = onehot * flat[rows, None]
+            out += self.model.reward.contract(theta, design, tau, w).sum(axis=0)
         return out
 
 

@@ -43,21 +43,20 @@ class KWModel:
         self.horizon = space.horizon
         self.num_types = space.num_types
         self.num_params = len(params.theta)
-        self._cache: dict[tuple[int, int], Design] | None = {} if cache_designs else None
+        self._cache: dict[int, Design] | None = {} if cache_designs else None
 
-    def design(self, period: int, type_id: int) -> Design:
-        """Covariates of all states of `period` for `type_id` (cached when enabled)."""
-        key = (period, type_id)
-        if self._cache is not None and key in self._cache:
-            return self._cache[key]
-        d = self.reward.design(self.space.periods[period].states, period, type_id, self.dtype)
+    def design(self, period: int) -> Design:
+        """Covariates of all states of `period`, shared by the types (cached when enabled)."""
+        if self._cache is not None and period in self._cache:
+            return self._cache[period]
+        d = self.reward.design(self.space.periods[period].states, period, self.dtype)
         if self._cache is not None:
-            self._cache[key] = d
+            self._cache[period] = d
         return d
 
     def reward_values(self, theta: np.ndarray, period: int, type_id: int) -> np.ndarray:
         """r_theta(s, a) for all states of (period, type), (S_k, A)."""
-        return self.reward.values(theta, self.design(period, type_id))
+        return self.reward.values(theta, self.design(period), type_id)
 
 
 class ScoreQuery(NamedTuple):
@@ -86,16 +85,34 @@ class Solution(NamedTuple):
 
 
 def soft_backup(
-    reward: np.ndarray, v_next_child: np.ndarray, admissible: np.ndarray, delta: float, sigma: float
+    reward: np.ndarray,
+    v_next: np.ndarray,
+    child: np.ndarray,
+    admissible: np.ndarray,
+    delta: float,
+    sigma: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Q = r + delta V'(child) (Eq. 1, finite horizon); returns V (S,) and log pi (S, A)."""
-    q = reward + delta * v_next_child
-    q = np.where(admissible, q, -np.inf)
-    qmax = q.max(axis=1, keepdims=True)
-    lse = np.log(np.exp((q - qmax) / sigma).sum(axis=1, keepdims=True))
-    v = qmax + sigma * lse
-    log_pi = (q - v) / sigma
-    return v[:, 0], log_pi
+    """Q = r + delta V_{k+1}(child) (finite-horizon soft Bellman backup); returns V (S,) and
+    log pi (S, A). Works one action column at a time (contiguous, no reductions over a length-5
+    axis), which is several times faster than row-wise reductions on (S, A)."""
+    dt = reward.dtype.type
+    q = []
+    for a in range(NUM_ACTIONS):
+        qa = reward[:, a] + dt(delta) * v_next[child[:, a]]
+        qa[~admissible[:, a]] = -np.inf
+        q.append(qa)
+    qmax = q[0].copy()
+    for qa in q[1:]:
+        np.maximum(qmax, qa, out=qmax)
+    total = np.zeros_like(qmax)
+    inv = dt(1.0 / sigma)
+    for qa in q:
+        total += np.exp((qa - qmax) * inv)
+    v = qmax + dt(sigma) * np.log(total)
+    log_pi = np.empty_like(reward)
+    for a, qa in enumerate(q):
+        log_pi[:, a] = (qa - v) * inv
+    return v, log_pi
 
 
 def backward_pass(
@@ -131,16 +148,17 @@ def backward_pass(
         pol_k = (
             np.empty((model.num_types, len(per.states), NUM_ACTIONS), dt) if keep_policy else None
         )
+        design = model.design(k)
+        base = model.reward.base_terms(theta, design)
         for tau in range(model.num_types):
-            design = model.design(k, tau)
-            wages = model.reward.wages(theta, design)
-            r = model.reward.values(theta, design, wages)
-            v, log_pi = soft_backup(r, v_next[tau][child], per.admissible, model.delta, model.sigma)
+            wages = model.reward.wages(theta, design, tau, base)
+            r = model.reward.values(theta, design, tau, wages, base)
+            v, log_pi = soft_backup(r, v_next[tau], child, per.admissible, model.delta, model.sigma)
             if pol_k is not None:
                 pol_k[tau] = log_pi
             if gradient:
                 pi = np.exp(log_pi)
-                gbar = model.reward.contract(theta, design, pi, wages)
+                gbar = model.reward.contract(theta, design, tau, pi, wages)
                 if not last:
                     for a in range(NUM_ACTIONS):
                         gbar += (model.delta * pi[:, a : a + 1]) * g_next[tau][child[:, a]]
@@ -149,8 +167,8 @@ def backward_pass(
                     if rows.size:
                         s, a = query.state[rows], query.action[rows]
                         onehot = np.eye(NUM_ACTIONS)[a]
-                        sub = model.reward.design(per.states[s], k, tau, dt)
-                        q_g[rows] = model.reward.contract(theta, sub, onehot)
+                        sub = model.reward.design(per.states[s], k, dt)
+                        q_g[rows] = model.reward.contract(theta, sub, tau, onehot)
                         if not last:
                             q_g[rows] += model.delta * g_next[tau][child[s, a]]
                         q_gbar[rows] = gbar[s]
@@ -189,7 +207,8 @@ def directional_scores(
         sk = np.empty((model.num_types, len(per.states), NUM_ACTIONS))
         for tau in range(model.num_types):
             pi = np.exp(solution.log_policy[k][tau].astype(np.float64))
-            g = model.reward.directional(theta, model.design(k, tau), direction).astype(np.float64)
+            g = model.reward.directional(theta, model.design(k), tau, direction)
+            g = g.astype(np.float64)
             g = g + model.delta * g_next[tau][child]
             g = np.where(per.admissible, g, 0.0)
             gbar = (pi * g).sum(axis=1)

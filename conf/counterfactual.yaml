@@ -1,0 +1,18 @@
+# gac-counterfactual (python -m gac.envs.kw.counterfactual): Figure 1, first-order (Eq. 9)
+# prediction of the policy under subsidies vs the exact re-solve.
+defaults:
+  - env: kw
+  - _self_
+
+theta: true                 # true (the env's true theta) | <run dir> with a theta.json estimate
+scenarios: [tuition, military]
+amounts: [2000, 8000]       # dollars per year (the paper's magnitudes), plotted as in Figure 1
+sweep: [250, 500, 1000, 2000, 4000, 8000, 16000]   # sizes for the error-vs-subsidy breakdown
+env:
+  horizon: 30               # ages 16-45 (env.horizon=50 for the full model: about 20 re-solves)
+
+hydra:
+  run:
+    dir: outputs/counterfactual/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,248 @@
+"""Counterfactual policies under subsidies (Figure 1): first-order score prediction vs re-solve.
+
+A subsidy of S dollars moves theta along one coordinate, theta' = theta + (S / 1000) e_j:
+- `tuition`: college-tuition subsidy, added to `nonpec_school.hs_graduate` (the tuition term of
+  every school year at schooling >= 12);
+- `military`: military-participation incentive, added to `nonpec_military.not_any_exp_military`.
+The prediction is Eq. 9 per period, log pi'_k ~ log pi_k + s_k . (theta' - theta), with the score
+along e_j from one scalar Q-gradient recursion; the predicted log-policy is renormalised over the
+admissible actions (a softmax of Eq. 9's right-hand side). The truth re-solves the model at theta'.
+Outcomes from the exact forward occupancy: share of each action by age, mean years of schooling
+at the end of the horizon, mean years of military service, high-school and college shares.
+
+Run: `python -m gac.envs.kw.counterfactual [env.horizon=..] [theta=<run dir>|true]`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from gac.envs.kw.params import ACTIONS, MILITARY, SCHOOL, param_index
+from gac.envs.kw.simulate import action_shares, initial_distribution, state_occupancy
+from gac.envs.kw.solve import KWModel, Solution, directional_scores, solve
+from gac.envs.kw.states import E_MIL, SCHOOLING
+
+SCENARIOS = {
+    "tuition": "nonpec_school.hs_graduate",
+    "military": "nonpec_military.not_any_exp_military",
+}
+
+
+class Outcomes(NamedTuple):
+    """Behaviour implied by a policy: shares (T, A) by period; mean years of schooling (final),
+    military years, high-school (>= 12) and college (>= 16) shares at the end."""
+
+    shares: np.ndarray
+    schooling: float
+    military: float
+    hs_share: float
+    college_share: float
+
+
+def scenario_direction(model: KWModel, scenario: str) -> np.ndarray:
+    """Unit direction e_j (63,) of a subsidy scenario (per thousand dollars)."""
+    if scenario not in SCENARIOS:
+        raise ValueError(f"unknown scenario {scenario!r}; options: {', '.join(SCENARIOS)}")
+    direction = np.zeros(model.num_params)
+    direction[param_index(model.params.names, SCENARIOS[scenario])] = 1.0
+    return direction
+
+
+def first_order_log_policy(
+    solution: Solution, scores: list[np.ndarray], step: float, admissible: list[np.ndarray]
+) -> list[np.ndarray]:
+    """Eq. 9: log pi_k + step * s_k . e_j, renormalised over admissible actions; list over k."""
+    out = []
+    for lp, sc, adm in zip(solution.log_policy, scores, admissible, strict=True):
+        z = np.where(adm[None], lp.astype(np.float64) + step * sc, -np.inf)
+        z -= z.max(axis=-1, keepdims=True)
+        out.append(z - np.log(np.exp(z).sum(axis=-1, keepdims=True)))
+    return out
+
+
+def outcomes(model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray) -> Outcomes:
+    """Exact expected behaviour of a policy from the initial distribution."""
+    occ = state_occupancy(model, log_policy, initial)
+    shares = action_shares(log_policy, occ)
+    last = model.space.periods[-1].states
+    sa = np.einsum("ts,tsa->sa", occ[-1], np.exp(log_policy[-1].astype(np.float64)))
+    school_end = last[:, SCHOOLING][:, None] + (np.arange(len(ACTIONS)) == SCHOOL)[None]
+    mil_end = last[:, E_MIL][:, None] + (np.arange(len(ACTIONS)) == MILITARY)[None]
+    return Outcomes(
+        shares=shares,
+        schooling=float((sa * school_end).sum()),
+        military=float((sa * mil_end).sum()),
+        hs_share=float((sa * (school_end >= 12)).sum()),
+        college_share=float((sa * (school_end >= 16)).sum()),
+    )
+
+
+def compare(
+    model: KWModel, theta: np.ndarray, scenario: str, amounts: list[float]
+) -> dict[str, Any]:
+    """Baseline, first-order prediction and exact re-solve for each subsidy in `amounts` (dollars).
+
+    Returns a JSON-ready dict: per amount the predicted and re-solved outcomes and their errors
+    (max absolute share error over ages and actions; schooling / military year errors).
+    """
+    base = solve(model, theta)
+    init = initial_distribution(model)
+    direction = scenario_direction(model, scenario)
+    scores = directional_scores(model, theta, direction, base)
+    admissible = [p.admissible for p in model.space.periods]
+    none = outcomes(model, base.log_policy, init)
+    rows = []
+    for amount in amounts:
+        step = float(amount) / 1000.0
+        pred = outcomes(model, first_order_log_policy(base, scores, step, admissible), init)
+        true = outcomes(model, solve(model, theta + step * direction).log_policy, init)
+        rows.append(
+            {
+                "amount": float(amount),
+                "predicted": _plain(pred),
+                "resolved": _plain(true),
+                "share_max_abs_error": float(np.abs(pred.shares - true.shares).max()),
+                "schooling_error": pred.schooling - true.schooling,
+                "military_error": pred.military - true.military,
+                "predicted_change_schooling": pred.schooling - none.schooling,
+                "resolved_change_schooling": true.schooling - none.schooling,
+                "predicted_change_military": pred.military - none.military,
+                "resolved_change_military": true.military - none.military,
+            }
+        )
+    return {
+        "scenario": scenario,
+        "parameter": SCENARIOS[scenario],
+        "baseline": _plain(none),
+        "subsidies": rows,
+    }
+
+
+def _plain(o: Outcomes) -> dict[str, Any]:
+    return {
+        "shares": {a: o.shares[:, i].tolist() for i, a in enumerate(ACTIONS)},
+        "schooling": o.schooling,
+        "military": o.military,
+        "hs_share": o.hs_share,
+        "college_share": o.college_share,
+    }
+
+
+def plot_figure1(results: list[dict[str, Any]], amounts: list[float], path: Path) -> Path:
+    """Figure 1: share of the scenario's action by age, no subsidy vs re-solved vs predicted."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(
+        len(results), len(amounts), figsize=(4 * len(amounts), 3.2 * len(results)), squeeze=False
+    )
+    for i, res in enumerate(results):
+        action = "school" if res["scenario"] == "tuition" else "military"
+        base = np.array(res["baseline"]["shares"][action])
+        ages = 16 + np.arange(len(base))
+        for j, amount in enumerate(amounts):
+            row = next(r for r in res["subsidies"] if r["amount"] == amount)
+            ax = axes[i, j]
+            ax.plot(ages, base, "k-", label="no sub")
+            ax.plot(ages, row["resolved"]["shares"][action], "b-", label="true sub")
+            ax.plot(ages, row["predicted"]["shares"][action], "r--", label="pred sub")
+            ax.set_title(f"{res['scenario']} {amount:.0f}: share {action}")
+            ax.set_xlabel("age")
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_breakdown(results: list[dict[str, Any]], path: Path) -> Path:
+    """Error of the first-order prediction against the subsidy size (log-log)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for res in results:
+        amounts = [r["amount"] for r in res["subsidies"]]
+        ax.loglog(
+            amounts,
+            [r["share_max_abs_error"] for r in res["subsidies"]],
+            "o-",
+            label=f"{res['scenario']}: max share error",
+        )
+    ax.set_xlabel("subsidy ($ per year)")
+    ax.set_ylabel("first-order error")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run(
+    model: KWModel,
+    theta: np.ndarray,
+    scenarios: list[str],
+    amounts: list[float],
+    sweep: list[float],
+    out_dir: Path,
+) -> dict[str, Any]:
+    """Compare the scenarios at `amounts` and over `sweep`; write counterfactual.json and PNGs."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    sizes = sorted(set(float(a) for a in list(amounts) + list(sweep)))
+    results = [compare(model, theta, s, sizes) for s in scenarios]
+    from gac.checkpoint import atomic_write_text
+
+    atomic_write_text(out_dir / "counterfactual.json", json.dumps(results, indent=1) + "\n")
+    plot_figure1(results, [float(a) for a in amounts], out_dir / "figure1.png")
+    plot_breakdown(results, out_dir / "breakdown.png")
+    return {"results": results, "out_dir": str(out_dir)}
+
+
+def main() -> None:
+    """`gac-counterfactual` / `python -m gac.envs.kw.counterfactual`: Hydra entry point."""
+    import hydra
+
+    from gac.cli import CONF_DIR
+
+    @hydra.main(config_path=CONF_DIR, config_name="counterfactual", version_base="1.3")
+    def _main(cfg) -> None:
+        from hydra.core.hydra_config import HydraConfig
+        from omegaconf import OmegaConf
+
+        from gac.checkpoint import atomic_write_text
+        from gac.workspaces.kw import model_from_cfg, true_theta
+
+        out_dir = Path(HydraConfig.get().runtime.output_dir)
+        atomic_write_text(out_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+        model = model_from_cfg(cfg.env)
+        if cfg.theta is True or str(cfg.theta).lower() == "true":
+            theta = true_theta(model, cfg.env)
+        else:
+            path = Path(str(cfg.theta)) / "theta.json"
+            if not path.is_file():
+                raise SystemExit(f"theta={cfg.theta}: no theta.json there (use theta=true)")
+            theta = np.array(json.loads(path.read_text())["theta_hat"])
+        out = run(model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir)
+        for res in out["results"]:
+            for r in res["subsidies"]:
+                print(
+                    f"{res['scenario']:>8} {r['amount']:>7.0f}: schooling "
+                    f"{r['predicted']['schooling']:.3f} pred vs {r['resolved']['schooling']:.3f} "
+                    f"true; military {r['predicted']['military']:.3f} vs "
+                    f"{r['resolved']['military']:.3f}; max share err {r['share_max_abs_error']:.4f}"
+                )
+        print(f"wrote {out_dir}")
+
+    _main()
+
+
+if __name__ == "__main__":
+    main()
