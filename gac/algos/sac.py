@@ -187,9 +187,7 @@ class SAC:
             next_action, next_log_prob = squashed_gaussian_sample(
                 next_mu, next_log_std, self.generator
             )
-            next_q1, next_q2 = self.critic_target(
-                self.encoder_target(batch.next_obs), next_action
-            )
+            next_q1, next_q2 = self.critic_target(self.encoder_target(batch.next_obs), next_action)
             target_q = soft_q_target(
                 reward, batch.discount, self.gamma, next_q1, next_q2, next_log_prob, self.alpha
             )

@@ -25,9 +25,7 @@ class TransitionBatch(NamedTuple):
     next_action: torch.Tensor | None = None  # [B, A] float32, or None
 
 
-def to_batch(
-    arrays: dict[str, np.ndarray], device: torch.device | str = "cpu"
-) -> TransitionBatch:
+def to_batch(arrays: dict[str, np.ndarray], device: torch.device | str = "cpu") -> TransitionBatch:
     """Turn numpy arrays keyed by `TransitionBatch` field names into a batch on `device`.
 
     `reward` and `discount` may be `[B]` or `[B, 1]`; they come out `[B, 1]`.

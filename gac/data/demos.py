@@ -2,20 +2,20 @@
 
 A file is a `torch.save`d dict, written atomically and read with `weights_only=True`:
 
-| key               | type / shape                   | meaning                                        |
-| ----------------- | ------------------------------ | ---------------------------------------------- |
-| `format`          | str `"gac.demonstrations"`     | identifies the file                            |
-| `version`         | int `1`                        | schema version                                 |
-| `env_name`        | str                            | env config name, e.g. `cartpole_swingup`       |
-| `obs`             | float32 / uint8 `[N, *obs]`    | observation x_t                                |
-| `action`          | float32 `[N, A]`               | expert action a_t (deterministic, in [-1, 1])  |
-| `reward`          | float32 `[N]`                  | true environment reward r_t                    |
-| `next_obs`        | like `obs`                     | x_{t+1}                                        |
-| `next_action`     | float32 `[N, A]`               | expert action at x_{t+1} (also at episode end) |
-| `discount`        | float32 `[N]`                  | 1, or 0 at a true terminal (time limits are 1) |
-| `episode_lengths` | int64 `[E]`                    | transitions per episode, in order; sum N       |
-| `episode_returns` | float64 `[E]`                  | undiscounted true return of each episode       |
-| `metadata`        | dict of str/int/float/bool     | e.g. action_repeat, from_pixels, source run    |
+| key | type / shape | meaning |
+| --- | --- | --- |
+| `format` | str `"gac.demonstrations"` | identifies the file |
+| `version` | int `1` | schema version |
+| `env_name` | str | env config name, e.g. `cartpole_swingup` |
+| `obs` | float32 / uint8 `[N, *obs]` | observation x_t |
+| `action` | float32 `[N, A]` | expert action a_t (deterministic, in [-1, 1]) |
+| `reward` | float32 `[N]` | true environment reward r_t |
+| `next_obs` | like `obs` | x_{t+1} |
+| `next_action` | float32 `[N, A]` | expert action at x_{t+1} (also at episode end) |
+| `discount` | float32 `[N]` | 1, or 0 at a true terminal (time limits are 1) |
+| `episode_lengths` | int64 `[E]` | transitions per episode, in order; sum N |
+| `episode_returns` | float64 `[E]` | undiscounted true return of each episode |
+| `metadata` | dict of str/int/float/bool | e.g. action_repeat, from_pixels, source run |
 
 Episode e holds transitions `[sum(lengths[:e]), sum(lengths[:e+1]))`.
 """

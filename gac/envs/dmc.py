@@ -4,10 +4,10 @@
   - states: `obs[D]` float32, the observation dict flattened in spec order;
   - pixels: `obs[3 * frame_stack, H, W]` uint8, the standard visual-control protocol
     (84x84x3 frames, 3 stacked, action repeat 2; Yarats et al., 2022);
-and whose actions are float32 in [-1, 1]^A (rescaled to the task's bounds). Episodes last 1000 simulator steps
-(1000 / action_repeat agent steps); the time limit gives `step_type=LAST` with `discount=1`,
-i.e. it is *not* a terminal state. The domain `mock` (task `reach`) is a tiny pure-numpy
-env for fast tests (`gac.envs.mock`).
+and whose actions are float32 in [-1, 1]^A (rescaled to the task's bounds). Episodes last
+1000 simulator steps (1000 / action_repeat agent steps); the time limit gives
+`step_type=LAST` with `discount=1`, i.e. it is *not* a terminal state. The domain `mock`
+(task `reach`) is a tiny pure-numpy env for fast tests (`gac.envs.mock`).
 """
 
 from __future__ import annotations

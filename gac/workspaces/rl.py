@@ -151,9 +151,7 @@ class DMCWorkspace(Workspace):
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
         last_eval: dict[str, float] = {}
         update_metrics: dict[str, float] = {}
-        bar = tqdm(
-            total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True)
-        )
+        bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
         time_step = self.env.reset()
         episode_reward, episode_length = 0.0, 0
         start_time, start_step = time.perf_counter(), self.step

@@ -1,4 +1,4 @@
-"""SAC: the maths (log-prob of the squashed Gaussian, soft target), updates, reward_fn, save-load."""
+"""SAC: the maths (squashed-Gaussian log-prob, soft target), updates, reward_fn, save-load."""
 
 from __future__ import annotations
 
@@ -84,9 +84,15 @@ def test_update_runs_every_step_and_target_moves_on_its_cadence() -> None:
     target_before = [p.clone() for p in agent.critic_target.parameters()]
     metrics = agent.update(batch, step=1)  # odd step: no target update
     assert {"train/critic_loss", "train/actor_loss", "train/alpha"} <= set(metrics)
-    assert all(torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters()))
+    assert all(
+        torch.equal(a, b)
+        for a, b in zip(target_before, agent.critic_target.parameters(), strict=True)
+    )
     agent.update(batch, step=2)
-    moved = [(a - b).abs().max() for a, b in zip(target_before, agent.critic_target.parameters())]
+    moved = [
+        (a - b).abs().max()
+        for a, b in zip(target_before, agent.critic_target.parameters(), strict=True)
+    ]
     assert max(moved) > 0
 
 
@@ -120,7 +126,7 @@ def test_temperature_starts_at_init_temperature_and_actor_raises_q() -> None:
     assert float(agent.alpha.detach()) == pytest.approx(0.1)
     assert agent.target_entropy == -2.0
     batch = _batch()
-    for step in range(50):
+    for _ in range(50):
         agent.update_critic(batch)
     first = agent.update_actor_and_temperature(batch.obs)["train/actor_loss"]
     for _ in range(50):

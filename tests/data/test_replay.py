@@ -51,7 +51,7 @@ def test_state_dict_round_trip_gives_identical_samples() -> None:
     restored.load_state_dict(replay.state_dict())
     a = replay.sample(16, np.random.default_rng(5))
     b = restored.sample(16, np.random.default_rng(5))
-    for x, y in zip(a[:5], b[:5]):
+    for x, y in zip(a[:5], b[:5], strict=True):
         torch.testing.assert_close(x, y)
     _fill(replay, 1, start=100), _fill(restored, 1, start=100)  # same write position
     torch.testing.assert_close(
