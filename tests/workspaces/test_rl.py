@@ -256,3 +256,20 @@ def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
         capture_output=True,
     )
     assert load_demonstrations(run_dir / "demos.pt", env_name="mock_reach").num_episodes == 2
+
+
+@pytest.mark.slow
+def test_pixels_end_to_end(tmp_path: Path) -> None:
+    """One 500-step pixel episode of SAC (encoder, uint8 replay), evaluation and demos."""
+    cfg = _compose(
+        ["env=cartpole_swingup_pixels", "algo=sac", "experiment=smoke", "num_steps=500"]
+        + ["progress=false", "rl.seed_steps=450", "rl.batch_size=8"]
+        + ["rl.eval_every_steps=500", "rl.num_eval_episodes=1"]
+    )
+    ws = make_workspace(cfg, tmp_path)
+    assert ws.replay.obs_dtype == np.uint8 and ws.obs_shape == (9, 84, 84)
+    metrics = ws.train()
+    assert metrics["episode"] == 1 and 0.0 <= metrics["eval/episode_reward"] <= 1000.0
+    assert load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]["obs"].dtype == np.uint8
+    demos = load_demonstrations(ws.make_demonstrations(1, tmp_path / "demos.pt"))
+    assert demos.obs.shape == (500, 9, 84, 84) and demos.obs.dtype == torch.uint8
