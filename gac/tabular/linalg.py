@@ -1,18 +1,54 @@
 """Linear solves of the discounted chain, (I - gamma M) X = B, for many right-hand sides at once.
 
-Small systems use a sparse LU factorisation; large ones a column-batched BiCGSTAB (one sparse
-matrix times a dense block per step), which converges in tens of iterations even at gamma = 0.99
-because the chain's dominant eigenvalue (1, for the constant vector) is a single isolated one.
-If BiCGSTAB does not reach the tolerance the solve falls back to the LU factorisation.
+M is row-stochastic (M 1 = 1). Small systems use a sparse LU factorisation. Large ones first try
+the *extrapolated Neumann series*: X_k = sum_{j<k} Z_j with Z_j = (gamma M)^j B, plus the tail
+estimate Z_k / (1 - gamma), which is exact once M^k B has mixed to a constant per column (M's
+eigenvalue 1 belongs to the constant vector). Its residual is available for free,
+    B - (I - gamma M)(X_k + Z_k / (1 - gamma)) = (Z_{k+1} - gamma Z_k) / (1 - gamma),
+so each step costs one sparse-times-dense product and the error falls like (gamma |lambda_2|)^k,
+not gamma^k as in plain score iteration. Slowly mixing chains go on to a column-batched BiCGSTAB,
+and if that fails, to the LU factorisation. Large products run through torch's multi-threaded
+sparse CSR kernels.
 """
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+import torch
 
 DIRECT_MAX_STATES = 3000
+TORCH_MIN_NNZ = 200_000
+NEUMANN_MAX_ITER = 200
+
+
+class SparseProduct:
+    """`M @ X` for a CSR matrix and dense X, via torch's threaded CSR kernels when M is large."""
+
+    def __init__(self, M: sp.csr_matrix) -> None:
+        self.M = M.tocsr()
+        self.torch_matrix = None
+        if self.M.nnz >= TORCH_MIN_NNZ:
+            with warnings.catch_warnings():  # torch flags sparse CSR as beta; the kernels are stable
+                warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta")
+                self.torch_matrix = torch.sparse_csr_tensor(
+                    torch.from_numpy(self.M.indptr.astype(np.int64)),
+                    torch.from_numpy(self.M.indices.astype(np.int64)),
+                    torch.from_numpy(self.M.data.astype(np.float64)),
+                    size=self.M.shape,
+                    check_invariants=False,  # built from a valid scipy CSR matrix
+                )
+
+    def __matmul__(self, X: np.ndarray) -> np.ndarray:
+        if self.torch_matrix is None or X.dtype != np.float64:
+            return np.asarray(self.M @ X)
+        vector = X.ndim == 1
+        Xt = torch.from_numpy(np.ascontiguousarray(X.reshape(X.shape[0], -1)))
+        out = (self.torch_matrix @ Xt).numpy()
+        return out.ravel() if vector else out
 
 
 def solve_discounted(
@@ -28,14 +64,34 @@ def solve_discounted(
     B2 = B.reshape(B.shape[0], -1)
     X0 = None if x0 is None else x0.reshape(B2.shape)
     if M.shape[0] <= DIRECT_MAX_STATES:
-        X = _direct(M, B2, gamma)
-    else:
-        X, converged = _bicgstab_block(M, B2, gamma, tol, max_iter, X0)
+        return _direct(M, B2, gamma).reshape(B.shape)
+    product = SparseProduct(M)
+    X, converged = _extrapolated_neumann(product, B2, gamma, tol)
+    if not converged:
+        X, converged = _bicgstab_block(product, B2, gamma, tol, max_iter, X if X0 is None else X0)
         # the recursive residual can drift from the true one: check the true residual once
-        true_res = np.linalg.norm(B2 - (X - gamma * (M @ X)), axis=0)
-        if not converged or np.any(true_res > 100 * tol * np.maximum(np.linalg.norm(B2, axis=0), 1e-300)):
+        true_res = np.linalg.norm(B2 - (X - gamma * (product @ X)), axis=0)
+        limit = 100 * tol * np.maximum(np.linalg.norm(B2, axis=0), 1e-300)
+        if not converged or np.any(true_res > limit):
             X = _direct(M, B2, gamma)
     return X.reshape(B.shape)
+
+
+def _extrapolated_neumann(
+    product: SparseProduct, B: np.ndarray, gamma: float, tol: float
+) -> tuple[np.ndarray, bool]:
+    """Neumann series with the mixed-tail estimate Z_k / (1 - gamma); see the module docstring."""
+    b_norm = np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+    X = B.astype(np.float64, copy=True)  # X_1 = Z_0
+    Z = B.astype(np.float64, copy=True)
+    for _ in range(NEUMANN_MAX_ITER):
+        Z_next = gamma * (product @ Z)
+        residual = np.linalg.norm(Z_next - gamma * Z, axis=0) / (1.0 - gamma)
+        if np.all(residual <= tol * b_norm):
+            return X - Z + Z / (1.0 - gamma), True  # X_k + Z_k / (1 - gamma), with X_k = X - Z
+        X += Z_next
+        Z = Z_next
+    return X, False
 
 
 def _direct(M: sp.csr_matrix, B: np.ndarray, gamma: float) -> np.ndarray:
@@ -45,7 +101,7 @@ def _direct(M: sp.csr_matrix, B: np.ndarray, gamma: float) -> np.ndarray:
 
 
 def _bicgstab_block(
-    M: sp.csr_matrix,
+    product: SparseProduct,
     B: np.ndarray,
     gamma: float,
     tol: float,
@@ -53,11 +109,10 @@ def _bicgstab_block(
     X0: np.ndarray | None,
 ) -> tuple[np.ndarray, bool]:
     """Column-batched BiCGSTAB; each column is an independent system sharing the matrix products."""
-    dtype = np.result_type(B.dtype, M.dtype)
-    Mt = M.astype(dtype)
+    dtype = np.result_type(B.dtype, np.float64)
 
     def apply(V: np.ndarray) -> np.ndarray:
-        return V - gamma * (Mt @ V)
+        return V - gamma * (product @ V)
 
     X = np.zeros_like(B, dtype=dtype) if X0 is None else X0.astype(dtype).copy()
     R = B - apply(X)

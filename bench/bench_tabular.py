@@ -1,0 +1,235 @@
+"""Benchmark of exact Q-gradients on random sparse MDPs (`make bench`, or
+`python -m bench.bench_tabular [--sizes 1000 10000] [--full]`).
+
+For S*A in 10^3..10^6 (A = 4, 10 successors per state-action, d = 64, gamma = 0.99) it times, each
+in a fresh subprocess so peak memory (max RSS above the process's state after building the MDP) is
+per method:
+  - soft value iteration (Newton / soft policy iteration, the policy all methods need);
+  - the Q-gradient by the sparse linear solve (`method="solve"`);
+  - score iteration (Algorithm 1, to max-change 1e-10);
+  - torch autograd (forward mode, jacfwd) through soft value iteration run to convergence;
+  - central finite differences through soft VI (2d solves).
+Costly baselines above `--full-max` state-actions are timed on a prefix of their iterations (or
+directions) and extrapolated linearly; the table marks those "(extrap.)". Results:
+bench/results/tabular.json and bench/results/tabular.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+RESULTS = Path(__file__).resolve().parent / "results"
+A, SUCCESSORS, DIM, GAMMA = 4, 10, 64, 0.99
+VI_TOL = 1e-10
+METHODS = ["soft_vi", "solve", "iteration", "autograd", "finite_diff"]
+
+
+def random_problem(num_state_actions: int, seed: int = 0):
+    """A random sparse MDP with a linear reward: (mdp, reward, theta, successor idx, probs)."""
+    from gac.tabular import LinearReward, TabularMDP
+
+    rng = np.random.default_rng(seed)
+    S = num_state_actions // A
+    idx = rng.integers(S, size=(S * A, SUCCESSORS))
+    prob = rng.random((S * A, SUCCESSORS))
+    prob /= prob.sum(axis=1, keepdims=True)
+    P = sp.csr_matrix((prob.ravel(), idx.ravel(), np.arange(0, S * A * SUCCESSORS + 1, SUCCESSORS)),
+                      shape=(S * A, S))
+    mdp = TabularMDP(P, np.full(S, 1.0 / S), GAMMA)
+    features = rng.normal(size=(S, A, DIM)) / math.sqrt(DIM)
+    theta = rng.normal(size=DIM)
+    return mdp, LinearReward(features), theta, idx, prob
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def vi_iterations_needed() -> int:
+    """Iterations of plain (soft) value iteration for gamma^K below 1e-10 relative error."""
+    return int(math.ceil(math.log(1e-10 * (1 - GAMMA)) / math.log(GAMMA)))
+
+
+def measure_one(size: int, method: str, full: bool) -> dict:
+    import gac.tabular as gt
+    from gac.tabular.score import policy_q_gradient
+
+    mdp, reward, theta, idx, prob = random_problem(size)
+    base_rss = _rss_mb()
+    out: dict = {"size": size, "method": method, "extrapolated": False}
+    start = time.perf_counter()
+    if method == "soft_vi":
+        gt.soft_q(mdp, reward, theta)
+    else:
+        q = gt.soft_q(mdp, reward, theta)
+        policy = gt.soft_policy(q)
+        jac = reward.jacobian(theta)
+        reference_needed = method in ("iteration", "autograd", "finite_diff")
+        if reference_needed:
+            ref = policy_q_gradient(mdp, jac, policy, method="solve")
+        base_rss = _rss_mb()
+        start = time.perf_counter()
+        if method == "solve":
+            g = policy_q_gradient(mdp, jac, policy, method="solve")
+        elif method == "iteration":
+            if full:
+                g = policy_q_gradient(mdp, jac, policy, method="iteration", tol=1e-10)
+            else:
+                g = _extrapolate_iteration(mdp, jac, policy, out)
+        elif method == "autograd":
+            g = _autograd(reward.features, theta, idx, prob, mdp, full, out)
+        elif method == "finite_diff":
+            g = _finite_differences(mdp, reward, theta, full, out)
+        if reference_needed and g is not None:
+            out["max_abs_diff_vs_solve"] = float(np.max(np.abs(g - ref)))
+    out["seconds"] = time.perf_counter() - start if "seconds" not in out else out["seconds"]
+    out["peak_mb"] = max(_rss_mb() - base_rss, 0.0)
+    return out
+
+
+def _extrapolate_iteration(mdp, jac, policy, out, sample_iters: int = 30):
+    from gac.tabular.score import score_operator
+
+    g = jac.copy()
+    start = time.perf_counter()
+    for _ in range(sample_iters):
+        g = score_operator(mdp, jac, policy, g)
+    per_iter = (time.perf_counter() - start) / sample_iters
+    out["seconds"] = per_iter * vi_iterations_needed()
+    out["extrapolated"] = True
+    return None
+
+
+def _autograd(features, theta, idx, prob, mdp, full, out):
+    """Forward-mode autograd (torch.func.jacfwd) through K soft Bellman backups, Eq. 2."""
+    import torch
+
+    S = mdp.num_states
+    F = torch.as_tensor(features)
+    I = torch.as_tensor(idx)
+    W = torch.as_tensor(prob)
+    K = vi_iterations_needed()
+    iters = K if full else min(K, 50)
+
+    def soft_vi(th: torch.Tensor) -> torch.Tensor:
+        r = F @ th
+        q = r / (1 - GAMMA)
+        for _ in range(iters):
+            v = torch.logsumexp(q, dim=-1)  # (S,)
+            q = r + GAMMA * (W * v[I]).sum(-1).reshape(S, A)
+        return q
+
+    start = time.perf_counter()
+    jac = torch.func.jacfwd(soft_vi)(torch.as_tensor(theta)).numpy()
+    elapsed = time.perf_counter() - start
+    if iters < K:
+        out["seconds"] = elapsed * K / iters
+        out["extrapolated"] = True
+        return None
+    out["seconds"] = elapsed
+    return jac
+
+
+def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
+    import gac.tabular as gt
+
+    dirs = DIM if full else min(DIM, 2)
+    start = time.perf_counter()
+    cols = []
+    for e in np.eye(DIM)[:dirs]:
+        cols.append((gt.soft_q(mdp, reward, theta + eps * e) - gt.soft_q(mdp, reward, theta - eps * e)) / (2 * eps))
+    elapsed = time.perf_counter() - start
+    if dirs < DIM:
+        out["seconds"] = elapsed * DIM / dirs
+        out["extrapolated"] = True
+        return None
+    out["seconds"] = elapsed
+    return np.stack(cols, axis=-1)
+
+
+def run(sizes: list[int], full_max: int) -> list[dict]:
+    rows = []
+    for size in sizes:
+        for method in METHODS:
+            full = size <= full_max
+            if method == "finite_diff" and size > 10**5:
+                continue
+            cmd = [sys.executable, "-m", "bench.bench_tabular", "--one", str(size), method]
+            if full:
+                cmd.append("--full")
+            res = subprocess.run(cmd, capture_output=True, text=True, cwd=RESULTS.parent.parent)
+            if res.returncode != 0:
+                rows.append({"size": size, "method": method, "error": res.stderr[-500:]})
+                continue
+            rows.append(json.loads(res.stdout.strip().splitlines()[-1]))
+            print(rows[-1], flush=True)
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    sizes = sorted({r["size"] for r in rows})
+    by = {(r["size"], r["method"]): r for r in rows}
+    lines = [
+        "| S*A | soft VI (s) | Q-grad solve (s) | score iteration (s) | autograd (s) | finite diff (s) "
+        "| autograd / solve | iteration / solve | solve peak MB | max abs diff vs solve |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def cell(r):
+        if r is None or "seconds" not in r:
+            return "-"
+        return f"{r['seconds']:.3g}" + (" (extrap.)" if r.get("extrapolated") else "")
+
+    for n in sizes:
+        solve = by.get((n, "solve"))
+        ratio = lambda m: (  # noqa: E731
+            f"{by[(n, m)]['seconds'] / solve['seconds']:.0f}x"
+            if solve and (n, m) in by and "seconds" in by[(n, m)] else "-"
+        )
+        diffs = [by[(n, m)].get("max_abs_diff_vs_solve") for m in ("iteration", "autograd", "finite_diff")
+                 if (n, m) in by]
+        diffs = [d for d in diffs if d is not None]
+        lines.append(
+            f"| {n:.0e} | {cell(by.get((n, 'soft_vi')))} | {cell(solve)} | {cell(by.get((n, 'iteration')))} "
+            f"| {cell(by.get((n, 'autograd')))} | {cell(by.get((n, 'finite_diff')))} | {ratio('autograd')} "
+            f"| {ratio('iteration')} | {solve['peak_mb'] if solve else 0:.0f} "
+            f"| {max(diffs) if diffs else float('nan'):.1e} |"
+        )
+    lines.append("")
+    lines.append(f"A={A}, {SUCCESSORS} successors per state-action, d={DIM}, gamma={GAMMA}; "
+                 "times on this machine, each method in its own process; '(extrap.)' = timed on a "
+                 f"prefix of the {vi_iterations_needed()} iterations (or of the d directions) and "
+                 "scaled linearly; max abs diff covers the fully-run baselines.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--sizes", type=int, nargs="*", default=[10**3, 10**4, 10**5, 10**6])
+    parser.add_argument("--full-max", type=int, default=10**4,
+                        help="run baselines fully up to this many state-actions")
+    parser.add_argument("--one", nargs=2, metavar=("SIZE", "METHOD"))
+    parser.add_argument("--full", action="store_true")
+    args = parser.parse_args(argv if argv is not None else (sys.argv[1:] if __name__ == "__main__" else []))
+    if args.one:
+        print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
+        return
+    rows = run(args.sizes, args.full_max)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "tabular.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (RESULTS / "tabular.md").write_text(markdown(rows))
+    print(markdown(rows))
+
+
+if __name__ == "__main__":
+    main()
