@@ -1,0 +1,248 @@
+"""Score-learning (Algorithm 2): learn g_psi by Eq. 4 and s_omega by Eq. 5 from a buffer.
+
+`ScoreLearner` holds g_psi, its target bar g_psi, s_omega and one optimizer each; its two
+update steps return metrics. `score_learning` is the loop of Algorithm 2 around them.
+
+Next actions a' (Eq. 4) and contrast actions (Eq. 5) come from a `policy`: a callable
+`obs [B, obs_dim] -> actions [B, action_dim]` (a sample a' ~ pi) or `-> DiscreteActionDist`
+(exact expectation over a finite action set). Without a policy, a' is the buffer's next action
+(offline, e.g. the expert's own next action) and the score network is not updated.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+
+from gac.score.batch import DiscreteActionDist, TransitionBatch, check_batch
+from gac.score.losses import (
+    expected_over_actions,
+    q_gradient_loss,
+    q_gradient_target,
+    score_loss,
+    score_target,
+    soft_update,
+)
+from gac.score.networks import QGradientNet, ScoreNet
+from gac.score.reward_grad import GradMethod, per_sample_reward_grad
+
+ActionFn = Callable[[Tensor], "Tensor | DiscreteActionDist"]
+
+
+class ScoreLearner:
+    """g_psi (with target bar g_psi, mixing rate alpha_g) and the optional score network s_omega."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        action_dim: int,
+        param_dim: int,
+        gamma: float,
+        hidden_dim: int = 1024,
+        hidden_depth: int = 2,
+        use_score_net: bool = True,
+        lr_q_gradient: float = 3e-4,
+        lr_score: float = 3e-4,
+        alpha_g: float = 0.005,
+        num_indicators: int = 0,
+        device: str | torch.device = "cpu",
+        seed: int = 0,
+    ) -> None:
+        if not 0.0 <= gamma < 1.0:
+            raise ValueError(f"gamma must be in [0, 1) (infinite-horizon Eq. 4); got {gamma}")
+        if not 0.0 < alpha_g <= 1.0:
+            raise ValueError(f"alpha_g must be in (0, 1]; got {alpha_g}")
+        if lr_q_gradient <= 0 or lr_score <= 0:
+            raise ValueError(f"learning rates must be positive; got {lr_q_gradient}, {lr_score}")
+        self.device = torch.device(device)
+        self.param_dim = param_dim
+        self.alpha_g = alpha_g
+        self.gamma = gamma
+        with torch.random.fork_rng(devices=[]):  # explicit seed, global RNG left untouched
+            torch.manual_seed(seed)
+            self.q_gradient_net = QGradientNet(
+                obs_dim, action_dim, param_dim, hidden_dim, hidden_depth, num_indicators
+            ).to(self.device)
+            self.score_net: ScoreNet | None = None
+            if use_score_net:
+                self.score_net = ScoreNet(
+                    obs_dim, action_dim, param_dim, hidden_dim, hidden_depth
+                ).to(self.device)
+        self.q_gradient_target = copy.deepcopy(self.q_gradient_net).requires_grad_(False)
+        self.q_gradient_opt = torch.optim.Adam(self.q_gradient_net.parameters(), lr=lr_q_gradient)
+        self.score_opt: torch.optim.Optimizer | None = None
+        if self.score_net is not None:
+            self.score_opt = torch.optim.Adam(self.score_net.parameters(), lr=lr_score)
+        self.num_q_updates = 0
+        self.num_score_updates = 0
+
+    # ----- evaluation -------------------------------------------------------------------------
+    def q_gradient(
+        self,
+        obs: Tensor,
+        action: Tensor | DiscreteActionDist,
+        indicator: int | Tensor | None = None,
+    ) -> Tensor:
+        """g_psi(x, a) `[B, P]` (or E_{a~pi}[g_psi(x, a)] for a DiscreteActionDist), no grad."""
+        with torch.no_grad():
+            return self._evaluate(self.q_gradient_net, obs, action, indicator)
+
+    def score(self, obs: Tensor, action: Tensor) -> Tensor:
+        """s_omega(x, a) `[B, P]`, no grad."""
+        if self.score_net is None:
+            raise ValueError("this ScoreLearner has no score network (use_score_net=False)")
+        with torch.no_grad():
+            return self.score_net(obs, action)
+
+    def _evaluate(
+        self,
+        net: nn.Module,
+        obs: Tensor,
+        action: Tensor | DiscreteActionDist,
+        indicator: int | Tensor | None,
+    ) -> Tensor:
+        kwargs = {} if indicator is None else {"indicator": indicator}
+        if isinstance(action, Tensor):
+            return net(obs, action, **kwargs)
+        batch, num_actions = action.probs.shape
+        if action.actions.shape[0] != num_actions or obs.shape[0] != batch:
+            raise ValueError(
+                f"DiscreteActionDist: actions {tuple(action.actions.shape)}, probs "
+                f"{tuple(action.probs.shape)} and obs {tuple(obs.shape)} disagree"
+            )
+        if isinstance(indicator, Tensor) and indicator.ndim == 1:
+            kwargs["indicator"] = indicator.repeat_interleave(num_actions)
+        values = net(
+            obs.repeat_interleave(num_actions, dim=0), action.actions.repeat(batch, 1), **kwargs
+        )
+        return expected_over_actions(values.view(batch, num_actions, -1), action.probs)
+
+    # ----- updates ----------------------------------------------------------------------------
+    def update_q_gradient(
+        self,
+        batch: TransitionBatch,
+        next_action: Tensor | DiscreteActionDist,
+        reward_grad: Tensor,
+        indicator: int | Tensor | None = None,
+    ) -> dict[str, float]:
+        """One step on Eq. 4, then the soft target update with rate alpha_g.
+
+        Args:
+            batch: transitions (x, a, x', continuation); next_action: a' `[B, action_dim]` or
+                pi(.|x') as a DiscreteActionDist; reward_grad: grad_theta r(x, a) `[B, P]`.
+        The bootstrap discount is gamma * batch.discount (0 at true terminals).
+        """
+        check_batch(batch)
+        if reward_grad.shape != (batch.obs.shape[0], self.param_dim):
+            raise ValueError(
+                f"reward_grad must be [{batch.obs.shape[0]}, {self.param_dim}]; "
+                f"got {tuple(reward_grad.shape)}"
+            )
+        with torch.no_grad():
+            next_g = self._evaluate(self.q_gradient_target, batch.next_obs, next_action, indicator)
+            target = q_gradient_target(reward_grad, next_g, self.gamma * batch.discount)
+        kwargs = {} if indicator is None else {"indicator": indicator}
+        g = self.q_gradient_net(batch.obs, batch.action, **kwargs)
+        loss = q_gradient_loss(g, target)
+        self.q_gradient_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.q_gradient_opt.step()
+        soft_update(self.q_gradient_target, self.q_gradient_net, self.alpha_g)
+        self.num_q_updates += 1
+        return {
+            "train/q_gradient_loss": loss.item(),
+            "train/q_gradient_target_norm": target.norm(dim=-1).mean().item(),
+        }
+
+    def update_score(
+        self, obs: Tensor, action: Tensor, contrast_action: Tensor | DiscreteActionDist
+    ) -> dict[str, float]:
+        """One step on Eq. 5: regress s_omega(x, a) to g_psi(x, a) - g_psi(x, a'), a' ~ pi(.|x)."""
+        if self.score_net is None or self.score_opt is None:
+            raise ValueError("this ScoreLearner has no score network (use_score_net=False)")
+        with torch.no_grad():
+            target = score_target(
+                self.q_gradient_net(obs, action),
+                self._evaluate(self.q_gradient_net, obs, contrast_action, None),
+            )
+        loss = score_loss(self.score_net(obs, action), target)
+        self.score_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        self.score_opt.step()
+        self.num_score_updates += 1
+        return {"train/score_loss": loss.item()}
+
+    # ----- checkpoints ------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimizers and counters, for gac.checkpoint.save_checkpoint."""
+        state: dict[str, Any] = {
+            "q_gradient": self.q_gradient_net.state_dict(),
+            "q_gradient_target": self.q_gradient_target.state_dict(),
+            "q_gradient_opt": self.q_gradient_opt.state_dict(),
+            "num_q_updates": self.num_q_updates,
+            "num_score_updates": self.num_score_updates,
+        }
+        if self.score_net is not None and self.score_opt is not None:
+            state["score"] = self.score_net.state_dict()
+            state["score_opt"] = self.score_opt.state_dict()
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Inverse of state_dict; raises ValueError if the score network presence differs."""
+        if ("score" in state) != (self.score_net is not None):
+            raise ValueError("checkpoint and ScoreLearner disagree on having a score network")
+        self.q_gradient_net.load_state_dict(state["q_gradient"])
+        self.q_gradient_target.load_state_dict(state["q_gradient_target"])
+        self.q_gradient_opt.load_state_dict(state["q_gradient_opt"])
+        if self.score_net is not None and self.score_opt is not None:
+            self.score_net.load_state_dict(state["score"])
+            self.score_opt.load_state_dict(state["score_opt"])
+        self.num_q_updates = int(state["num_q_updates"])
+        self.num_score_updates = int(state["num_score_updates"])
+
+
+def score_learning(
+    reward_net: nn.Module,
+    learner: ScoreLearner,
+    buffer_sampler: Callable[[], TransitionBatch],
+    num_steps: int,
+    policy: ActionFn | None = None,
+    rl_step: Callable[[], dict[str, float]] | None = None,
+    num_q_updates: int = 1,
+    reward_grad_method: GradMethod = "auto",
+) -> dict[str, float]:
+    """Algorithm 2 (SCORELEARNING) for `num_steps` iterations; returns the last metrics.
+
+    Each iteration: `rl_step()` (the policy update, skipped when None); `num_q_updates` (N_psi)
+    Eq. 4 steps on fresh batches, with a' from `policy(x')` or, when `policy` is None, from the
+    buffer; one Eq. 5 step with contrast a' from `policy(x)` (skipped without a policy or a
+    score network). The reward theta is held fixed.
+    """
+    if num_steps < 0 or num_q_updates < 1:
+        raise ValueError(
+            f"need num_steps >= 0 and num_q_updates >= 1; got {num_steps}, {num_q_updates}"
+        )
+    metrics: dict[str, float] = {}
+    for _ in range(num_steps):
+        if rl_step is not None:
+            metrics.update(rl_step())
+        for _ in range(num_q_updates):
+            batch = buffer_sampler()
+            if policy is None:
+                check_batch(batch, need_next_action=True)
+                next_action = batch.next_action
+            else:
+                next_action = policy(batch.next_obs)
+            reward_grad = per_sample_reward_grad(
+                reward_net, batch.obs, batch.action, reward_grad_method
+            ).to(learner.device)
+            metrics.update(learner.update_q_gradient(batch, next_action, reward_grad))
+        if policy is not None and learner.score_net is not None:
+            batch = buffer_sampler()
+            metrics.update(learner.update_score(batch.obs, batch.action, policy(batch.obs)))
+    metrics["train/num_q_updates"] = float(learner.num_q_updates)
+    return metrics
