@@ -6,3 +6,4 @@ kw:
   age_bands: [3, 6]       # period cut points of the lag->choice transition moments
   num_boot: 200           # bootstrap resamples of the demonstrations for the weights
   var_floor: 1.0e-4       # floor on the bootstrap variances
+  bound: 50.0             # Powell box |u| <= bound in scale units (5 thousand $, 0.5 log-wage)

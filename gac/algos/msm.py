@@ -117,9 +117,14 @@ class MSM:
         return float(gap @ (self.weights * gap))
 
     def fit(
-        self, max_evals: int, method: str = "powell", theta_start: np.ndarray | None = None
+        self,
+        max_evals: int,
+        method: str = "powell",
+        theta_start: np.ndarray | None = None,
+        bound: float | None = 50.0,
     ) -> Iterator[tuple[int, np.ndarray, dict[str, float]]]:
-        """Minimise the criterion with at most `max_evals` evaluations; yields (iteration, theta,
+        """Minimise the criterion with at most `max_evals` evaluations inside the box |u| <= bound
+        (Powell only; weakly identified directions otherwise run off); yields (iteration, theta,
         metrics) after every optimizer iteration."""
         if method not in ("powell", "nelder-mead"):
             raise ValueError(f"MSM optimizer must be 'powell' or 'nelder-mead', got {method!r}")
@@ -142,10 +147,12 @@ class MSM:
 
         iterates: list[tuple[np.ndarray, int, float]] = []
         options = {"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6}
+        bounds = None if bound is None or method != "powell" else [(-bound, bound)] * len(u0)
         minimize(
             fun,
             u0,
             method="Powell" if method == "powell" else "Nelder-Mead",
+            bounds=bounds,
             callback=lambda x: iterates.append((x.copy(), evals["n"], evals["best"])),
             options=options,
         )

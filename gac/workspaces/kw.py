@@ -101,7 +101,9 @@ class KWWorkspace(Workspace):
         a, p = self.algo_cfg, self.problem
         if self.algo_name == "msm":
             msm = MSM(p, self.algo_rng, tuple(a.age_bands), int(a.num_boot), float(a.var_floor))
-            for i, theta, m in msm.fit(num_steps, str(a.optimizer), theta_start):
+            bound = a.get("bound", 50.0)
+            bound = None if bound is None else float(bound)
+            for i, theta, m in msm.fit(num_steps, str(a.optimizer), theta_start, bound):
                 yield i, theta, m, None
             return
         if self.algo_name == "gac":

@@ -136,7 +136,7 @@ def load_params(table: str | Path = "reestimated") -> KWParams:
         school_start=starts,
         school_start_prob=prob / prob.sum(),
         type_logits=type_logits,
-        lag_logits=np.maximum(lag_logits, -700.0),
+        lag_logits=np.where(lag_logits < -1e100, -np.inf, lag_logits),  # -1e300: impossible
         max_school=max_school,
         terms={c: tuple(t) for c, t in terms.items()},
     )

@@ -1,0 +1,172 @@
+"""Estimators: the shared ascent loop, Eq. 7 = Eq. 8, GCL weights, MSM moments; each estimator
+through the real configs on a short horizon identifies the reward to a stated error."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from gac.algos.kw_estimators import (
+    GCLObjective,
+    KWProblem,
+    ascend,
+    gac_exact_objective,
+    mle_objective,
+)
+from gac.algos.msm import agent_moments, expected_moments
+from gac.cli import CONF_DIR
+from gac.envs.kw.metrics import log_likelihood
+from gac.envs.kw.params import parameter_scale
+from gac.envs.kw.paths import PathRewards
+from gac.envs.kw.simulate import initial_distribution, simulate, state_occupancy
+from gac.envs.kw.solve import solve
+from gac.workspace import NotAvailableError
+from gac.workspaces.kw import KWWorkspace
+
+
+def _problem(model, n=60, seed=0):
+    demos = simulate(model, solve(model, model.params.theta), n, np.random.default_rng(seed))
+    scale = parameter_scale(model.params.names)
+    return KWProblem(model, demos, PathRewards(model, demos), model.params.theta.copy(), scale)
+
+
+def test_adam_ascent_maximises_a_quadratic():
+    target = np.array([1.0, -2.0, 0.5])
+
+    def objective(theta):
+        from gac.algos.kw_estimators import Step
+
+        return Step(-float(np.sum((theta - target) ** 2)), -2 * (theta - target), {})
+
+    *_, (step, theta, _, _) = ascend(objective, np.zeros(3), np.ones(3), 500, 0.05)
+    assert step == 500
+    np.testing.assert_allclose(theta, target, atol=1e-3)
+    *_, (_, theta, _, _) = ascend(objective, np.zeros(3), np.ones(3), 50, 0.0, "lbfgs")
+    np.testing.assert_allclose(theta, target, atol=1e-6)
+
+
+def test_eq7_gradient_is_the_discounted_likelihood_gradient(model4):
+    # Theorem 2 with exact Q-gradients vs finite differences of sum_k delta^k log pi_k.
+    problem = _problem(model4)
+    theta = model4.params.theta
+    step = gac_exact_objective(problem)(theta)
+    v = np.random.default_rng(2).standard_normal(63) * problem.scale
+    eps = 1e-4
+    fd = (
+        log_likelihood(solve(model4, theta + eps * v), problem.demos, model4.delta)
+        - log_likelihood(solve(model4, theta - eps * v), problem.demos, model4.delta)
+    ) / (2 * eps)
+    assert step.grad @ v == pytest.approx(fd, rel=1e-6)
+    assert step.value == pytest.approx(
+        log_likelihood(solve(model4, theta), problem.demos, model4.delta)
+    )
+
+
+def test_eq8_occupancy_form_equals_eq7(model4):
+    # E_{s0}[Gbar_0] (Eq. 7) = sum_k delta^k E_{rho_k}[grad r] (Eq. 8) from the same initial states
+    problem = _problem(model4)
+    theta = model4.params.theta
+    sol = solve(model4, theta)
+    init = problem.demos.initial(4, len(model4.space.periods[0].states))
+    occ = state_occupancy(model4, sol.log_policy, init)
+    eq8 = np.zeros(63)
+    for k in range(4):
+        for tau in range(4):
+            w = occ[k][tau][:, None] * np.exp(sol.log_policy[k][tau])
+            eq8 += model4.delta**k * model4.reward.contract(theta, model4.design(k), tau, w).sum(0)
+    eq7 = problem.demos.initial(4, init.shape[1]).ravel() @ solve_gbar(model4, theta)
+    np.testing.assert_allclose(eq7, eq8, rtol=1e-10)
+
+
+def solve_gbar(model, theta):
+    from gac.envs.kw.solve import backward_pass
+
+    return backward_pass(model, theta, gradient=True).gbar0.reshape(-1, 63)
+
+
+def test_mle_objective_is_the_plain_likelihood_and_its_gradient(model4):
+    problem = _problem(model4)
+    theta = problem.theta_init + 0.05 * problem.scale
+    step = mle_objective(problem)(theta)
+    v = np.random.default_rng(4).standard_normal(63) * problem.scale
+    eps = 1e-4
+    fd = (
+        log_likelihood(solve(model4, theta + eps * v), problem.demos)
+        - log_likelihood(solve(model4, theta - eps * v), problem.demos)
+    ) / (2 * eps)
+    assert step.grad @ v == pytest.approx(fd, rel=1e-6)
+
+
+def test_gcl_weights_are_uniform_right_after_resampling(model4):
+    problem = _problem(model4)
+    gcl = GCLObjective(problem, 30, 5, np.random.default_rng(0))
+    first = gcl(model4.params.theta)
+    assert first.metrics["train/effective_sample_size"] == pytest.approx(30.0)
+    moved = gcl(model4.params.theta + 2.0 * problem.scale)
+    assert moved.metrics["train/effective_sample_size"] < 30.0
+
+
+def test_expected_moments_match_simulated_moments(model4):
+    sol = solve(model4, model4.params.theta)
+    demos = simulate(model4, sol, 20_000, np.random.default_rng(5))
+    sim = agent_moments(model4, demos, (2,)).mean(0)
+    exact = expected_moments(model4, sol.log_policy, initial_distribution(model4), (2,))
+    assert sim.shape == exact.shape
+    # shares / frequencies and mean years from 20,000 agents: within 0.03 (> 4 standard errors)
+    np.testing.assert_allclose(sim, exact, atol=0.03)
+
+
+def _cfg(algo: str, *overrides: str):
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        return compose(
+            "train",
+            overrides=[
+                "env=kw_mil",
+                f"algo={algo}",
+                "env.horizon=5",
+                "env.num_demos=2000",
+                "progress=false",
+                *overrides,
+            ],
+        )
+
+
+# (algo, overrides, stated bound on reward_mse / init_reward_mse); init MSE is 1.81.
+IDENTIFICATION = [
+    ("mle", ["num_steps=60"], 0.3),
+    ("gac", ["num_steps=150", "algo.kw.lr=0.2"], 0.3),
+    ("gcl", ["num_steps=150", "algo.kw.lr=0.2"], 0.35),
+    ("msm", ["num_steps=1500", "env.free=nonpec"], 0.5),
+]
+
+
+@pytest.mark.parametrize(("algo", "overrides", "ratio"), IDENTIFICATION)
+def test_each_estimator_identifies_the_reward_on_a_small_problem(tmp_path, algo, overrides, ratio):
+    metrics = KWWorkspace(_cfg(algo, *overrides), tmp_path).train()
+    assert metrics["eval/reward_mse"] < ratio * metrics["eval/init_reward_mse"]
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("eval/reward_mse", "eval/param_mse", "eval/log_likelihood"):
+        assert np.isfinite(saved[key])
+    assert len(json.loads((tmp_path / "theta.json").read_text())["theta_hat"]) == 63
+
+
+def test_same_seed_same_metrics_and_resume(tmp_path):
+    cfg = _cfg("gac", "num_steps=20", "env.eval_every=10")
+    a = KWWorkspace(cfg, tmp_path / "a").train()
+    b = KWWorkspace(cfg, tmp_path / "b").train()
+    assert a == b
+    longer = _cfg("gac", "num_steps=30", "env.eval_every=10")
+    resumed = KWWorkspace(longer, tmp_path / "a").train()
+    fresh = KWWorkspace(longer, tmp_path / "c").train()
+    assert resumed["train/steps"] == 30
+    assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-9)
+
+
+def test_learned_score_is_not_available_yet(tmp_path):
+    cfg = _cfg("gac", "num_steps=2")
+    cfg.score.name = "learned"
+    with pytest.raises(NotAvailableError, match="score-learning"):
+        KWWorkspace(cfg, tmp_path).train()
