@@ -4,3 +4,7 @@ kw:                       # Keane-Wolpin (gac.algos.kw_estimators.mle_objective)
   lr: 0.05                # Adam step size (only with optimizer: adam)
   optimizer: lbfgs        # lbfgs (num_steps = iterations) | adam
   l2: 0.0
+tabular:                  # gridworld: gradient ascent on the sampled demonstrations' likelihood
+  lr: 0.1
+  optimizer: adam
+  l2: 0.0

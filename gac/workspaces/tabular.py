@@ -20,7 +20,10 @@ from gac.envs.gridworld import make_gridworld
 from gac.tabular.irl import irl_step, make_optimizer
 from gac.workspace import NotAvailableError, Workspace
 
-FORMS = {"gac": "q_gradient", "gcl": "occupancy", "mle": "likelihood"}
+# Which form of Theorem 2 each algorithm ascends (override with algo.tabular.form):
+# gac: Eq. 7 (exact learner Q-gradients, Monte Carlo expert Q-gradients from the demonstrations);
+# mle: the exact gradient of the sampled demonstrations' discounted log-likelihood.
+FORMS = {"gac": "q_gradient", "mle": "likelihood"}
 
 
 class TabularWorkspace(Workspace):
