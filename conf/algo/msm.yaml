@@ -2,7 +2,8 @@
 # diagonal inverse-bootstrap-variance weights, derivative-free optimizer.
 name: msm
 kw:
-  optimizer: powell       # powell | nelder-mead; num_steps = criterion evaluations
+  optimizer: powell       # powell | nelder-mead
+  evals_per_step: 10      # criterion evaluations = num_steps * evals_per_step
   age_bands: [3, 6]       # period cut points of the lag->choice transition moments
   num_boot: 200           # bootstrap resamples of the demonstrations for the weights
   var_floor: 1.0e-4       # floor on the bootstrap variances

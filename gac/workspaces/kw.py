@@ -103,7 +103,8 @@ class KWWorkspace(Workspace):
             msm = MSM(p, self.algo_rng, tuple(a.age_bands), int(a.num_boot), float(a.var_floor))
             bound = a.get("bound", 50.0)
             bound = None if bound is None else float(bound)
-            for i, theta, m in msm.fit(num_steps, str(a.optimizer), theta_start, bound):
+            max_evals = num_steps * int(a.get("evals_per_step", 1))
+            for i, theta, m in msm.fit(max_evals, str(a.optimizer), theta_start, bound):
                 yield i, theta, m, None
             return
         if self.algo_name == "gac":

@@ -139,7 +139,7 @@ IDENTIFICATION = [
     ("mle", ["num_steps=60"], 0.3),
     ("gac", ["num_steps=150", "algo.kw.lr=0.2"], 0.3),
     ("gcl", ["num_steps=150", "algo.kw.lr=0.2"], 0.35),
-    ("msm", ["num_steps=1500", "env.free=nonpec"], 0.5),
+    ("msm", ["num_steps=150", "env.free=nonpec"], 0.5),
 ]
 
 
