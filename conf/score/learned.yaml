@@ -1,0 +1,16 @@
+# Learned Q-gradients by score-learning (Algorithm 2, gac.score): g_psi regressed by Eq. 4
+# against a softly mixed target, optionally the score network s_omega by Eq. 5.
+# Read by gac.score.ScoreLearner(obs_dim, action_dim, dim_theta, discount, **these fields).
+name: learned
+hidden_dim: 1024          # width of g_psi and s_omega (the paper's 1024 x 2 MLPs)
+hidden_depth: 2           # hidden layers of g_psi and s_omega
+lr_q_gradient: 3.0e-4     # eta_psi, Adam step size of g_psi (Eq. 4)
+lr_score: 3.0e-4          # eta_omega, Adam step size of s_omega (Eq. 5)
+alpha_g: 0.005            # target Q-gradient mixing rate: bar psi <- (1 - alpha_g) bar psi + alpha_g psi
+num_q_updates: 1          # N_psi, Eq. 4 steps per score-learning iteration
+batch_size: 256           # transitions per Eq. 4 / Eq. 5 step
+use_score_net: false      # GAC needs only g_psi; true also trains s_omega (Eq. 5, for Eq. 9)
+num_indicators: 0         # > 0: one g_psi with a learner/expert indicator input (2 for GAC)
+reward_grad: auto         # per-sample grad_theta r: auto (closed form when possible) | func | closed_form
+# gamma of Eq. 4, inherited from the environment (tabular/KW `gamma`, else the RL preset's `discount`)
+discount: ${oc.select:env.gamma,${oc.select:rl.discount,0.99}}
