@@ -43,8 +43,10 @@ def random_problem(num_state_actions: int, seed: int = 0):
     idx = rng.integers(S, size=(S * A, SUCCESSORS))
     prob = rng.random((S * A, SUCCESSORS))
     prob /= prob.sum(axis=1, keepdims=True)
-    P = sp.csr_matrix((prob.ravel(), idx.ravel(), np.arange(0, S * A * SUCCESSORS + 1, SUCCESSORS)),
-                      shape=(S * A, S))
+    P = sp.csr_matrix(
+        (prob.ravel(), idx.ravel(), np.arange(0, S * A * SUCCESSORS + 1, SUCCESSORS)),
+        shape=(S * A, S),
+    )
     mdp = TabularMDP(P, np.full(S, 1.0 / S), GAMMA)
     features = rng.normal(size=(S, A, DIM)) / math.sqrt(DIM)
     theta = rng.normal(size=DIM)
@@ -116,7 +118,7 @@ def _autograd(features, theta, idx, prob, mdp, full, out):
 
     S = mdp.num_states
     F = torch.as_tensor(features)
-    I = torch.as_tensor(idx)
+    successors = torch.as_tensor(idx)
     W = torch.as_tensor(prob)
     K = vi_iterations_needed()
     iters = K if full else min(K, 50)
@@ -126,7 +128,7 @@ def _autograd(features, theta, idx, prob, mdp, full, out):
         q = r / (1 - GAMMA)
         for _ in range(iters):
             v = torch.logsumexp(q, dim=-1)  # (S,)
-            q = r + GAMMA * (W * v[I]).sum(-1).reshape(S, A)
+            q = r + GAMMA * (W * v[successors]).sum(-1).reshape(S, A)
         return q
 
     start = time.perf_counter()
@@ -147,7 +149,10 @@ def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
     start = time.perf_counter()
     cols = []
     for e in np.eye(DIM)[:dirs]:
-        cols.append((gt.soft_q(mdp, reward, theta + eps * e) - gt.soft_q(mdp, reward, theta - eps * e)) / (2 * eps))
+        cols.append(
+            (gt.soft_q(mdp, reward, theta + eps * e) - gt.soft_q(mdp, reward, theta - eps * e))
+            / (2 * eps)
+        )
     elapsed = time.perf_counter() - start
     if dirs < DIM:
         out["seconds"] = elapsed * DIM / dirs
@@ -192,12 +197,18 @@ def markdown(rows: list[dict]) -> str:
 
     for n in sizes:
         solve = by.get((n, "solve"))
-        ratio = lambda m: (  # noqa: E731
-            f"{by[(n, m)]['seconds'] / solve['seconds']:.0f}x"
-            if solve and (n, m) in by and "seconds" in by[(n, m)] else "-"
-        )
-        diffs = [by[(n, m)].get("max_abs_diff_vs_solve") for m in ("iteration", "autograd", "finite_diff")
-                 if (n, m) in by]
+
+        def ratio(method: str, n=n, solve=solve) -> str:
+            other = by.get((n, method))
+            if not solve or not other or "seconds" not in other:
+                return "-"
+            return f"{other['seconds'] / solve['seconds']:.0f}x"
+
+        diffs = [
+            by[(n, m)].get("max_abs_diff_vs_solve")
+            for m in ("iteration", "autograd", "finite_diff")
+            if (n, m) in by
+        ]
         diffs = [d for d in diffs if d is not None]
         lines.append(
             f"| {n:.0e} | {cell(by.get((n, 'soft_vi')))} | {cell(solve)} | {cell(by.get((n, 'iteration')))} "
@@ -206,21 +217,29 @@ def markdown(rows: list[dict]) -> str:
             f"| {max(diffs) if diffs else float('nan'):.1e} |"
         )
     lines.append("")
-    lines.append(f"A={A}, {SUCCESSORS} successors per state-action, d={DIM}, gamma={GAMMA}; "
-                 "times on this machine, each method in its own process; '(extrap.)' = timed on a "
-                 f"prefix of the {vi_iterations_needed()} iterations (or of the d directions) and "
-                 "scaled linearly; max abs diff covers the fully-run baselines.")
+    lines.append(
+        f"A={A}, {SUCCESSORS} successors per state-action, d={DIM}, gamma={GAMMA}; "
+        "times on this machine, each method in its own process; '(extrap.)' = timed on a "
+        f"prefix of the {vi_iterations_needed()} iterations (or of the d directions) and "
+        "scaled linearly; max abs diff covers the fully-run baselines."
+    )
     return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--sizes", type=int, nargs="*", default=[10**3, 10**4, 10**5, 10**6])
-    parser.add_argument("--full-max", type=int, default=10**4,
-                        help="run baselines fully up to this many state-actions")
+    parser.add_argument(
+        "--full-max",
+        type=int,
+        default=10**4,
+        help="run baselines fully up to this many state-actions",
+    )
     parser.add_argument("--one", nargs=2, metavar=("SIZE", "METHOD"))
     parser.add_argument("--full", action="store_true")
-    args = parser.parse_args(argv if argv is not None else (sys.argv[1:] if __name__ == "__main__" else []))
+    args = parser.parse_args(
+        argv if argv is not None else (sys.argv[1:] if __name__ == "__main__" else [])
+    )
     if args.one:
         print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
         return

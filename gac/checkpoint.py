@@ -56,5 +56,7 @@ def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") 
     except Exception as exc:  # torch raises several types for truncated/corrupt files
         raise CheckpointError(f"checkpoint {path} is corrupt or unreadable: {exc}") from exc
     if not isinstance(state, dict):
-        raise CheckpointError(f"checkpoint {path} does not hold a dict (got {type(state).__name__})")
+        raise CheckpointError(
+            f"checkpoint {path} does not hold a dict (got {type(state).__name__})"
+        )
     return state

@@ -19,12 +19,18 @@ from omegaconf import OmegaConf
 from gac.checkpoint import atomic_write_text
 from gac.logging import read_metrics
 
-DEFAULT_METRIC = {"tabular": "eval/reward_mse", "kw": "eval/reward_mse", "dmc": "eval/episode_reward"}
+DEFAULT_METRIC = {
+    "tabular": "eval/reward_mse",
+    "kw": "eval/reward_mse",
+    "dmc": "eval/episode_reward",
+}
 
 
 def find_runs(sweep_dir: Path) -> list[Path]:
     """Run directories under `sweep_dir` (those with config.yaml and metrics.json)."""
-    return sorted(p.parent for p in sweep_dir.rglob("metrics.json") if (p.parent / "config.yaml").exists())
+    return sorted(
+        p.parent for p in sweep_dir.rglob("metrics.json") if (p.parent / "config.yaml").exists()
+    )
 
 
 def _label(cfg) -> str:
@@ -46,8 +52,11 @@ def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
             continue
         key = (cfg.env.name, _label(cfg))
         finals[key].append(float(final[key_metric]))
-        points = [(r["step"], r[key_metric]) for r in read_metrics(run / "metrics.jsonl")
-                  if r.get(key_metric) is not None]
+        points = [
+            (r["step"], r[key_metric])
+            for r in read_metrics(run / "metrics.jsonl")
+            if r.get(key_metric) is not None
+        ]
         if len(points) > 1:
             steps, values = np.array(points, dtype=float).T
             curves[key].append((steps, values))

@@ -59,8 +59,9 @@ def expert_term(mdp: TabularMDP, jac: np.ndarray, expert: Expert, form: str) -> 
     return np.einsum("s,sa,sad->d", mdp.initial, pi0, g_expert)
 
 
-def learner_term(mdp: TabularMDP, jac: np.ndarray, policy: np.ndarray, form: str,
-                 g: np.ndarray | None = None) -> np.ndarray:
+def learner_term(
+    mdp: TabularMDP, jac: np.ndarray, policy: np.ndarray, form: str, g: np.ndarray | None = None
+) -> np.ndarray:
     """The learner half of Theorem 2, (d,), for the soft-optimal `policy` of r_theta."""
     if form == "occupancy":
         return np.einsum("sa,sad->d", occupancy(mdp, policy), jac)
@@ -100,7 +101,10 @@ def maxent_irl_gradient(
 
 
 def likelihood_gradient(
-    mdp: TabularMDP, jac: np.ndarray, policy: np.ndarray, demos: Demonstrations,
+    mdp: TabularMDP,
+    jac: np.ndarray,
+    policy: np.ndarray,
+    demos: Demonstrations,
     discounted: bool = True,
 ) -> np.ndarray:
     """Gradient of `demo_log_likelihood`: mean_n sum_k w_k s_{T-k}(x_k, a_k) (Definition 1)."""
@@ -115,7 +119,9 @@ def likelihood_gradient(
     return np.einsum("k,nkd->d", w, s) / demos.num_trajectories
 
 
-def expected_log_likelihood(mdp: TabularMDP, log_policy: np.ndarray, expert_policy: np.ndarray) -> float:
+def expected_log_likelihood(
+    mdp: TabularMDP, log_policy: np.ndarray, expert_policy: np.ndarray
+) -> float:
     """E_{tau ~ p*}[sum_k gamma^k log pi_{T-k}(a_k|x_k)] = sum rho*(x, a) log pi(a|x) (infinite) or
     the per-step sum over expert marginals (finite)."""
     if mdp.finite:
@@ -128,8 +134,9 @@ def expected_log_likelihood(mdp: TabularMDP, log_policy: np.ndarray, expert_poli
     return float(np.sum(occupancy(mdp, expert_policy) * log_policy))
 
 
-def reward_mse_after_shift(r_true: np.ndarray, r_est: np.ndarray, states: np.ndarray,
-                           actions: np.ndarray) -> float:
+def reward_mse_after_shift(
+    r_true: np.ndarray, r_est: np.ndarray, states: np.ndarray, actions: np.ndarray
+) -> float:
     """The identification metric of Section 5.1: MSE between true and estimated reward on the
     demonstrations' state-actions, after the best additive constant (rewards are identified only up
     to a shift): mean((d - mean d)^2), d = r_true - r_est at every visited (x, a)."""
@@ -187,7 +194,7 @@ class SGD:
 
 
 def make_optimizer(name: str, lr: float) -> Adam | SGD:
-    """"adam" or "sgd" (gradient ascent)."""
+    """ "adam" or "sgd" (gradient ascent)."""
     if name == "adam":
         return Adam(lr)
     if name == "sgd":

@@ -32,7 +32,9 @@ class SparseProduct:
         self.M = M.tocsr()
         self.torch_matrix = None
         if self.M.nnz >= TORCH_MIN_NNZ:
-            with warnings.catch_warnings():  # torch flags sparse CSR as beta; the kernels are stable
+            with (
+                warnings.catch_warnings()
+            ):  # torch flags sparse CSR as beta; the kernels are stable
                 warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta")
                 self.torch_matrix = torch.sparse_csr_tensor(
                     torch.from_numpy(self.M.indptr.astype(np.int64)),
@@ -60,7 +62,6 @@ def solve_discounted(
     x0: np.ndarray | None = None,
 ) -> np.ndarray:
     """Solve (I - gamma M) X = B for X with the shape of B ((S,) or (S, k))."""
-    vector = B.ndim == 1
     B2 = B.reshape(B.shape[0], -1)
     X0 = None if x0 is None else x0.reshape(B2.shape)
     if M.shape[0] <= DIRECT_MAX_STATES:

@@ -119,7 +119,9 @@ class TabularMDP:
         S, A = self.num_states, self.num_actions
         indptr = np.arange(0, S * A + 1, A)
         indices = np.arange(S * A)
-        return sp.csr_matrix((policy.reshape(-1).astype(np.float64), indices, indptr), shape=(S, S * A))
+        return sp.csr_matrix(
+            (policy.reshape(-1).astype(np.float64), indices, indptr), shape=(S, S * A)
+        )
 
     def state_transition(self, policy: np.ndarray) -> sp.csr_matrix:
         """M_pi = Pi P, the (S, S) state-to-state chain under a stationary policy."""
@@ -136,6 +138,8 @@ class TabularMDP:
 def check_policy(policy: np.ndarray, num_states: int, num_actions: int, tol: float = 1e-6) -> None:
     """Raise ValueError unless `policy` is a row-stochastic (S, A) array."""
     if policy.shape != (num_states, num_actions):
-        raise ValueError(f"policy must have shape (S, A)=({num_states}, {num_actions}), got {policy.shape}")
+        raise ValueError(
+            f"policy must have shape (S, A)=({num_states}, {num_actions}), got {policy.shape}"
+        )
     if policy.min() < -tol or np.abs(policy.sum(axis=1) - 1).max() > tol:
         raise ValueError("policy rows must be probability distributions over actions")

@@ -14,8 +14,12 @@ from gac.tabular.mdp import TabularMDP, check_policy
 MAX_CONDITIONAL_STATE_ACTIONS = 4000
 
 
-def state_marginals(mdp: TabularMDP, policy: np.ndarray, num_steps: int | None = None,
-                    initial: np.ndarray | None = None) -> np.ndarray:
+def state_marginals(
+    mdp: TabularMDP,
+    policy: np.ndarray,
+    num_steps: int | None = None,
+    initial: np.ndarray | None = None,
+) -> np.ndarray:
     """Undiscounted state-action marginals d_k(x, a) = Pr(x_k = x, a_k = a), k = 0..K-1.
 
     Finite horizon: K = T + 1 and a_k ~ policy[T - k]; infinite horizon: K = `num_steps`.
@@ -64,7 +68,9 @@ def conditional_occupancy(mdp: TabularMDP, policy: np.ndarray, t: int | None = N
     S, A = mdp.num_states, mdp.num_actions
     n = S * A
     if n > MAX_CONDITIONAL_STATE_ACTIONS:
-        raise ValueError(f"conditional occupancy is dense (S*A)^2; S*A={n} exceeds {MAX_CONDITIONAL_STATE_ACTIONS}")
+        raise ValueError(
+            f"conditional occupancy is dense (S*A)^2; S*A={n} exceeds {MAX_CONDITIONAL_STATE_ACTIONS}"
+        )
     P = mdp.P.toarray()  # (S*A, S)
     if not mdp.finite:
         check_policy(policy, S, A)

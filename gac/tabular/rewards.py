@@ -88,7 +88,9 @@ class ModuleReward(TorchReward):
     state and action concatenated). theta follows `torch.nn.utils.parameters_to_vector` order.
     """
 
-    def __init__(self, module: torch.nn.Module, inputs: torch.Tensor, num_states: int, num_actions: int):
+    def __init__(
+        self, module: torch.nn.Module, inputs: torch.Tensor, num_states: int, num_actions: int
+    ):
         self.module = module.double()
         self.inputs = inputs.double()
         self.shapes = {name: p.shape for name, p in module.named_parameters()}

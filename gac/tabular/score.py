@@ -17,7 +17,9 @@ from gac.tabular.rewards import Reward
 from gac.tabular.soft_vi import ConvergenceError, soft_policy, soft_q
 
 
-def score_operator(mdp: TabularMDP, jac: np.ndarray, policy: np.ndarray, g: np.ndarray) -> np.ndarray:
+def score_operator(
+    mdp: TabularMDP, jac: np.ndarray, policy: np.ndarray, g: np.ndarray
+) -> np.ndarray:
     """The Bellman score operator of Definition 2: G_{pi,theta} g = grad r + gamma P_pi g.
 
     `(P_pi g)(x, a) = sum_{x'} P(x'|x, a) sum_{a'} pi(a'|x') g(x', a')`.
@@ -52,7 +54,9 @@ def policy_q_gradient(
     """
     S, A = mdp.num_states, mdp.num_actions
     if jac.ndim != 3 or jac.shape[:2] != (S, A):
-        raise ValueError(f"reward Jacobian must have shape (S, A, d)=({S}, {A}, d), got {jac.shape}")
+        raise ValueError(
+            f"reward Jacobian must have shape (S, A, d)=({S}, {A}, d), got {jac.shape}"
+        )
     if mdp.finite:
         return _finite_q_gradient(mdp, jac, policy, times)
     check_policy(policy, S, A)

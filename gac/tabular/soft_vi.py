@@ -53,7 +53,9 @@ def soft_q_values(
     """
     r = np.asarray(r, dtype=np.float64)
     if r.shape != (mdp.num_states, mdp.num_actions):
-        raise ValueError(f"reward values must have shape (S, A)={mdp.num_states, mdp.num_actions}, got {r.shape}")
+        raise ValueError(
+            f"reward values must have shape (S, A)={mdp.num_states, mdp.num_actions}, got {r.shape}"
+        )
     if mdp.finite:
         q = np.empty((mdp.horizon + 1, *r.shape))
         q[0] = r
@@ -74,7 +76,9 @@ def soft_q_values(
         q = q_new
     residual = np.max(np.abs(soft_bellman(mdp, r, q) - q))
     if residual > 10 * tol * max(1.0, np.max(np.abs(q))):
-        raise ConvergenceError(f"soft value iteration did not converge: Bellman residual {residual:.3g}")
+        raise ConvergenceError(
+            f"soft value iteration did not converge: Bellman residual {residual:.3g}"
+        )
     return q
 
 

@@ -108,13 +108,17 @@ class TabularWorkspace(Workspace):
                 logger.log({**metrics, **self._metrics(theta)}, step=done)
             if done % env.checkpoint_every_steps == 0 or done == num_steps:
                 self._save(self.latest_checkpoint, theta, opt, done)
-            bar.set_postfix(loglik=f"{metrics.get('train/log_likelihood', float('nan')):.4f}", refresh=False)
+            bar.set_postfix(
+                loglik=f"{metrics.get('train/log_likelihood', float('nan')):.4f}", refresh=False
+            )
         self._save(self.checkpoint_dir / FINAL, theta, opt, num_steps)
         np.savez(self.run_dir / "reward.npz", theta=theta, theta_true=self.world.theta_true)
 
         final = {"step": num_steps, **self._metrics(theta), **self._counterfactual_metrics(theta)}
         true_log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, self.world.theta_true))
-        final["eval/log_likelihood_true_reward"] = gt.demo_log_likelihood(mdp, true_log_pi, self.demos)
+        final["eval/log_likelihood_true_reward"] = gt.demo_log_likelihood(
+            mdp, true_log_pi, self.demos
+        )
         final["eval/theta_error"] = float(
             np.linalg.norm(_centered(theta) - _centered(self.world.theta_true))
         )

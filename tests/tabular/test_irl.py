@@ -82,5 +82,7 @@ def test_exact_irl_identifies_the_reward_from_exact_occupancies():
     expert = soft_policy(soft_q(mdp, reward, theta_star))
     result = fit_maxent_irl(mdp, reward, expert, np.zeros(4), num_steps=600, lr=0.05)
     states, actions = np.indices((S, A)).reshape(2, -1)
-    mse = reward_mse_after_shift(reward.values(theta_star), reward.values(result.theta), states, actions)
+    mse = reward_mse_after_shift(
+        reward.values(theta_star), reward.values(result.theta), states, actions
+    )
     assert mse < 1e-8

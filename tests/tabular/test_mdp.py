@@ -15,7 +15,9 @@ def test_dense_and_sparse_inputs_agree():
     P, p0 = _valid()
     dense = TabularMDP(P, p0, 0.9)
     sparse = TabularMDP(sp.csr_matrix(P.reshape(8, 4)), p0, 0.9)
-    assert (dense.num_states, dense.num_actions) == (sparse.num_states, sparse.num_actions) == (4, 2)
+    assert (
+        (dense.num_states, dense.num_actions) == (sparse.num_states, sparse.num_actions) == (4, 2)
+    )
     np.testing.assert_allclose(dense.P.toarray(), sparse.P.toarray())
 
 

@@ -21,9 +21,10 @@ def test_main_job_recovers_the_reward(tmp_path):
     final = run(tmp_path, ["progress=false"])
     # 100 sampled trajectories: reported, and small on this problem
     assert final["eval/reward_mse"] < 0.01
-    assert final["eval/counterfactual_max_abs_log_error"] < final[
-        "eval/counterfactual_no_update_log_error"
-    ] / 5
+    assert (
+        final["eval/counterfactual_max_abs_log_error"]
+        < final["eval/counterfactual_no_update_log_error"] / 5
+    )
     records = read_metrics(tmp_path / "metrics.jsonl")
     assert records[-1]["step"] == 300 and "train/log_likelihood" in records[-1]
     assert json.loads((tmp_path / "metrics.json").read_text())["step"] == 300
@@ -66,7 +67,10 @@ def test_learned_score_is_refused_on_tabular_envs(tmp_path):
 def test_gac_train_console_script(tmp_path, console_script):
     out = subprocess.run(
         [console_script("gac-train"), "experiment=smoke", f"hydra.run.dir={tmp_path}"],
-        capture_output=True, text=True, cwd=REPO, timeout=120,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
     )
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "config.yaml").exists() and (tmp_path / "metrics.json").exists()
@@ -76,7 +80,10 @@ def test_gac_train_console_script(tmp_path, console_script):
 def test_unknown_config_name_lists_the_options(tmp_path, console_script):
     out = subprocess.run(
         [console_script("gac-train"), "env=no_such_env", f"hydra.run.dir={tmp_path}"],
-        capture_output=True, text=True, cwd=REPO, timeout=120,
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
     )
     assert out.returncode != 0
     assert "no_such_env" in out.stderr and "gridworld" in out.stderr
@@ -88,6 +95,9 @@ def test_evaluate_is_not_available_for_tabular_runs(tmp_path, console_script):
         __import__("omegaconf").OmegaConf.to_yaml(compose_train(["num_steps=10"]), resolve=True)
     )
     out = subprocess.run(
-        [console_script("gac-evaluate"), f"run={tmp_path}"], capture_output=True, text=True, timeout=120
+        [console_script("gac-evaluate"), f"run={tmp_path}"],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert out.returncode != 0 and "not available" in out.stderr
