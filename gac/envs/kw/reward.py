@@ -72,8 +72,9 @@ def _is_type(name: str) -> bool:
 
 
 class Design(NamedTuple):
-    """Type-free covariates of a set of states at one period: wage_x[a] (S, n_wage_a) (None for
-    school/home), nonpec_z[a] (S, n_nonpec_a); columns follow KWReward.wage_idx[a] /
+    """Type-free covariates of a set of states at one period, stored covariate-major so each
+    covariate is a contiguous row: wage_x[a] (n_wage_a, S) (None for school/home), nonpec_z[a]
+    (n_nonpec_a, S); rows follow KWReward.wage_idx[a] /
     nonpec_idx[a]. `log_wage0[a]` (S,) = x_a . beta_a - log 1000 is filled by `KWReward.prepare`."""
 
     wage_x: tuple[np.ndarray | None, ...]
@@ -127,11 +128,11 @@ class KWReward:
         cache: dict[str, np.ndarray] = {}
 
         def cols(names: tuple[str, ...]) -> np.ndarray:
-            out = np.empty((len(states), len(names)), dtype=dtype)
+            out = np.empty((len(names), len(states)), dtype=dtype)
             for j, c in enumerate(names):
                 if c not in cache:
                     cache[c] = covariate(c, states, period).astype(dtype)
-                out[:, j] = cache[c]
+                out[j] = cache[c]
             return out
 
         wage_x = tuple(
@@ -149,15 +150,15 @@ class KWReward:
     def base_terms(self, theta: np.ndarray, design: Design) -> BaseTerms:
         """The type-free parts of the reward at one period (one exp per work action)."""
         z0 = design.nonpec_z[0]
-        nonpec = np.empty((len(z0), NUM_ACTIONS), dtype=z0.dtype)
+        nonpec = np.empty((z0.shape[1], NUM_ACTIONS), dtype=z0.dtype)
         wage: list[np.ndarray | None] = []
         for a in range(NUM_ACTIONS):
-            nonpec[:, a] = design.nonpec_z[a] @ theta[self.nonpec_idx[a]].astype(z0.dtype)
+            nonpec[:, a] = theta[self.nonpec_idx[a]].astype(z0.dtype) @ design.nonpec_z[a]
             x = design.wage_x[a]
             if x is None:
                 wage.append(None)
                 continue
-            lin = x @ theta[self.wage_idx[a]].astype(x.dtype)
+            lin = theta[self.wage_idx[a]].astype(x.dtype) @ x
             lin -= x.dtype.type(np.log(1000.0))
             wage.append(np.exp(lin, out=lin))
         return BaseTerms(tuple(wage), nonpec)
@@ -196,6 +197,30 @@ class KWReward:
                 r[:, a] += wages[a]
         return r
 
+    def contract_t(
+        self,
+        theta: np.ndarray,
+        design: Design,
+        type_id: int,
+        weights: np.ndarray,
+        wages: list[np.ndarray | None] | None = None,
+    ) -> np.ndarray:
+        """sum_a weights[s, a] * d r(s, a) / d theta, parameter-major (d, S); weights (S, A)."""
+        wages = self.wages(theta, design, type_id) if wages is None else wages
+        dtype = design.nonpec_z[0].dtype
+        out = np.zeros((self.num_params, len(weights)), dtype=dtype)
+        for a in range(NUM_ACTIONS):
+            w = np.ascontiguousarray(weights[:, a], dtype=dtype)
+            out[self.nonpec_idx[a]] += design.nonpec_z[a] * w
+            if self.nonpec_type[a][type_id] >= 0:
+                out[self.nonpec_type[a][type_id]] += w
+            if wages[a] is not None:
+                ww = w * wages[a]
+                out[self.wage_idx[a]] += design.wage_x[a] * ww
+                if self.wage_type[a][type_id] >= 0:
+                    out[self.wage_type[a][type_id]] += ww
+        return out
+
     def contract(
         self,
         theta: np.ndarray,
@@ -205,25 +230,12 @@ class KWReward:
         wages: list[np.ndarray | None] | None = None,
     ) -> np.ndarray:
         """sum_a weights[s, a] * d r(s, a) / d theta, (S, d): e.g. E_{a ~ pi}[grad r] (Eq. 4)."""
-        wages = self.wages(theta, design, type_id) if wages is None else wages
-        dtype = design.nonpec_z[0].dtype
-        out = np.zeros((len(weights), self.num_params), dtype=dtype)
-        for a in range(NUM_ACTIONS):
-            w = weights[:, a].astype(dtype, copy=False)
-            out[:, self.nonpec_idx[a]] += w[:, None] * design.nonpec_z[a]
-            if self.nonpec_type[a][type_id] >= 0:
-                out[:, self.nonpec_type[a][type_id]] += w
-            if wages[a] is not None:
-                ww = w * wages[a]
-                out[:, self.wage_idx[a]] += ww[:, None] * design.wage_x[a]
-                if self.wage_type[a][type_id] >= 0:
-                    out[:, self.wage_type[a][type_id]] += ww
-        return out
+        return self.contract_t(theta, design, type_id, weights, wages).T
 
     def jacobian(self, theta: np.ndarray, design: Design, type_id: int) -> np.ndarray:
         """d r(s, a) / d theta, (S, A, d) dense (small problems and tests)."""
         eye = np.eye(NUM_ACTIONS)
-        n = len(design.nonpec_z[0])
+        n = design.nonpec_z[0].shape[1]
         return np.stack(
             [
                 self.contract(theta, design, type_id, np.broadcast_to(eye[a], (n, NUM_ACTIONS)))
@@ -238,12 +250,12 @@ class KWReward:
         """(d r(s, a) / d theta) . direction, (S, A): the reward change along `direction`."""
         wages = self.wages(theta, design, type_id)
         dtype = design.nonpec_z[0].dtype
-        out = np.empty((len(design.nonpec_z[0]), NUM_ACTIONS), dtype=dtype)
+        out = np.empty((design.nonpec_z[0].shape[1], NUM_ACTIONS), dtype=dtype)
         for a in range(NUM_ACTIONS):
-            out[:, a] = design.nonpec_z[a] @ direction[self.nonpec_idx[a]].astype(dtype)
+            out[:, a] = direction[self.nonpec_idx[a]].astype(dtype) @ design.nonpec_z[a]
             out[:, a] += self._type_term(direction, self.nonpec_type[a], type_id)
             if wages[a] is not None:
-                lin = design.wage_x[a] @ direction[self.wage_idx[a]].astype(dtype)
+                lin = direction[self.wage_idx[a]].astype(dtype) @ design.wage_x[a]
                 lin += self._type_term(direction, self.wage_type[a], type_id)
                 out[:, a] += wages[a] * lin
         return out

@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+import scipy.sparse as sp
 
 from gac.envs.kw.params import NUM_ACTIONS, KWParams
 from gac.envs.kw.reward import Design, KWReward
@@ -145,6 +146,7 @@ def backward_pass(
         per = periods[k]
         last = k == model.horizon - 1
         child = per.child if not last else np.zeros_like(per.child)
+        indptr = np.arange(0, NUM_ACTIONS * len(per.states) + 1, NUM_ACTIONS)
         pol_k = (
             np.empty((model.num_types, len(per.states), NUM_ACTIONS), dt) if keep_policy else None
         )
@@ -157,11 +159,21 @@ def backward_pass(
             if pol_k is not None:
                 pol_k[tau] = log_pi
             if gradient:
+                # Gbar_k(s) = sum_a pi (dr + delta Gbar_{k+1}(child)), held state-major (S, d).
+                # The expectation over children is one sparse (S_k, S_{k+1}) product, faster
+                # than five row gathers; the reward part is built parameter-major (contiguous).
                 pi = np.exp(log_pi)
-                gbar = model.reward.contract(theta, design, tau, pi, wages)
-                if not last:
-                    for a in range(NUM_ACTIONS):
-                        gbar += (model.delta * pi[:, a : a + 1]) * g_next[tau][child[:, a]]
+                if last:
+                    gbar = np.ascontiguousarray(
+                        model.reward.contract_t(theta, design, tau, pi, wages).T
+                    )
+                else:
+                    flow = sp.csr_matrix(
+                        ((dt(model.delta) * pi).ravel(), child.ravel(), indptr),
+                        shape=(len(per.states), len(g_next[tau])),
+                    )
+                    gbar = flow @ g_next[tau]
+                    gbar += model.reward.contract_t(theta, design, tau, pi, wages).T
                 if query is not None:
                     rows = np.flatnonzero((query.period == k) & (query.type_id == tau))
                     if rows.size:
