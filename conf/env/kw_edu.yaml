@@ -6,6 +6,7 @@ defaults:
 
 name: kw_edu
 horizon: 10               # short life cycle (ages 16-25) so the seed sweeps fit on 2 CPU cores
+init_noise: 2.0           # estimators start at theta* + 2 * scale * N(0, 1) (seeded per run)
 theta_edits:
   nonpec_school.hs_graduate: 2.0748
   nonpec_school.co_graduate: 3.5138

@@ -6,5 +6,6 @@ defaults:
 
 name: kw_mil
 horizon: 10               # short life cycle (ages 16-25) so the seed sweeps fit on 2 CPU cores
+init_noise: 2.0           # estimators start at theta* + 2 * scale * N(0, 1) (seeded per run)
 theta_edits:
   nonpec_military.not_any_exp_military: 5.0
