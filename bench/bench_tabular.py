@@ -162,11 +162,11 @@ def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
     return np.stack(cols, axis=-1)
 
 
-def run(sizes: list[int], full_max: int) -> list[dict]:
+def run(sizes: list[int], full_max: int, autograd_full_max: int) -> list[dict]:
     rows = []
     for size in sizes:
         for method in METHODS:
-            full = size <= full_max
+            full = size <= (autograd_full_max if method == "autograd" else full_max)
             if method == "finite_diff" and size > 10**5:
                 continue
             cmd = [sys.executable, "-m", "bench.bench_tabular", "--one", str(size), method]
@@ -235,6 +235,12 @@ def main(argv: list[str] | None = None) -> None:
         default=10**4,
         help="run baselines fully up to this many state-actions",
     )
+    parser.add_argument(
+        "--autograd-full-max",
+        type=int,
+        default=10**3,
+        help="run autograd fully up to this many state-actions (the slowest baseline)",
+    )
     parser.add_argument("--one", nargs=2, metavar=("SIZE", "METHOD"))
     parser.add_argument("--full", action="store_true")
     args = parser.parse_args(
@@ -243,7 +249,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.one:
         print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
         return
-    rows = run(args.sizes, args.full_max)
+    rows = run(args.sizes, args.full_max, args.autograd_full_max)
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "tabular.json").write_text(json.dumps(rows, indent=2) + "\n")
     (RESULTS / "tabular.md").write_text(markdown(rows))

@@ -41,7 +41,7 @@ class TabularMDP:
             raise ValueError("the MDP has no states (initial has length 0)")
 
         if sp.issparse(transitions):
-            matrix = sp.csr_matrix(transitions, dtype=np.float64)
+            matrix = sp.csr_matrix(transitions, dtype=np.float64, copy=True)  # never mutate input
             rows, cols = matrix.shape
             if cols != num_states:
                 raise ValueError(

@@ -47,3 +47,15 @@ def test_bad_mdps_are_refused(mutate, message):
 def test_finite_horizon_allows_gamma_one():
     P, p0 = _valid()
     assert TabularMDP(P, p0, 1.0, horizon=5).finite
+
+
+def test_inputs_are_not_mutated():
+    """Canonicalising the sparse matrix (sorting, summing duplicates) must not touch the caller's arrays."""
+    indices = np.array([3, 1, 1, 0, 2, 2, 0, 3])  # unsorted, with duplicates
+    data = np.full(8, 0.5)
+    indptr = np.arange(0, 9, 2)
+    P = sp.csr_matrix((data, indices, indptr), shape=(4, 4))
+    before = (P.indices.copy(), P.data.copy())
+    TabularMDP(P, np.full(4, 0.25), 0.9)
+    np.testing.assert_array_equal(P.indices, before[0])
+    np.testing.assert_array_equal(P.data, before[1])
