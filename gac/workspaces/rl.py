@@ -57,6 +57,7 @@ class DMCWorkspace(Workspace):
         )
         self.step = 0
         self.episode = 0
+        self.last_eval: dict[str, float] = {}  # the latest eval/* metrics (kept in checkpoints)
         self.update_start_step = int(cfg.rl.seed_steps)
 
     # ----- construction -------------------------------------------------------------------
@@ -110,6 +111,7 @@ class DMCWorkspace(Workspace):
         state = {
             "step": self.step,
             "episode": self.episode,
+            "last_eval": dict(self.last_eval),
             "agent": self.agent.state_dict(),
             "rng": self.rng.bit_generator.state,
             "env_random": random_state(self.env).get_state(),
@@ -122,6 +124,7 @@ class DMCWorkspace(Workspace):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.step = int(state["step"])
         self.episode = int(state["episode"])
+        self.last_eval = dict(state.get("last_eval", {}))
         self.agent.load_state_dict(state["agent"])
         self.rng.bit_generator.state = state["rng"]
         random_state(self.env).set_state(state["env_random"])
@@ -149,7 +152,6 @@ class DMCWorkspace(Workspace):
             self.load_state_dict(load_checkpoint(self.latest_checkpoint, self.device))
             logger.truncate_after(self.step)
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
-        last_eval: dict[str, float] = {}
         update_metrics: dict[str, float] = {}
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
         time_step = self.env.reset()
@@ -182,8 +184,8 @@ class DMCWorkspace(Workspace):
                     self.step,
                 )
             if self.step % int(rl.eval_every_steps) == 0:
-                last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
-                logger.log(last_eval, self.step)
+                self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+                logger.log(self.last_eval, self.step)
             if time_step.last():
                 self.episode += 1
                 logger.log(
@@ -202,13 +204,13 @@ class DMCWorkspace(Workspace):
                 episode_reward, episode_length = 0.0, 0
         bar.close()
 
-        if not last_eval or self.step % int(rl.eval_every_steps) != 0:
-            last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
-            logger.log(last_eval, self.step)
+        if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:
+            self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+            logger.log(self.last_eval, self.step)
         state = self.state_dict()
         save_checkpoint(self.checkpoint_dir / FINAL, state)
         save_checkpoint(self.latest_checkpoint, state)
-        final = {"step": self.step, "episode": self.episode, **last_eval}
+        final = {"step": self.step, "episode": self.episode, **self.last_eval}
         logger.summary(final)
         logger.close()
         return final

@@ -158,6 +158,9 @@ def test_a_killed_run_resumes_where_it_stopped(tmp_path: Path) -> None:
     metrics = resumed.train()
     assert metrics["step"] == 300
     assert _records(killed) == _records(full)  # identical to the uninterrupted run
+    # resuming a finished run changes nothing (no second final evaluation)
+    assert make_workspace(_compose(SMOKE), killed).train() == metrics
+    assert _records(killed) == _records(full)
     a = load_checkpoint(full / "checkpoints" / "final.pt")["agent"]["actor"]
     b = load_checkpoint(killed / "checkpoints" / "final.pt")["agent"]["actor"]
     for k in a:
