@@ -22,7 +22,13 @@ test: $(STAMP)  ## the fast suite (excludes @pytest.mark.slow)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
-bench: $(STAMP)  ## benchmarks; results go to bench/results/
+BENCH_STAMP := $(VENV)/.installed-bench
+
+$(BENCH_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[dev,bench]'
+	touch $(BENCH_STAMP)
+
+bench: $(BENCH_STAMP)  ## benchmarks (installs the bench extra: SB3); results go to bench/results/
 	mkdir -p bench/results
 	$(BIN)/python -m bench.run_all
 

@@ -101,3 +101,11 @@ def test_evaluate_is_not_available_for_tabular_runs(tmp_path, console_script):
         timeout=120,
     )
     assert out.returncode != 0 and "not available" in out.stderr
+
+
+def test_wandb_logger_runs_offline_beside_the_plain_files(tmp_path, monkeypatch):
+    monkeypatch.delenv("WANDB_MODE", raising=False)  # the config's default (offline) must hold
+    final = run(tmp_path, ["progress=false", "num_steps=10", "logger=wandb"])
+    assert final["step"] == 10
+    assert list((tmp_path / "wandb").glob("offline-run-*")), "no offline wandb run written"
+    assert read_metrics(tmp_path / "metrics.jsonl")[-1]["step"] == 10
