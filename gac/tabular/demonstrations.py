@@ -108,9 +108,13 @@ def demo_log_likelihood(
     """
     demos.validate(mdp)
     w = discount_weights(mdp, demos.length, discounted)
+    return float(np.mean(along_demonstrations(mdp, log_policy, demos) @ w))
+
+
+def along_demonstrations(mdp: TabularMDP, values: np.ndarray, demos: Demonstrations) -> np.ndarray:
+    """values[x_k, a_k, ...] (infinite horizon) or values[T - k, x_k, a_k, ...] (finite) for every
+    demonstration step: shape (N, L, ...)."""
     if mdp.finite:
         t = mdp.horizon - np.arange(demos.length)
-        logp = log_policy[t[None, :], demos.states, demos.actions]
-    else:
-        logp = log_policy[demos.states, demos.actions]
-    return float(np.mean(logp @ w))
+        return values[t[None, :], demos.states, demos.actions]
+    return values[demos.states, demos.actions]

@@ -20,7 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gac.tabular.demonstrations import Demonstrations, demo_log_likelihood, discount_weights
+from gac.tabular.demonstrations import (
+    Demonstrations,
+    along_demonstrations,
+    demo_log_likelihood,
+    discount_weights,
+)
 from gac.tabular.mdp import TabularMDP, check_policy
 from gac.tabular.occupancy import occupancy
 from gac.tabular.rewards import Reward
@@ -111,11 +116,7 @@ def likelihood_gradient(
     demos.validate(mdp)
     score = score_from_q_gradient(policy_q_gradient(mdp, jac, policy), policy)
     w = discount_weights(mdp, demos.length, discounted)
-    if mdp.finite:
-        t = mdp.horizon - np.arange(demos.length)
-        s = score[t[None, :], demos.states, demos.actions]
-    else:
-        s = score[demos.states, demos.actions]
+    s = along_demonstrations(mdp, score, demos)
     return np.einsum("k,nkd->d", w, s) / demos.num_trajectories
 
 
