@@ -11,7 +11,7 @@ from gac.score.losses import (
     soft_update,
 )
 from gac.score.networks import QGradientNet, RewardMLP, ScoreNet
-from gac.score.reward_grad import num_params, per_sample_reward_grad
+from gac.score.reward_grad import num_params, per_sample_reward_grad, write_flat_grad
 
 __all__ = [
     "DiscreteActionDist",
@@ -29,4 +29,5 @@ __all__ = [
     "score_loss",
     "score_target",
     "soft_update",
+    "write_flat_grad",
 ]

@@ -153,3 +153,21 @@ def sequential_per_sample_grad(net: nn.Sequential, inputs: Tensor) -> Tensor:
         else:
             delta = delta * _activation_slope(layer, z, out)
     return torch.cat(pieces[::-1], dim=1)
+
+
+def write_flat_grad(module: nn.Module, flat: Tensor) -> None:
+    """Set each `p.grad` of `module` from a flat `[P]` vector in parameters_to_vector order.
+
+    For Algorithm 3's reward step with a torch optimizer: ascending along
+    g_E(x0, a0) - g_L(x0, a0~pi) is `write_flat_grad(reward_net, -(g_E - g_L).mean(0))`
+    followed by `reward_opt.step()`.
+    """
+    params = list(module.parameters())
+    total = sum(p.numel() for p in params)
+    if flat.shape != (total,):
+        raise ValueError(f"flat gradient must have shape ({total},); got {tuple(flat.shape)}")
+    offset = 0
+    for p in params:
+        n = p.numel()
+        p.grad = flat[offset : offset + n].view_as(p).to(dtype=p.dtype, device=p.device).clone()
+        offset += n

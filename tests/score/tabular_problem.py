@@ -6,13 +6,14 @@ independent of both gac.score and gac.tabular (test_ground_truth checks it again
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 import torch
 from torch import nn
 
-from gac.score import DiscreteActionDist, RewardMLP, TransitionBatch
+from gac.score import DiscreteActionDist, RewardMLP, ScoreLearner, TransitionBatch, num_params
 
 
 class TabularProblem(NamedTuple):
@@ -176,3 +177,64 @@ def learned_table(learner, num_states: int, num_actions: int) -> np.ndarray:
     """g_psi on every (x, a): [S, A, P]."""
     obs, action = all_pairs(num_states, num_actions)
     return learner.q_gradient(obs, action).double().numpy().reshape(num_states, num_actions, -1)
+
+
+MODES = ("offline", "online_expected", "online_sampled", "online_rl_step")
+
+
+class Run(NamedTuple):
+    """Everything score_learning needs for one ground-truth mode, plus the exact answer."""
+
+    learner: ScoreLearner
+    sampler: Callable[[], TransitionBatch]
+    policy: Callable | None  # None: next actions from the buffer (offline)
+    rl_step: Callable[[], dict[str, float]] | None
+    exact: np.ndarray  # [S, A, P], the Q-gradient g_psi should converge to
+    target_policy: np.ndarray  # [S, A], the policy of `exact` (for the Eq. 3 score)
+
+
+def make_run(
+    problem: TabularProblem, buffer: Buffer, mode: str, seed: int = 0, use_score_net: bool = False
+) -> Run:
+    """offline: a' from the buffer -> behaviour Q-gradient. online_expected / online_sampled:
+    a' ~ pi* in exact expectation / one sample -> soft-optimal Q-gradient. online_rl_step: pi
+    starts uniform and one soft Bellman backup (Eq. 2) of a tabular Q per iteration improves it
+    (the RL step of Algorithm 2) -> soft-optimal Q-gradient."""
+    if mode not in MODES:
+        raise ValueError(f"unknown mode {mode!r}; expected one of {MODES}")
+    S, A = problem.num_states, problem.num_actions
+    learner = ScoreLearner(
+        S,
+        A,
+        num_params(problem.reward),
+        problem.gamma,
+        hidden_dim=128,
+        hidden_depth=2,
+        use_score_net=use_score_net,
+        lr_q_gradient=1e-3,
+        lr_score=1e-3,
+        alpha_g=0.05,
+        seed=seed,
+    )
+    sampler = make_sampler(problem, buffer, 256, seed + 2)
+    if mode == "offline":
+        exact = exact_q_gradient(problem, problem.behaviour)
+        return Run(learner, sampler, None, None, exact, problem.behaviour)
+    exact = exact_q_gradient(problem, problem.soft_optimal)
+    if mode == "online_expected":
+        policy = expected_policy(problem.soft_optimal)
+        return Run(learner, sampler, policy, None, exact, problem.soft_optimal)
+    if mode == "online_sampled":
+        policy = sampled_policy(problem.soft_optimal, seed + 3)
+        return Run(learner, sampler, policy, None, exact, problem.soft_optimal)
+    with torch.no_grad():
+        r = problem.reward(*all_pairs(S, A)).double().numpy().reshape(S, A)
+    q = np.zeros((S, A))
+    pi = softmax(q)
+
+    def rl_step() -> dict[str, float]:
+        q[:] = soft_backup(problem.transitions, r, problem.gamma, q)
+        pi[:] = softmax(q)
+        return {"train/policy_gap": float(np.abs(pi - problem.soft_optimal).max())}
+
+    return Run(learner, sampler, expected_policy(pi), rl_step, exact, problem.soft_optimal)

@@ -3,9 +3,10 @@ reward MLP) the learned g_psi converges to the exact Q-gradient G = (I - gamma P
 
 Bounds (relative Frobenius error ||g - G||_F / ||G||_F over all 18 state-actions, after 2000
 Algorithm 2 iterations of batch 256): 0.05 with exact expectations over a' (offline: the
-buffer's own a'; online: E_{a'~pi}), 0.15 with sampled a' ~ pi. For scale, the Q-gradients of
-the behaviour and soft-optimal policies differ by 0.26, and the Eq. 3 score is 14% of |G|.
-Measured on this machine: about 0.02-0.03 for all of them (docs/score.md has the curves).
+buffer's own a'; online: E_{a'~pi}), 0.15 with sampled a' ~ pi; 0.2 for the score network
+(Eq. 5), whose target is a difference 7x smaller than G. For scale, the Q-gradients of the
+behaviour and soft-optimal policies differ by 0.26. Measured: 0.02-0.03 for g_psi, ~0.1 for
+s_omega (docs/score.md has the curves, from tests/score/ground_truth_curve.py).
 """
 
 import copy
@@ -14,20 +15,16 @@ import numpy as np
 import pytest
 import torch
 
-from gac.score import ScoreLearner, num_params, score_learning
+from gac.score import score_learning
 from gac.tabular import ModuleReward, TabularMDP, policy_q_gradient, q_gradient
 from tests.score.tabular_problem import (
     all_pairs,
     collect,
     exact_q_gradient,
-    expected_policy,
     learned_table,
     make_problem,
-    make_sampler,
+    make_run,
     relative_error,
-    sampled_policy,
-    soft_backup,
-    softmax,
 )
 
 NUM_STEPS = 2000
@@ -42,22 +39,6 @@ def problem():
 @pytest.fixture(scope="module")
 def buffer(problem):
     return collect(problem, 50_000, seed=1)
-
-
-def make_learner(problem, use_score_net: bool = False) -> ScoreLearner:
-    return ScoreLearner(
-        problem.num_states,
-        problem.num_actions,
-        num_params(problem.reward),
-        problem.gamma,
-        hidden_dim=128,
-        hidden_depth=2,
-        use_score_net=use_score_net,
-        lr_q_gradient=1e-3,
-        lr_score=1e-3,
-        alpha_g=0.05,
-        seed=0,
-    )
 
 
 def test_reference_agrees_with_gac_tabular(problem) -> None:
@@ -75,58 +56,57 @@ def test_reference_agrees_with_gac_tabular(problem) -> None:
     assert relative_error(exact_q_gradient(problem, problem.soft_optimal), soft) < 1e-6
 
 
+def run_mode(problem, buffer, mode: str, use_score_net: bool = False):
+    run = make_run(problem, buffer, mode, seed=0, use_score_net=use_score_net)
+    metrics = score_learning(
+        problem.reward, run.learner, run.sampler, NUM_STEPS, policy=run.policy, rl_step=run.rl_step
+    )
+    g = learned_table(run.learner, problem.num_states, problem.num_actions)
+    return run, metrics, relative_error(g, run.exact)
+
+
 def test_offline_converges_to_behaviour_q_gradient(problem, buffer) -> None:
     """policy=None: a' from the buffer, so g_psi -> Q-gradient of the behaviour policy."""
-    learner = make_learner(problem)
-    score_learning(problem.reward, learner, make_sampler(problem, buffer, 256, 2), NUM_STEPS)
-    g = learned_table(learner, problem.num_states, problem.num_actions)
-    assert relative_error(g, exact_q_gradient(problem, problem.behaviour)) < BOUND_EXPECTED
+    run, _, error = run_mode(problem, buffer, "offline")
+    assert error < BOUND_EXPECTED
+    g = learned_table(run.learner, problem.num_states, problem.num_actions)
     assert relative_error(g, exact_q_gradient(problem, problem.soft_optimal)) > 0.15
 
 
 def test_online_expected_converges_to_soft_optimal_q_gradient_and_score(problem, buffer) -> None:
     """a' ~ pi* taken in exact expectation; the score net regresses Eq. 5 with E_{a'~pi*}."""
-    learner = make_learner(problem, use_score_net=True)
-    pi = problem.soft_optimal
-    sampler = make_sampler(problem, buffer, 256, 2)
-    score_learning(problem.reward, learner, sampler, NUM_STEPS, policy=expected_policy(pi))
+    run, _, error = run_mode(problem, buffer, "online_expected", use_score_net=True)
+    assert error < BOUND_EXPECTED
     S, A = problem.num_states, problem.num_actions
-    exact = exact_q_gradient(problem, pi)
-    assert relative_error(learned_table(learner, S, A), exact) < BOUND_EXPECTED
-    exact_score = exact - np.einsum("sa,sad->sd", pi, exact)[:, None, :]  # Eq. 3
-    s = learner.score(*all_pairs(S, A)).double().numpy().reshape(S, A, -1)
+    pi = run.target_policy
+    exact_score = run.exact - np.einsum("sa,sad->sd", pi, run.exact)[:, None, :]  # Eq. 3
+    s = run.learner.score(*all_pairs(S, A)).double().numpy().reshape(S, A, -1)
     assert relative_error(s, exact_score) < BOUND_SCORE
 
 
 def test_online_sampled_next_actions(problem, buffer) -> None:
     """a' ~ pi* sampled (one sample per transition): looser bound for the extra noise."""
-    learner = make_learner(problem)
-    policy = sampled_policy(problem.soft_optimal, seed=3)
-    sampler = make_sampler(problem, buffer, 256, 2)
-    score_learning(problem.reward, learner, sampler, NUM_STEPS, policy=policy)
-    g = learned_table(learner, problem.num_states, problem.num_actions)
-    assert relative_error(g, exact_q_gradient(problem, problem.soft_optimal)) < BOUND_SAMPLED
+    _, _, error = run_mode(problem, buffer, "online_sampled")
+    assert error < BOUND_SAMPLED
 
 
 def test_with_rl_step_tracks_the_improving_policy(problem, buffer) -> None:
-    """Algorithm 2 with an RL step: one soft Bellman backup (Eq. 2) of a tabular Q per
-    iteration, pi = softmax(Q) from uniform; g_psi follows pi to the soft-optimal Q-gradient."""
-    S, A = problem.num_states, problem.num_actions
-    with torch.no_grad():
-        r = problem.reward(*all_pairs(S, A)).double().numpy().reshape(S, A)
-    q = np.zeros((S, A))
-    pi = softmax(q)
-
-    def rl_step() -> dict[str, float]:
-        q[:] = soft_backup(problem.transitions, r, problem.gamma, q)
-        pi[:] = softmax(q)
-        return {"train/policy_gap": float(np.abs(pi - problem.soft_optimal).max())}
-
-    learner = make_learner(problem)
-    sampler = make_sampler(problem, buffer, 256, 2)
-    metrics = score_learning(
-        problem.reward, learner, sampler, NUM_STEPS, policy=expected_policy(pi), rl_step=rl_step
-    )
+    """Algorithm 2 with an RL step (one soft Bellman backup per iteration, pi from uniform):
+    g_psi follows the improving pi to the soft-optimal Q-gradient."""
+    _, metrics, error = run_mode(problem, buffer, "online_rl_step")
     assert metrics["train/policy_gap"] < 1e-8
-    g = learned_table(learner, S, A)
-    assert relative_error(g, exact_q_gradient(problem, problem.soft_optimal)) < BOUND_EXPECTED
+    assert error < BOUND_EXPECTED
+
+
+@pytest.mark.slow
+def test_error_curves_decrease(tmp_path) -> None:
+    """The curve script (docs/score.md): 2 seeds x 4 modes x 3000 steps; errors fall by 3x+."""
+    from tests.score.ground_truth_curve import main
+
+    results = main(["--steps", "3000", "--every", "500", "--seeds", "2", "--out", str(tmp_path)])
+    assert (tmp_path / "score_ground_truth.png").stat().st_size > 10_000
+    for mode, data in results["modes"].items():
+        errors = np.asarray(data["errors"])
+        bound = BOUND_SAMPLED if mode == "online_sampled" else BOUND_EXPECTED
+        assert errors[:, -1].max() < bound, mode
+        assert (errors[:, 0] > 1.5 * errors[:, -1]).all(), mode

@@ -4,7 +4,7 @@ import pytest
 import torch
 from torch import nn
 
-from gac.score import RewardMLP, num_params, per_sample_reward_grad
+from gac.score import RewardMLP, num_params, per_sample_reward_grad, write_flat_grad
 from gac.score.reward_grad import func_per_sample_grad, sequential_per_sample_grad
 
 
@@ -113,3 +113,18 @@ def test_bad_inputs_raise_clear_errors() -> None:
         sequential_per_sample_grad(two_outputs, torch.cat([obs, action], -1))
     with pytest.raises(ValueError, match="does not support"):
         sequential_per_sample_grad(nn.Sequential(nn.Linear(4, 3), nn.Softmax(-1)), obs)
+
+
+def test_write_flat_grad_round_trips_parameters_to_vector_order() -> None:
+    torch.manual_seed(5)
+    reward = RewardMLP(4, 2, 5, 1).double()
+    obs, action = data()
+    reward.zero_grad()
+    reward(obs, action).sum().backward()
+    expected = nn.utils.parameters_to_vector(p.grad for p in reward.parameters()).clone()
+    reward.zero_grad(set_to_none=True)
+    write_flat_grad(reward, per_sample_reward_grad(reward, obs, action).sum(0))
+    got = nn.utils.parameters_to_vector(p.grad for p in reward.parameters())
+    torch.testing.assert_close(got, expected, atol=1e-12, rtol=1e-10)
+    with pytest.raises(ValueError, match="flat gradient"):
+        write_flat_grad(reward, torch.zeros(3))
