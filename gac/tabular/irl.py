@@ -27,7 +27,7 @@ from gac.tabular.demonstrations import (
     discount_weights,
 )
 from gac.tabular.mdp import TabularMDP, check_policy
-from gac.tabular.occupancy import occupancy
+from gac.tabular.occupancy import occupancy, state_marginals
 from gac.tabular.rewards import Reward
 from gac.tabular.score import policy_q_gradient, score_from_q_gradient
 from gac.tabular.soft_vi import log_soft_policy, soft_policy, soft_q
@@ -126,8 +126,6 @@ def expected_log_likelihood(
     """E_{tau ~ p*}[sum_k gamma^k log pi_{T-k}(a_k|x_k)] = sum rho*(x, a) log pi(a|x) (infinite) or
     the per-step sum over expert marginals (finite)."""
     if mdp.finite:
-        from gac.tabular.occupancy import state_marginals
-
         marg = state_marginals(mdp, expert_policy)
         w = mdp.gamma ** np.arange(mdp.horizon + 1)
         t = mdp.horizon - np.arange(mdp.horizon + 1)
