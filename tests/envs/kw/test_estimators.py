@@ -170,3 +170,30 @@ def test_learned_score_is_not_available_yet(tmp_path):
     cfg.score.name = "learned"
     with pytest.raises(NotAvailableError, match="score-learning"):
         KWWorkspace(cfg, tmp_path).train()
+
+
+def test_gac_train_console_script_on_kw(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    exe = Path(sys.executable).with_name("gac-train")
+    proc = subprocess.run(
+        [
+            str(exe),
+            "env=kw_mil",
+            "algo=gac",
+            "env.horizon=4",
+            "num_steps=3",
+            "env.eval_every=1",
+            "progress=false",
+            f"hydra.run.dir={tmp_path}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["train/steps"] == 3 and metrics["eval/reward_mse"] >= 0.0
+    assert (tmp_path / "config.yaml").is_file() and (tmp_path / "demos.npz").is_file()
