@@ -10,3 +10,29 @@ kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with e
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam         # adam | lbfgs
   l2: 0.0                 # ridge on u (a prior toward theta_init)
+dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 3, needs score=learned
+  _target_: gac.algos.gac.GAC
+  obs_shape: ???              # filled at runtime from the env: (D,) states
+  action_dim: ???             # filled at runtime from the env
+  demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
+  device: ${device}
+  seed: ${seed}
+  sac:                        # the shared SAC learner (gac.algos.sac.SAC), from the rl preset
+    hidden_dim: ${rl.hidden_dim}
+    hidden_depth: ${rl.hidden_depth}
+    lr: ${rl.lr}
+    init_temperature: ${rl.init_temperature}
+    tau: ${rl.tau}
+    target_update_every_steps: ${rl.target_update_every_steps}
+    actor_update_every_steps: ${rl.actor_update_every_steps}
+    discount: ${rl.discount}
+    log_std_bounds: ${rl.log_std_bounds}
+  score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators)
+  reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
+  reward_hidden_depth: 1
+  reward_sigmoid: true
+  reward_lr: 1.0e-5           # eta_r: Adam on the Eq. 7 direction (the authors': 1e-5)
+  reward_update_every_steps: 20  # N_theta (the authors': every 20 env steps)
+  expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
+  initial_batch_size: 64      # learner initial state-actions per reward step
+  initial_capacity: 1000      # learner episode starts kept

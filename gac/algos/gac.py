@@ -1,0 +1,225 @@
+"""Gradient Actor-Critic (Algorithm 3): MaxEnt IRL along learned Q-gradients, on SAC.
+
+Per env step (one GAC iteration with N = 1 score-learning step):
+  1. `update_q_gradients`: Eq. 4 for the learner Q-gradient g_L on the replay batch
+     (a' ~ pi_phi(.|x')) and for the expert Q-gradient g_E on a demonstration batch
+     (a' = the expert's own next action: score-learning with phi = None), both with the
+     current grad_theta r_theta from `gac.score.per_sample_reward_grad`;
+  2. every N_theta steps `update_reward`: theta ascends Eq. 7,
+     mean g_E(x0, a0) - mean g_L(x0~, a0~ ~ pi_phi(.|x0~)), at the demonstrations' first
+     state-actions (x0, a0) and the learner's episode starts x0~;
+  3. one SAC step on r_theta (the "RL" step of Algorithm 2).
+
+Q-gradients come from `gac.score.ScoreLearner`, configured by the `score` group
+(`score=learned`): one network with a learner/expert indicator (`num_indicators: 2`, both
+regressions in one batched Eq. 4 step) or two networks (`num_indicators: 0`).
+
+Where this differs from the paper's Algorithm 3:
+  - the RL step comes first in each iteration (as in Algorithm 2), the reward step after the
+    Q-gradient steps; Algorithm 3 leaves the order inside an iteration implicit;
+  - the reward step uses Adam on the ascent direction (the authors' choice, lr 1e-5) rather
+    than the plain step theta + eta_r (...);
+  - the learner's initial observations x0~ are kept by the agent itself: the replay has no
+    first-step flag, so the agent records the observation it acted on at every step
+    `step % L == 0`, L the demonstrations' (fixed) episode length. Until it holds one, the
+    demonstrations' x0 stand in (the same distribution P_0 in Theorem 2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from gac.algos.imitation import LearnedRewardImitation, policy_sample
+from gac.data.batches import TransitionBatch
+from gac.losses import maxent_irl_direction
+from gac.score.learner import ScoreLearner
+from gac.score.reward_grad import num_params, per_sample_reward_grad
+
+LEARNER, EXPERT = 0, 1  # indicator ids of the one-network form
+_LEARNER_KEYS = (
+    "hidden_dim",
+    "hidden_depth",
+    "use_score_net",
+    "lr_q_gradient",
+    "lr_score",
+    "alpha_g",
+    "num_indicators",
+)
+
+
+def episode_starts(lengths: Tensor) -> Tensor:
+    """Index of each episode's first transition `[E]` from `episode_lengths [E]`."""
+    return torch.cumsum(lengths, 0) - lengths
+
+
+def concat_batches(a: TransitionBatch, b: TransitionBatch) -> TransitionBatch:
+    """Rows of `a` then `b` (fields present in both; next_action only if both carry it)."""
+    fields = {}
+    for name in TransitionBatch._fields:
+        x, y = getattr(a, name), getattr(b, name)
+        fields[name] = None if x is None or y is None else torch.cat([x, y])
+    return TransitionBatch(**fields)
+
+
+class GAC(LearnedRewardImitation):
+    """GAC over SAC (see module doc).
+
+    Args (besides `LearnedRewardImitation`'s):
+        score: the `score` config group as a mapping; must be `name: learned` (ScoreLearner
+            sizes, learning rates, alpha_g, num_indicators, num_q_updates, batch_size,
+            reward_grad, discount).
+        initial_batch_size: learner initial state-actions per reward step.
+        initial_capacity: learner initial observations kept (a ring).
+    """
+
+    name = "gac"
+
+    def __init__(
+        self,
+        *args: Any,
+        score: Mapping[str, Any],
+        initial_batch_size: int = 64,
+        initial_capacity: int = 1000,
+        **kwargs: Any,
+    ) -> None:
+        score = dict(score)
+        if score.get("name") != "learned":
+            raise ValueError(
+                f"algo=gac on a DMC env needs score=learned (score-learning, Algorithm 2); got "
+                f"score={score.get('name')!r}: exact Q-gradients need a known tabular model"
+            )
+        if int(score.get("num_indicators", 0)) not in (0, 2):
+            raise ValueError(
+                "score.num_indicators must be 0 (two Q-gradient networks) or 2 (one network with "
+                f"a learner/expert indicator); got {score.get('num_indicators')}"
+            )
+        if int(score.get("num_q_updates", 1)) < 1:
+            raise ValueError(f"score.num_q_updates must be >= 1; got {score['num_q_updates']}")
+        self.score_cfg = score
+        self.initial_batch_size = int(initial_batch_size)
+        self.initial_capacity = int(initial_capacity)
+        super().__init__(*args, **kwargs)
+
+    def build(self, seed: int) -> None:
+        cfg = self.score_cfg
+        kwargs = {k: cfg[k] for k in _LEARNER_KEYS if k in cfg}
+        common = {
+            "obs_dim": self.obs_dim,
+            "action_dim": self.action_dim,
+            "param_dim": num_params(self.reward_net),
+            "gamma": float(cfg.get("discount", self.sac.gamma)),
+            "device": self.device,
+        }
+        self.one_network = int(cfg.get("num_indicators", 0)) == 2
+        self.learners = [ScoreLearner(**common, **kwargs, seed=seed + 10)]
+        if not self.one_network:  # g_L, g_E as two networks
+            self.learners.append(ScoreLearner(**common, **kwargs, seed=seed + 11))
+        self.num_q_updates = int(cfg.get("num_q_updates", 1))
+        self.score_batch_size = int(cfg.get("batch_size", 256))
+        self.reward_grad_method = str(cfg.get("reward_grad", "auto"))
+        starts = episode_starts(self.demos.episode_lengths)
+        self.expert_x0 = self.demos.obs[starts].float().to(self.device)
+        self.expert_a0 = self.demos.action[starts].to(self.device)
+        lengths = self.demos.episode_lengths
+        fixed = bool((lengths == lengths[0]).all()) and bool((self.demos.discount == 1).all())
+        self.episode_length = int(lengths[0]) if fixed else None
+        self.initial_obs = np.zeros((self.initial_capacity, self.obs_dim), np.float32)
+        self.num_initial = 0
+        self.last_obs: np.ndarray | None = None
+
+    # ----- Q-gradients ------------------------------------------------------------------------
+    def q_gradient(self, obs: Tensor, action: Tensor, who: int) -> Tensor:
+        """g_L (who = LEARNER) or g_E (who = EXPERT) at (x, a): `[B, P]`, no grad."""
+        if self.one_network:
+            return self.learners[0].q_gradient(obs, action, indicator=who)
+        return self.learners[who].q_gradient(obs, action)
+
+    def update_q_gradients(self, batch: TransitionBatch) -> dict[str, float]:
+        """One Eq. 4 step each for g_L (replay, a' ~ pi) and g_E (demos, a' = expert's)."""
+        expert = self.sample_expert(self.score_batch_size)
+        learner = batch._replace(next_action=policy_sample(self.sac, batch.next_obs))
+        if self.one_network:  # both regressions in one batched step of the indicator network
+            both = concat_batches(learner, expert)
+            ids = torch.cat(
+                [
+                    torch.full((learner.obs.shape[0],), LEARNER, dtype=torch.long),
+                    torch.full((expert.obs.shape[0],), EXPERT, dtype=torch.long),
+                ]
+            ).to(self.device)
+            grad = per_sample_reward_grad(
+                self.reward_net, both.obs, both.action, self.reward_grad_method
+            )
+            return self.learners[0].update_q_gradient(both, both.next_action, grad, indicator=ids)
+        metrics = {}
+        for who, part in ((LEARNER, learner), (EXPERT, expert)):
+            grad = per_sample_reward_grad(
+                self.reward_net, part.obs, part.action, self.reward_grad_method
+            )
+            out = self.learners[who].update_q_gradient(part, part.next_action, grad)
+            tag = "learner" if who == LEARNER else "expert"
+            metrics.update({k.replace("train/", f"train/{tag}_"): v for k, v in out.items()})
+        return metrics
+
+    def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """Record an episode start, then N_psi Q-gradient steps (on the same replay batch)."""
+        if self.episode_length and step % self.episode_length == 0 and self.last_obs is not None:
+            self.initial_obs[self.num_initial % self.initial_capacity] = self.last_obs
+            self.num_initial += 1
+        metrics: dict[str, float] = {}
+        for _ in range(self.num_q_updates):
+            metrics = self.update_q_gradients(batch)
+        return metrics
+
+    # ----- the reward step (Eq. 7) ------------------------------------------------------------
+    def learner_initial_obs(self) -> Tensor:
+        """`initial_batch_size` learner episode starts x0~ (the expert's x0 until one is seen)."""
+        held = min(self.num_initial, self.initial_capacity)
+        if held == 0:
+            idx = self.rng.integers(0, self.expert_x0.shape[0], size=self.initial_batch_size)
+            return self.expert_x0[torch.as_tensor(idx)]
+        idx = self.rng.integers(0, held, size=self.initial_batch_size)
+        return torch.as_tensor(self.initial_obs[idx], device=self.device)
+
+    def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """theta <- Adam step up mean g_E(x0, a0) - mean g_L(x0~, a0~) (Algorithm 3, Eq. 7)."""
+        x0 = self.learner_initial_obs()
+        a0 = policy_sample(self.sac, x0)
+        g_expert = self.q_gradient(self.expert_x0, self.expert_a0, EXPERT)
+        g_learner = self.q_gradient(x0, a0, LEARNER)
+        direction = maxent_irl_direction(g_expert, g_learner)
+        self.ascend_reward(direction)
+        with torch.no_grad():
+            r_expert = self.reward_net(self.expert_x0, self.expert_a0).mean()
+            r_learner = self.reward_net(x0, a0).mean()
+        return {
+            "train/reward_step_norm": float(direction.norm()),
+            "train/reward_expert_x0": float(r_expert),
+            "train/reward_learner_x0": float(r_learner),
+            "train/num_initial_obs": float(self.num_initial),
+        }
+
+    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
+        if not eval_mode:  # the observation the next `update` is called at (episode starts)
+            self.last_obs = np.asarray(obs, dtype=np.float32)
+        return self.sac.act(obs, eval_mode)
+
+    # ----- checkpoints ------------------------------------------------------------------------
+    def extra_state(self) -> dict[str, Any]:
+        return {
+            "score_learners": [learner.state_dict() for learner in self.learners],
+            "initial_obs": self.initial_obs.copy(),
+            "num_initial": self.num_initial,
+        }
+
+    def load_extra_state(self, state: dict[str, Any]) -> None:
+        if len(state["score_learners"]) != len(self.learners):
+            raise ValueError("checkpoint and agent disagree on one vs two Q-gradient networks")
+        for learner, learner_state in zip(self.learners, state["score_learners"], strict=True):
+            learner.load_state_dict(learner_state)
+        self.initial_obs[:] = state["initial_obs"]
+        self.num_initial = int(state["num_initial"])

@@ -1,0 +1,269 @@
+"""Learned-reward imitation over SAC: the base of DAC, AIRL, GCL and GAC.
+
+`LearnedRewardImitation` holds the SAC learner (its replay is the Workspace's), the expert
+demonstrations and their sampler, a learned reward network with one Adam optimizer, and swaps
+SAC's `reward_fn` for the learned reward. Its `update` is the shared skeleton:
+
+    update_models(batch, step)              every step (GAC: the two Q-gradient networks)
+    update_reward(batch, step)              every `reward_update_every_steps` steps
+    sac.update(batch, step)                 one SAC step on the learned reward
+
+Subclasses implement `update_reward` and `policy_reward` (the reward SAC maximises, `[B, 1]`),
+and may override `update_models`. The learned reward network (`self.reward_net`) is saved in
+`state_dict()` and, with its constructor arguments, by `save_reward(path)` as `reward.pt`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from gac.algos.sac import SAC, squashed_gaussian_sample
+from gac.checkpoint import load_checkpoint, save_checkpoint
+from gac.data.batches import TransitionBatch
+from gac.data.demos import Demonstrations
+from gac.losses import squashed_gaussian_log_prob
+from gac.score.networks import RewardMLP
+
+REWARD_FILE = "reward.pt"
+REWARD_FORMAT = "gac.learned_reward"
+
+
+def make_sac(
+    obs_shape: tuple[int, ...] | list[int],
+    action_dim: int,
+    sac: Mapping[str, Any],
+    device: str | torch.device,
+    seed: int,
+) -> SAC:
+    """The shared RL learner from the `sac:` mapping of an algo config (SAC's keyword args)."""
+    kwargs = dict(sac)
+    for key in ("obs_shape", "action_dim", "device", "seed", "reward_fn"):
+        if key in kwargs:
+            raise ValueError(f"pass {key!r} to the imitation agent, not inside `sac:`")
+    if "log_std_bounds" in kwargs:
+        kwargs["log_std_bounds"] = tuple(float(v) for v in kwargs["log_std_bounds"])
+    return SAC(obs_shape, action_dim, device=device, seed=seed, **kwargs)
+
+
+def policy_log_prob(sac: SAC, obs: Tensor, action: Tensor) -> Tensor:
+    """log pi_phi(a|x) `[B, 1]` of given actions under SAC's current tanh-Gaussian policy."""
+    mu, log_std = sac.actor(sac.encoder(obs))
+    return squashed_gaussian_log_prob(mu, log_std, action)
+
+
+def policy_sample(sac: SAC, obs: Tensor) -> Tensor:
+    """a ~ pi_phi(.|x) `[B, A]` (no grad), drawn with SAC's own generator."""
+    with torch.no_grad():
+        mu, log_std = sac.actor(sac.encoder(obs))
+        action, _ = squashed_gaussian_sample(mu, log_std, sac.generator)
+    return action
+
+
+def check_state_observations(obs_shape: tuple[int, ...] | list[int], algo: str) -> int:
+    """The observation dim D of `(D,)` states; raises ValueError for pixels (not supported)."""
+    shape = tuple(int(n) for n in obs_shape)
+    if len(shape) != 1:
+        raise ValueError(
+            f"{algo} learns its reward on state observations (D,); got obs_shape {shape} "
+            "(pixel observations are not supported by the learned-reward agents yet)"
+        )
+    return shape[0]
+
+
+def save_reward_file(path: str | Path, reward_net: nn.Module, kwargs: dict[str, Any]) -> Path:
+    """Write `reward.pt`: {format, class, kwargs, state_dict} (atomic), for `gac-transfer`."""
+    cls = type(reward_net)
+    state = {
+        "format": REWARD_FORMAT,
+        "class": f"{cls.__module__}.{cls.__qualname__}",
+        "kwargs": dict(kwargs),
+        "state_dict": {k: v.detach().cpu() for k, v in reward_net.state_dict().items()},
+    }
+    path = Path(path)
+    save_checkpoint(path, state)
+    return path
+
+
+def load_reward_file(path: str | Path) -> nn.Module:
+    """Rebuild the reward network saved by `save_reward_file` (raises ValueError if foreign)."""
+    from hydra.utils import get_class
+
+    state = load_checkpoint(path)
+    if not isinstance(state, dict) or state.get("format") != REWARD_FORMAT:
+        raise ValueError(f"{path} is not a gac learned-reward file (no format={REWARD_FORMAT!r})")
+    net = get_class(state["class"])(**state["kwargs"])
+    net.load_state_dict(state["state_dict"])
+    return net
+
+
+class LearnedRewardImitation:
+    """SAC on a learned reward `r_theta`, trained from expert demonstrations (see module doc).
+
+    Args:
+        obs_shape: `(D,)` state observations; action_dim: A.
+        demonstrations: the expert's transitions (`Demonstrations`, from `demos=<file>`).
+        sac: SAC's keyword arguments (hidden sizes, lr, temperature, ...).
+        reward_hidden_dim, reward_hidden_depth, reward_sigmoid: the reward MLP
+            ([x, a] -> hidden -> 1, sigmoid output as the paper's authors).
+        reward_lr: Adam step size of the reward; reward_update_every_steps: N_theta.
+        expert_batch_size: demonstration transitions per reward step (None: the replay batch's).
+        device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
+    """
+
+    name = "imitation"
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...] | list[int],
+        action_dim: int,
+        demonstrations: Demonstrations,
+        sac: Mapping[str, Any],
+        reward_hidden_dim: int = 64,
+        reward_hidden_depth: int = 1,
+        reward_sigmoid: bool = True,
+        reward_lr: float = 3e-4,
+        reward_update_every_steps: int = 1,
+        expert_batch_size: int | None = None,
+        device: str | torch.device = "cpu",
+        seed: int = 0,
+    ) -> None:
+        if not isinstance(demonstrations, Demonstrations):
+            raise ValueError(
+                f"{self.name} needs Demonstrations (pass demos=<file>); got "
+                f"{type(demonstrations).__name__}"
+            )
+        if reward_update_every_steps < 1:
+            raise ValueError(
+                f"reward_update_every_steps must be >= 1; got {reward_update_every_steps}"
+            )
+        if reward_lr <= 0:
+            raise ValueError(f"reward_lr must be positive; got {reward_lr}")
+        self.obs_dim = check_state_observations(obs_shape, self.name)
+        self.action_dim = int(action_dim)
+        if demonstrations.obs.shape[1:] != (self.obs_dim,):
+            raise ValueError(
+                f"demonstrations have obs {tuple(demonstrations.obs.shape[1:])}, env has "
+                f"({self.obs_dim},)"
+            )
+        self.device = torch.device(device)
+        self.demos = demonstrations
+        self.reward_update_every_steps = int(reward_update_every_steps)
+        self.expert_batch_size = None if expert_batch_size is None else int(expert_batch_size)
+        self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
+        self.sac.reward_fn = self.policy_reward
+        self.rng = np.random.default_rng(seed + 1)  # demo sampling, apart from the Workspace's
+        self.reward_kwargs = {
+            "obs_dim": self.obs_dim,
+            "action_dim": self.action_dim,
+            "hidden_dim": int(reward_hidden_dim),
+            "hidden_depth": int(reward_hidden_depth),
+            "sigmoid": bool(reward_sigmoid),
+        }
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed + 2)
+            self.reward_net = RewardMLP(**self.reward_kwargs).to(self.device)
+            self.build(seed)
+        self.reward_opt = torch.optim.Adam(self.reward_parameters(), lr=reward_lr)
+        self.last_reward_metrics: dict[str, float] = {}
+
+    # ----- hooks for subclasses ---------------------------------------------------------------
+    def build(self, seed: int) -> None:
+        """Create extra networks (inside the seeded RNG scope of `__init__`)."""
+
+    def reward_parameters(self) -> list[nn.Parameter]:
+        """Parameters the reward optimizer steps (AIRL adds its shaping network h)."""
+        return list(self.reward_net.parameters())
+
+    def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
+        """The reward `[B, 1]` SAC maximises (default: r_theta(x, a), no grad)."""
+        with torch.no_grad():
+            return self.reward_net(obs, action).unsqueeze(-1)
+
+    def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """Per-step updates besides SAC and the reward (none by default)."""
+        return {}
+
+    def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        raise NotImplementedError
+
+    # ----- shared pieces ----------------------------------------------------------------------
+    def sample_expert(self, batch_size: int) -> TransitionBatch:
+        """`batch_size` demonstration transitions, uniformly with replacement."""
+        return self.demos.sample(batch_size, self.rng, self.device)
+
+    def expert_batch_for(self, batch: TransitionBatch) -> TransitionBatch:
+        return self.sample_expert(self.expert_batch_size or batch.obs.shape[0])
+
+    def ascend_reward(self, direction: Tensor) -> None:
+        """One optimizer step *up* the flat direction `[P]` (gac.score.reward_grad order)."""
+        params = list(self.reward_net.parameters())
+        if direction.shape != (sum(p.numel() for p in params),):
+            raise ValueError(f"direction must be [P]; got {tuple(direction.shape)}")
+        self.reward_opt.zero_grad(set_to_none=True)
+        offset = 0
+        for p in params:
+            n = p.numel()
+            p.grad = -direction[offset : offset + n].view_as(p).to(p.dtype).clone()
+            offset += n
+        self.reward_opt.step()
+
+    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
+        return self.sac.act(obs, eval_mode)
+
+    def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """update_models, then update_reward every N_theta steps, then one SAC step."""
+        metrics = self.update_models(batch, step)
+        if step % self.reward_update_every_steps == 0:
+            self.last_reward_metrics = self.update_reward(batch, step)
+        metrics.update(self.last_reward_metrics)  # repeated, so the Workspace's log sees them
+        metrics.update(self.sac.update(batch, step))
+        return metrics
+
+    # ----- saving -----------------------------------------------------------------------------
+    def save_reward(self, path: str | Path) -> Path:
+        """The learned reward as `reward.pt` (state_dict + constructor arguments)."""
+        return save_reward_file(path, self.reward_net, self.reward_kwargs)
+
+    def extra_state(self) -> dict[str, Any]:
+        return {}
+
+    def load_extra_state(self, state: dict[str, Any]) -> None:
+        pass
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "sac": self.sac.state_dict(),
+            "reward": self.reward_net.state_dict(),
+            "reward_kwargs": dict(self.reward_kwargs),
+            "reward_opt": self.reward_opt.state_dict(),
+            "rng": self.rng.bit_generator.state,
+            **self.extra_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.sac.load_state_dict(state["sac"])
+        self.reward_net.load_state_dict(state["reward"])
+        self.reward_opt.load_state_dict(state["reward_opt"])
+        self.rng.bit_generator.state = state["rng"]
+        self.load_extra_state(state)
+
+
+def export_reward(run_dir: str | Path) -> Path:
+    """Write `<run dir>/reward.pt` from the run's final (else latest) checkpoint."""
+    run_dir = Path(run_dir)
+    for name in ("final.pt", "latest.pt"):
+        ckpt = run_dir / "checkpoints" / name
+        if ckpt.is_file():
+            agent = load_checkpoint(ckpt)["agent"]
+            if "reward" not in agent or "reward_kwargs" not in agent:
+                raise ValueError(f"{ckpt} holds no learned reward (not an imitation run)")
+            net = RewardMLP(**agent["reward_kwargs"])
+            net.load_state_dict(agent["reward"])
+            return save_reward_file(run_dir / REWARD_FILE, net, agent["reward_kwargs"])
+    raise ValueError(f"no checkpoint in {run_dir / 'checkpoints'}")

@@ -1,0 +1,45 @@
+"""AIRL: f = g + gamma h' - h, D = exp f / (exp f + pi); the step lowers its loss."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+
+from gac.algos.airl import AIRL
+from gac.algos.imitation import policy_log_prob, policy_sample
+from gac.losses import discriminator_loss
+from tests.algos.test_imitation import SAC_SMALL, random_replay
+from tests.workspaces.imitation_demos import reach_demonstrations
+
+
+def test_airl_logit_is_f_minus_log_pi_and_its_loss_falls() -> None:
+    torch.set_num_threads(1)
+    demos = reach_demonstrations(2)
+    agent = AIRL([2], 1, demos, sac=SAC_SMALL, reward_lr=3e-3, seed=0)
+    learner = random_replay(128).sample(128, np.random.default_rng(0))
+    # the learner's own actions (as in its recent replay), so log pi is moderate
+    learner = learner._replace(action=policy_sample(agent.sac, learner.obs))
+    expert = demos.batch()
+    with torch.no_grad():  # the logit by hand
+        g = agent.reward_net(learner.obs, learner.action).unsqueeze(-1)
+        h, next_h = agent.shaping_net(learner.obs), agent.shaping_net(learner.next_obs)
+        f = g + 0.99 * learner.discount * next_h - h
+        expected = f - policy_log_prob(agent.sac, learner.obs, learner.action)
+        torch.testing.assert_close(agent.logits(learner), expected)
+        torch.testing.assert_close(
+            agent.policy_reward(learner.obs, learner.action, learner.next_obs), f
+        )
+
+    def loss() -> float:
+        with torch.no_grad():
+            return discriminator_loss(agent.logits(expert), agent.logits(learner)).item()
+
+    before = loss()
+    for step in range(150):
+        metrics = agent.update_reward(learner, step)
+    assert all(math.isfinite(v) for v in metrics.values())
+    assert loss() < before - 0.3  # BCE
+    # both g and h were trained (one optimizer over both)
+    assert len(agent.reward_opt.param_groups[0]["params"]) == 4 + 4

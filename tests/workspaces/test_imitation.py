@@ -1,0 +1,98 @@
+"""Every imitation algorithm x the mock task through the real Hydra configs (experiment=smoke),
+the GAC config errors, the learned reward saved with the run, and gac-train as a subprocess."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+import torch
+from hydra.errors import InstantiationException
+
+from gac.algos.imitation import REWARD_FILE, export_reward, load_reward_file
+from gac.checkpoint import load_checkpoint
+from gac.logging import read_metrics
+from gac.workspace import make_workspace
+from tests.conftest import compose_train
+from tests.workspaces.imitation_demos import save_reach_demonstrations
+
+ALGOS = ["bc", "dac", "airl", "gcl", "gac"]
+GAC_SCORE = ["score=learned", "score.hidden_dim=64", "score.batch_size=32"]
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+@pytest.fixture(scope="module")
+def demos_path(tmp_path_factory) -> Path:
+    return save_reach_demonstrations(tmp_path_factory.mktemp("demos") / "demos.pt", 2)
+
+
+def overrides(algo: str, demos: Path) -> list[str]:
+    out = [
+        "env=mock_reach",
+        f"algo={algo}",
+        "experiment=smoke",
+        "num_steps=300",
+        f"++demos={demos}",
+        "++num_demos=1",
+    ]
+    return out + (GAC_SCORE if algo == "gac" else [])
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, tmp_path) -> None:
+    cfg = compose_train(overrides(algo, demos_path))
+    ws = make_workspace(cfg, tmp_path)
+    assert type(ws.agent).__name__ == algo.upper()
+    final = ws.train()
+    assert final["step"] == 300 and math.isfinite(final["eval/episode_reward"])
+    rows = [
+        r
+        for r in read_metrics(tmp_path / "metrics.jsonl")
+        if "train/actor_loss" in r or "train/bc_loss" in r
+    ]
+    assert rows, "no train/* metrics logged"
+    assert all(math.isfinite(v) for r in rows for k, v in r.items() if k.startswith("train/"))
+    agent_state = load_checkpoint(tmp_path / "checkpoints" / "final.pt")["agent"]
+    if algo != "bc":  # the learned reward is in the checkpoint and exports to reward.pt
+        assert {"reward", "reward_kwargs"} <= agent_state.keys()
+        net = load_reward_file(export_reward(tmp_path))
+        x, a = torch.zeros(3, 2), torch.zeros(3, 1)
+        torch.testing.assert_close(net(x, a), ws.agent.reward_net(x, a))
+        assert (tmp_path / REWARD_FILE).is_file()
+
+
+def test_gac_with_exact_scores_on_dmc_fails_clearly(demos_path: Path, tmp_path) -> None:
+    cfg = compose_train(overrides("gac", demos_path)[:-3] + ["score=exact"])
+    # hydra wraps the agent's ValueError in an InstantiationException carrying its message
+    with pytest.raises((ValueError, InstantiationException), match="needs score=learned"):
+        make_workspace(cfg, tmp_path)
+
+
+def test_imitation_without_demonstrations_fails_clearly(tmp_path) -> None:
+    cfg = compose_train(["env=mock_reach", "algo=dac", "experiment=smoke"])
+    with pytest.raises(ValueError, match="needs demonstrations: pass demos="):
+        make_workspace(cfg, tmp_path)
+
+
+def test_gac_train_subprocess(demos_path: Path, tmp_path, console_script) -> None:
+    run_dir = tmp_path / "run"
+    args = [a for a in overrides("gac", demos_path) if a != "num_steps=300"] + ["num_steps=150"]
+    subprocess.run(
+        [console_script("gac-train"), *args, f"hydra.run.dir={run_dir}", "progress=false"],
+        check=True,
+        capture_output=True,
+        env={**__import__("os").environ, "OMP_NUM_THREADS": "1"},
+        timeout=120,
+    )
+    final = json.loads((run_dir / "metrics.json").read_text())
+    assert final["step"] == 150 and math.isfinite(final["eval/episode_reward"])
