@@ -148,6 +148,10 @@ class KWWorkspace(Workspace):
             k.replace("eval/", "eval/init_"): v
             for k, v in self._evaluate(self.problem.theta_init).items()
         }
+        # The demonstrations' log-likelihood under the true theta: what a perfect fit scores.
+        init_metrics["eval/true_log_likelihood"] = self._evaluate(self.theta_true)[
+            "eval/log_likelihood"
+        ]
         logger.log(init_metrics, step=0)
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
         resumed_adam = adam is not None
