@@ -10,6 +10,8 @@ inputs, it times:
   - one Eq. 4 update of g_psi (1024 x 2 MLP -> P outputs; target forward, Adam step, soft target
     update), given the reward Jacobian;
   - one full Eq. 4 step: Jacobian (auto = closed form) + update;
+  - GAC's learner + expert Q-gradients: two separate g_psi updates vs one update of a single
+    g_psi with a learner/expert indicator input on the concatenated 2B batch;
   - one SAC critic update (`gac.algos.sac.SAC.update_critic`, twin 1024 x 2 Q-networks, same
     batch and observation/action sizes): the cost a Q-gradient update is compared against.
 Each timing is the best over `--repeats` blocks (the machine is shared; the best is the least
@@ -93,6 +95,22 @@ def measure_task(task: str, batch_size: int, repeats: int, device: torch.device)
     learner = ScoreLearner(
         obs_dim, action_dim, P, 0.99, HIDDEN_DIM, HIDDEN_DEPTH, use_score_net=False, device=device
     )
+    shared = ScoreLearner(
+        obs_dim,
+        action_dim,
+        P,
+        0.99,
+        HIDDEN_DIM,
+        HIDDEN_DEPTH,
+        use_score_net=False,
+        num_indicators=2,
+        device=device,
+    )
+    both = TransitionBatch(*(torch.cat([v, v]) for v in batch))
+    both_grad, ids = (
+        torch.cat([closed, closed]),
+        torch.arange(2, device=device).repeat_interleave(batch_size),
+    )
     sac = SAC(
         (obs_dim,), action_dim, hidden_dim=HIDDEN_DIM, hidden_depth=HIDDEN_DEPTH, device=device
     )
@@ -123,6 +141,13 @@ def measure_task(task: str, batch_size: int, repeats: int, device: torch.device)
         ),
         "q_gradient_update_ms": best_ms(q_update, device, repeats, 5),
         "q_gradient_full_step_ms": best_ms(full_step, device, repeats, 5),
+        "learner_and_expert_two_nets_ms": 2 * best_ms(q_update, device, repeats, 5),
+        "learner_and_expert_indicator_ms": best_ms(
+            lambda: shared.update_q_gradient(both, both.next_action, both_grad, ids),
+            device,
+            repeats,
+            5,
+        ),
         "sac_critic_update_ms": best_ms(lambda: sac.update_critic(batch), device, repeats, 5),
     }
     sac_ms = out["sac_critic_update_ms"]
@@ -166,6 +191,8 @@ def to_markdown(results: dict[str, Any]) -> str:
         ("jacobian_loop_ms", "per-sample Jacobian, autograd loop (ms)"),
         ("q_gradient_update_ms", "Eq. 4 update of g_psi, Jacobian given (ms)"),
         ("q_gradient_full_step_ms", "Eq. 4 step incl. Jacobian (ms)"),
+        ("learner_and_expert_two_nets_ms", "learner + expert: two g_psi updates (ms)"),
+        ("learner_and_expert_indicator_ms", "learner + expert: one indicator g_psi, 2B (ms)"),
         ("sac_critic_update_ms", "SAC critic update, twin Q (ms)"),
         ("ratio_q_update_vs_sac_critic", "Eq. 4 update / SAC critic update"),
         ("ratio_full_step_vs_sac_critic", "Eq. 4 step incl. Jacobian / SAC critic update"),

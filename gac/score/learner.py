@@ -164,15 +164,22 @@ class ScoreLearner:
         }
 
     def update_score(
-        self, obs: Tensor, action: Tensor, contrast_action: Tensor | DiscreteActionDist
+        self,
+        obs: Tensor,
+        action: Tensor,
+        contrast_action: Tensor | DiscreteActionDist,
+        indicator: int | Tensor | None = None,
     ) -> dict[str, float]:
-        """One step on Eq. 5: regress s_omega(x, a) to g_psi(x, a) - g_psi(x, a'), a' ~ pi(.|x)."""
+        """One step on Eq. 5: regress s_omega(x, a) to g_psi(x, a) - g_psi(x, a'), a' ~ pi(.|x).
+
+        `indicator` selects which Q-gradient of a shared g_psi the score is taken from.
+        """
         if self.score_net is None or self.score_opt is None:
             raise ValueError("this ScoreLearner has no score network (use_score_net=False)")
         with torch.no_grad():
             target = score_target(
-                self.q_gradient_net(obs, action),
-                self._evaluate(self.q_gradient_net, obs, contrast_action, None),
+                self._evaluate(self.q_gradient_net, obs, action, indicator),
+                self._evaluate(self.q_gradient_net, obs, contrast_action, indicator),
             )
         loss = score_loss(self.score_net(obs, action), target)
         self.score_opt.zero_grad(set_to_none=True)
@@ -219,13 +226,15 @@ def score_learning(
     rl_step: Callable[[], dict[str, float]] | None = None,
     num_q_updates: int = 1,
     reward_grad_method: GradMethod = "auto",
+    indicator: int | None = None,
 ) -> dict[str, float]:
     """Algorithm 2 (SCORELEARNING) for `num_steps` iterations; returns the last metrics.
 
     Each iteration: `rl_step()` (the policy update, skipped when None); `num_q_updates` (N_psi)
     Eq. 4 steps on fresh batches, with a' from `policy(x')` or, when `policy` is None, from the
     buffer; one Eq. 5 step with contrast a' from `policy(x)` (skipped without a policy or a
-    score network). The reward theta is held fixed.
+    score network). The reward theta is held fixed. `indicator` picks the Q-gradient of a
+    shared g_psi (e.g. 0 = learner, 1 = expert).
     """
     if num_steps < 0 or num_q_updates < 1:
         raise ValueError(
@@ -245,9 +254,10 @@ def score_learning(
             reward_grad = per_sample_reward_grad(
                 reward_net, batch.obs, batch.action, reward_grad_method
             ).to(learner.device)
-            metrics.update(learner.update_q_gradient(batch, next_action, reward_grad))
+            metrics.update(learner.update_q_gradient(batch, next_action, reward_grad, indicator))
         if policy is not None and learner.score_net is not None:
             batch = buffer_sampler()
-            metrics.update(learner.update_score(batch.obs, batch.action, policy(batch.obs)))
+            contrast = policy(batch.obs)
+            metrics.update(learner.update_score(batch.obs, batch.action, contrast, indicator))
     metrics["train/num_q_updates"] = float(learner.num_q_updates)
     return metrics

@@ -100,13 +100,15 @@ def test_with_rl_step_tracks_the_improving_policy(problem, buffer) -> None:
 
 @pytest.mark.slow
 def test_error_curves_decrease(tmp_path) -> None:
-    """The curve script (docs/score.md): 2 seeds x 4 modes x 3000 steps; errors fall by 3x+."""
+    """The curve script (docs/score.md), 2 seeds x 4 modes x 2000 steps: the error falls 5x+
+    from step 100 to 2000 and keeps falling after step 500."""
     from tests.score.ground_truth_curve import main
 
-    results = main(["--steps", "3000", "--every", "500", "--seeds", "2", "--out", str(tmp_path)])
+    results = main(["--steps", "2000", "--every", "100", "--seeds", "2", "--out", str(tmp_path)])
     assert (tmp_path / "score_ground_truth.png").stat().st_size > 10_000
     for mode, data in results["modes"].items():
         errors = np.asarray(data["errors"])
         bound = BOUND_SAMPLED if mode == "online_sampled" else BOUND_EXPECTED
         assert errors[:, -1].max() < bound, mode
-        assert (errors[:, 0] > 1.5 * errors[:, -1]).all(), mode
+        assert (errors[:, 0] > 5 * errors[:, -1]).all(), mode
+        assert (errors[:, 4] > errors[:, -1]).all(), mode  # errors[:, 4] is step 500

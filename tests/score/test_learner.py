@@ -150,6 +150,27 @@ def test_score_learning_loop_follows_algorithm_2() -> None:
         score_learning(reward, offline, lambda: make_batch(next_action=False), num_steps=1)
 
 
+def test_shared_network_with_indicator() -> None:
+    """One g_psi for learner (0) and expert (1): score_learning(indicator=1) runs through the
+    expert slot (Eq. 4 and Eq. 5), and a mixed-id batch returns each row's own Q-gradient."""
+    torch.manual_seed(0)
+    reward = RewardMLP(OBS, ACT, 4, 1)
+    learner = make_learner(num_params(reward), num_indicators=2)
+    obs, action = torch.randn(8, OBS), torch.randn(8, ACT)
+    score_learning(
+        reward,
+        learner,
+        make_batch,
+        num_steps=20,
+        indicator=1,
+        policy=lambda x: torch.zeros(x.shape[0], ACT),
+    )
+    expert = learner.q_gradient(obs, action, indicator=1)
+    both = learner.q_gradient(obs, action, indicator=torch.tensor([0, 1] * 4))
+    torch.testing.assert_close(both[1::2], expert[1::2])
+    assert learner.num_score_updates == 20
+
+
 def test_bad_arguments_raise() -> None:
     with pytest.raises(ValueError, match="gamma"):
         make_learner(5, gamma=1.0)
