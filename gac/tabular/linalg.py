@@ -20,7 +20,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import torch
 
-DIRECT_MAX_STATES = 3000
+DIRECT_MAX_STATES = 400  # LU fill-in on random graphs grows fast; Krylov wins above this
 TORCH_MIN_NNZ = 200_000
 NEUMANN_MAX_ITER = 200
 

@@ -108,7 +108,7 @@ def test_finite_horizon_times_and_float32():
 
 
 def test_large_sparse_solve_matches_score_iteration():
-    """Above the direct-solve size the block BiCGSTAB path is used; it must agree with Algorithm 1."""
+    """Above the direct-solve size the iterative path is used; it must agree with Algorithm 1."""
     import scipy.sparse as sp
 
     from gac.tabular import LinearReward, TabularMDP
