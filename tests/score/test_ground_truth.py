@@ -1,7 +1,7 @@
 """Ground truth: on a 6-state, 3-action random MDP (gamma = 0.8, one-hot inputs, a 34-parameter
 reward MLP) the learned g_psi converges to the exact Q-gradient G = (I - gamma P_pi)^{-1} grad r.
 
-Bounds (relative Frobenius error ||g - G||_F / ||G||_F over all 18 state-actions, after 2000
+Bounds (relative Frobenius error ||g - G||_F / ||G||_F over all 18 state-actions, after 1500
 Algorithm 2 iterations of batch 256): 0.05 with exact expectations over a' (offline: the
 buffer's own a'; online: E_{a'~pi}), 0.15 with sampled a' ~ pi; 0.2 for the score network
 (Eq. 5), whose target is a difference 7x smaller than G. For scale, the Q-gradients of the
@@ -27,7 +27,7 @@ from tests.score.tabular_problem import (
     relative_error,
 )
 
-NUM_STEPS = 2000
+NUM_STEPS = 1500
 BOUND_EXPECTED, BOUND_SAMPLED, BOUND_SCORE = 0.05, 0.15, 0.2
 
 
