@@ -1,10 +1,12 @@
 """Component layer: ScoreLearner updates, expectations, determinism, save/load, Algorithm 2 loop."""
 
+import numpy as np
 import pytest
 import torch
 
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
+from gac.data.replay import ReplayBuffer
 from gac.score import DiscreteActionDist, RewardMLP, ScoreLearner, num_params, score_learning
 from gac.score.reward_grad import per_sample_reward_grad
 
@@ -169,6 +171,28 @@ def test_shared_network_with_indicator() -> None:
     both = learner.q_gradient(obs, action, indicator=torch.tensor([0, 1] * 4))
     torch.testing.assert_close(both[1::2], expert[1::2])
     assert learner.num_score_updates == 20
+
+
+def test_score_learning_reads_the_shared_replay_buffer() -> None:
+    """gac.data.ReplayBuffer batches (discount [B, 1], next_action None) work online."""
+    rng = np.random.default_rng(0)
+    replay = ReplayBuffer((OBS,), ACT, capacity=100)
+    for _ in range(50):
+        obs, next_obs = rng.normal(size=OBS), rng.normal(size=OBS)
+        replay.add(obs, rng.uniform(-1, 1, ACT), 0.0, next_obs, float(rng.random() > 0.1))
+    torch.manual_seed(0)
+    reward = RewardMLP(OBS, ACT, 4, 1)
+    learner = make_learner(num_params(reward))
+    metrics = score_learning(
+        reward,
+        learner,
+        lambda: replay.sample(16, rng),
+        num_steps=3,
+        policy=lambda x: torch.tanh(x[:, :ACT]),
+    )
+    assert np.isfinite(metrics["train/q_gradient_loss"]) and learner.num_q_updates == 3
+    with pytest.raises(ValueError, match="next_action"):
+        score_learning(reward, learner, lambda: replay.sample(16, rng), num_steps=1)
 
 
 def test_bad_arguments_raise() -> None:
