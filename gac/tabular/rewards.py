@@ -6,6 +6,7 @@ protocol); nonlinear rewards only need their exact Jacobian (Theorem 1 holds for
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
@@ -91,7 +92,7 @@ class ModuleReward(TorchReward):
     def __init__(
         self, module: torch.nn.Module, inputs: torch.Tensor, num_states: int, num_actions: int
     ):
-        self.module = module.double()
+        self.module = copy.deepcopy(module).double()  # the caller's module stays as it was
         self.inputs = inputs.double()
         self.shapes = {name: p.shape for name, p in module.named_parameters()}
         self.num_states, self.num_actions = num_states, num_actions
