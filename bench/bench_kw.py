@@ -37,9 +37,10 @@ def run_part(part: str, horizon: int) -> dict:
     out = {"part": part, "horizon": horizon, "states": space.num_states(), "enumerate_s": enum_s}
     if part != "enumerate":
         model = KWModel(space, params, 2.5, dtype=np.float32, cache_designs=False)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = backward_pass(model, params.theta, keep_policy=False, gradient=part == "score")
         out[f"{part}_s"] = time.perf_counter() - t0
+        out[f"{part}_cpu_s"] = time.process_time() - c0  # wall time inflates on a shared machine
         out["v0_mean"] = float(res.v0.mean())
         if res.gbar0 is not None:
             out["gbar0_norm"] = float(np.linalg.norm(res.gbar0))
@@ -53,17 +54,22 @@ def main(horizon: int = 50) -> list[dict]:
     for part in ("enumerate", "solve", "score"):
         proc = subprocess.run(
             [sys.executable, "-m", "bench.bench_kw", "--part", part, "--horizon", str(horizon)],
-            capture_output=True, text=True, check=True,
+            capture_output=True,
+            text=True,
+            check=True,
         )
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
         print(rows[-1])
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "kw.json").write_text(json.dumps(rows, indent=2) + "\n")
-    lines = ["| part | T | states | seconds | peak RSS (GB) |", "|---|---|---|---|---|"]
+    lines = ["| part | T | states | wall s | CPU s | peak RSS (GB) |", "|---|---|---|---|---|---|"]
     for r in rows:
         secs = r.get(f"{r['part']}_s", r["enumerate_s"])
-        lines.append(f"| {r['part']} | {r['horizon']} | {r['states']:,} | {secs:.1f} | "
-                     f"{r['peak_rss_gb']:.2f} |")
+        cpu = r.get(f"{r['part']}_cpu_s", float("nan"))
+        lines.append(
+            f"| {r['part']} | {r['horizon']} | {r['states']:,} | {secs:.1f} | {cpu:.1f} | "
+            f"{r['peak_rss_gb']:.2f} |"
+        )
     (RESULTS / "kw.md").write_text("\n".join(lines) + "\n")
     return rows
 
