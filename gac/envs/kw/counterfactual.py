@@ -82,24 +82,34 @@ def outcomes(model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray) 
 
 
 def compare(
-    model: KWModel, theta: np.ndarray, scenario: str, amounts: list[float]
+    model: KWModel,
+    theta: np.ndarray,
+    scenario: str,
+    amounts: list[float],
+    theta_true: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Baseline, first-order prediction and exact re-solve for each subsidy in `amounts` (dollars).
 
+    The prediction starts from `theta` (true or estimated); the re-solve uses `theta_true`
+    (default: `theta`), so with an estimate the errors include the estimation error.
     Returns a JSON-ready dict: per amount the predicted and re-solved outcomes and their errors
     (max absolute share error over ages and actions; schooling / military year errors).
     """
+    truth = theta if theta_true is None else np.asarray(theta_true)
     base = solve(model, theta)
     init = initial_distribution(model)
     direction = scenario_direction(model, scenario)
     scores = directional_scores(model, theta, direction, base)
     admissible = [p.admissible for p in model.space.periods]
     none = outcomes(model, base.log_policy, init)
+    none_true = (
+        none if theta_true is None else outcomes(model, solve(model, truth).log_policy, init)
+    )
     rows = []
     for amount in amounts:
         step = float(amount) / 1000.0
         pred = outcomes(model, first_order_log_policy(base, scores, step, admissible), init)
-        true = outcomes(model, solve(model, theta + step * direction).log_policy, init)
+        true = outcomes(model, solve(model, truth + step * direction).log_policy, init)
         rows.append(
             {
                 "amount": float(amount),
@@ -109,9 +119,9 @@ def compare(
                 "schooling_error": pred.schooling - true.schooling,
                 "military_error": pred.military - true.military,
                 "predicted_change_schooling": pred.schooling - none.schooling,
-                "resolved_change_schooling": true.schooling - none.schooling,
+                "resolved_change_schooling": true.schooling - none_true.schooling,
                 "predicted_change_military": pred.military - none.military,
-                "resolved_change_military": true.military - none.military,
+                "resolved_change_military": true.military - none_true.military,
             }
         )
     return {
@@ -193,11 +203,12 @@ def run(
     amounts: list[float],
     sweep: list[float],
     out_dir: Path,
+    theta_true: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Compare the scenarios at `amounts` and over `sweep`; write counterfactual.json and PNGs."""
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = sorted(set(float(a) for a in list(amounts) + list(sweep)))
-    results = [compare(model, theta, s, sizes) for s in scenarios]
+    results = [compare(model, theta, s, sizes, theta_true) for s in scenarios]
     from gac.checkpoint import atomic_write_text
 
     atomic_write_text(out_dir / "counterfactual.json", json.dumps(results, indent=1) + "\n")
@@ -229,8 +240,17 @@ def main() -> None:
             path = Path(str(cfg.theta)) / "theta.json"
             if not path.is_file():
                 raise SystemExit(f"theta={cfg.theta}: no theta.json there (use theta=true)")
-            theta = np.array(json.loads(path.read_text())["theta_hat"])
-        out = run(model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir)
+            record = json.loads(path.read_text())
+            theta = np.array(record["theta_hat"])
+            if len(theta) != model.num_params:
+                raise SystemExit(
+                    f"{path}: {len(theta)} parameters, the model has {model.num_params}"
+                )
+        # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
+        truth = true_theta(model, cfg.env)
+        out = run(
+            model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth
+        )
         for res in out["results"]:
             for r in res["subsidies"]:
                 print(
