@@ -10,7 +10,7 @@ from gac.envs.kw.solve import KWModel, make_model
 
 @pytest.fixture(scope="session")
 def model4() -> KWModel:
-    """T = 4 (340 core states per type), float64."""
+    """T = 4 (415 core states per type), float64."""
     return make_model(horizon=4)
 
 
