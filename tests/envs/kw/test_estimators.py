@@ -128,6 +128,7 @@ def _cfg(algo: str, *overrides: str):
                 f"algo={algo}",
                 "env.horizon=5",
                 "env.num_demos=2000",
+                "env.init_noise=0.0",
                 "progress=false",
                 *overrides,
             ],
