@@ -10,7 +10,7 @@ same network sizes, batch and SAC settings for both libraries, one torch thread 
   - training-loop steps/s (`cpu` preset): act + env step + replay add + one update per step,
     gac's `DMCWorkspace` loop vs SB3 `learn()`.
 Measurements alternate gac and SB3 `--repeats` times and keep the best of each (the machine is
-shared, so the best is the least disturbed). SB3 is a benchmark-only extra
+shared, so the best is the least disturbed); every repeat is in the JSON. SB3 is a benchmark-only extra
 (`pip install stable-baselines3`); without it the SB3 columns are empty.
 Results: bench/results/sac.json and bench/results/sac.md.
 """
@@ -31,7 +31,7 @@ import torch
 RESULTS = Path(__file__).resolve().parent / "results"
 PRESETS = {
     "cpu": {"hidden_dim": 256, "batch_size": 256, "lr": 3e-4, "num_updates": 300},
-    "paper": {"hidden_dim": 1024, "batch_size": 1024, "lr": 1e-4, "num_updates": 15},
+    "paper": {"hidden_dim": 1024, "batch_size": 1024, "lr": 1e-4, "num_updates": 30},
 }
 FILL = 5000  # random transitions in the replay before timing updates
 
@@ -219,7 +219,12 @@ def run(task: str, repeats: int, loop_steps: int) -> dict[str, Any]:
         for _ in range(repeats):
             gac.append(gac_updates_per_second(task, preset))
             sb3.append(sb3_updates_per_second(task, preset))
-        results[f"{name}/updates_per_second"] = {"gac": _best(gac), "sb3": _best(sb3)}
+        results[f"{name}/updates_per_second"] = {
+            "gac": _best(gac),
+            "sb3": _best(sb3),
+            "gac_all": gac,
+            "sb3_all": sb3,
+        }
     seed_steps = loop_steps // 2
     gac, sb3 = [], []
     for _ in range(repeats):
@@ -228,6 +233,8 @@ def run(task: str, repeats: int, loop_steps: int) -> dict[str, Any]:
     results["cpu/loop_steps_per_second"] = {
         "gac": _best(gac),
         "sb3": _best(sb3),
+        "gac_all": gac,
+        "sb3_all": sb3,
         "num_steps": loop_steps,
         "seed_steps": seed_steps,
     }
