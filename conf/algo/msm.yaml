@@ -8,3 +8,4 @@ kw:
   num_boot: 200           # bootstrap resamples of the demonstrations for the weights
   var_floor: 1.0e-4       # floor on the bootstrap variances
   bound: 50.0             # Powell box |u| <= bound in scale units (5 thousand $, 0.5 log-wage)
+  l2: 0.0                 # ridge on u, as num_demos * l2 * |u|^2 (the likelihood methods' prior)

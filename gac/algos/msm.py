@@ -100,6 +100,7 @@ class MSM:
         bands: tuple[int, ...] = (5, 10),
         num_boot: int = 200,
         var_floor: float = 1e-4,
+        l2: float = 0.0,
     ) -> None:
         self.problem = problem
         self.bands = tuple(int(b) for b in bands)
@@ -108,6 +109,9 @@ class MSM:
         self.data = per_agent.mean(axis=0)
         self.weights = bootstrap_weights(per_agent, num_boot, rng, var_floor)
         self.initial = demos.initial(model.num_types, len(model.space.periods[0].states))
+        # The criterion is on the -2 log-likelihood scale, so the likelihood methods' ridge
+        # (l2 / 2) |u|^2 per agent becomes N * l2 * |u|^2 here: the same prior.
+        self.penalty = float(l2) * demos.num_agents
 
     def criterion(self, theta: np.ndarray) -> float:
         """(m(theta) - m_data)' W (m(theta) - m_data)."""
@@ -141,7 +145,7 @@ class MSM:
 
         def fun(u: np.ndarray) -> float:
             evals["n"] += 1
-            value = self.criterion(to_theta(u))
+            value = self.criterion(to_theta(u)) + self.penalty * float(u @ u)
             evals["best"] = min(evals["best"], value)
             return value
 

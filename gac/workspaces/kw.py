@@ -100,7 +100,14 @@ class KWWorkspace(Workspace):
         """The configured estimator as an iterator of (step, theta, metrics, adam_state)."""
         a, p = self.algo_cfg, self.problem
         if self.algo_name == "msm":
-            msm = MSM(p, self.algo_rng, tuple(a.age_bands), int(a.num_boot), float(a.var_floor))
+            msm = MSM(
+                p,
+                self.algo_rng,
+                tuple(a.age_bands),
+                int(a.num_boot),
+                float(a.var_floor),
+                float(a.get("l2", 0.0)),
+            )
             bound = a.get("bound", 50.0)
             bound = None if bound is None else float(bound)
             max_evals = num_steps * int(a.get("evals_per_step", 1))
