@@ -6,13 +6,15 @@ defaults:
   - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning)
   - rl: cpu               # SAC preset for DMC families: cpu | paper
   - logger: jsonl         # jsonl (plain files only) | wandb (also wandb, offline by default)
-  - optional experiment: null   # e.g. experiment=smoke shrinks every budget for tests
   - _self_
+  - optional experiment: null   # e.g. experiment=smoke shrinks every budget (after _self_: it wins)
 
 seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
 num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)
 device: cpu               # torch device for learned components
 progress: true            # tqdm progress bar
+demos: null               # imitation on DMC: path of a demonstrations file (gac-demos writes one)
+num_demos: null           # ... and how many of its episodes to use (null: all)
 
 hydra:
   run:

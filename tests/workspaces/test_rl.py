@@ -209,7 +209,7 @@ def test_agents_that_ask_receive_demonstrations(tmp_path: Path) -> None:
     expert = tmp_path / "expert"
     make_workspace(_compose(SMOKE), expert).train()
     demos_path = make_workspace(_compose(SMOKE), expert).make_demonstrations(3, tmp_path / "d.pt")
-    cfg = _compose(SMOKE + [f"+demos={demos_path}", "+num_demos=2"])
+    cfg = _compose(SMOKE + [f"demos={demos_path}", "num_demos=2"])
     OmegaConf.set_struct(cfg, False)
     cfg.algo.dmc = {"_target_": "builtins.dict", "obs_shape": "???", "demonstrations": "???"}
     ws = DMCWorkspace(cfg, tmp_path / "imitator")
