@@ -104,12 +104,13 @@ def transfer() -> None:
 
 
 def report() -> None:
-    """`gac-report <sweep dir> [out=<file.md>]`: Markdown table (mean ± std over seeds)."""
+    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown table (mean ± std over
+    seeds) of the final `metric` (default: eval/reward_mse or eval/episode_reward by family)."""
     from gac.report import write_report
 
     argv = sys.argv[1:]
     if not argv:
-        raise SystemExit("usage: gac-report <sweep dir> [out=<file.md>]")
-    args = _parse_args(argv[1:], (), {"out": None})
-    path = write_report(Path(argv[0]), Path(args.out) if args.out else None)
+        raise SystemExit("usage: gac-report <sweep dir> [out=<file.md>] [metric=<key>]")
+    args = _parse_args(argv[1:], (), {"out": None, "metric": None})
+    path = write_report(Path(argv[0]), Path(args.out) if args.out else None, args.metric)
     print(path.read_text())
