@@ -162,13 +162,15 @@ def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
     return np.stack(cols, axis=-1)
 
 
-def run(sizes: list[int], full_max: int, autograd_full_max: int) -> list[dict]:
+def run(sizes: list[int], methods: list[str], full_max: int, autograd_full_max: int) -> list[dict]:
     rows = []
     for size in sizes:
-        for method in METHODS:
+        for method in methods:
             full = size <= (autograd_full_max if method == "autograd" else full_max)
             if method == "finite_diff" and size > 10**5:
                 continue
+            if method == "autograd" and size > 10**5:
+                continue  # even 50 iterations of jacfwd take over 20 minutes here
             cmd = [sys.executable, "-m", "bench.bench_tabular", "--one", str(size), method]
             if full:
                 cmd.append("--full")
@@ -186,7 +188,8 @@ def markdown(rows: list[dict]) -> str:
     by = {(r["size"], r["method"]): r for r in rows}
     lines = [
         "| S*A | soft VI (s) | Q-grad solve (s) | score iteration (s) | autograd (s) | finite diff (s) "
-        "| autograd / solve | iteration / solve | solve peak MB | max abs diff vs solve |",
+        "| autograd / solve | iteration / solve | solve peak MB "
+        "| max abs diff vs solve: iteration, autograd, finite diff |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
 
@@ -204,17 +207,15 @@ def markdown(rows: list[dict]) -> str:
                 return "-"
             return f"{other['seconds'] / solve['seconds']:.0f}x"
 
-        diffs = [
-            by[(n, m)].get("max_abs_diff_vs_solve")
-            for m in ("iteration", "autograd", "finite_diff")
-            if (n, m) in by
-        ]
-        diffs = [d for d in diffs if d is not None]
+        diffs = []
+        for m in ("iteration", "autograd", "finite_diff"):
+            d = by.get((n, m), {}).get("max_abs_diff_vs_solve")
+            diffs.append("-" if d is None else f"{d:.1e}")
         lines.append(
             f"| {n:.0e} | {cell(by.get((n, 'soft_vi')))} | {cell(solve)} | {cell(by.get((n, 'iteration')))} "
             f"| {cell(by.get((n, 'autograd')))} | {cell(by.get((n, 'finite_diff')))} | {ratio('autograd')} "
             f"| {ratio('iteration')} | {solve['peak_mb'] if solve else 0:.0f} "
-            f"| {max(diffs) if diffs else float('nan'):.1e} |"
+            f"| {', '.join(diffs)} |"
         )
     lines.append("")
     lines.append(
@@ -241,6 +242,12 @@ def main(argv: list[str] | None = None) -> None:
         default=10**3,
         help="run autograd fully up to this many state-actions (the slowest baseline)",
     )
+    parser.add_argument("--methods", nargs="*", default=METHODS, choices=METHODS)
+    parser.add_argument(
+        "--merge",
+        action="store_true",
+        help="replace only the measured (size, method) rows of an existing tabular.json",
+    )
     parser.add_argument("--one", nargs=2, metavar=("SIZE", "METHOD"))
     parser.add_argument("--full", action="store_true")
     args = parser.parse_args(
@@ -249,7 +256,12 @@ def main(argv: list[str] | None = None) -> None:
     if args.one:
         print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
         return
-    rows = run(args.sizes, args.full_max, args.autograd_full_max)
+    rows = run(args.sizes, args.methods, args.full_max, args.autograd_full_max)
+    existing = RESULTS / "tabular.json"
+    if args.merge and existing.exists():
+        new = {(r["size"], r["method"]) for r in rows}
+        kept = [r for r in json.loads(existing.read_text()) if (r["size"], r["method"]) not in new]
+        rows = sorted(kept + rows, key=lambda r: (r["size"], METHODS.index(r["method"])))
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "tabular.json").write_text(json.dumps(rows, indent=2) + "\n")
     (RESULTS / "tabular.md").write_text(markdown(rows))
