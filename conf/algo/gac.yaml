@@ -10,6 +10,15 @@ kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with e
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam         # adam | lbfgs
   l2: 0.0                 # ridge on u (a prior toward theta_init)
+  learned:                # score=learned (gac.algos.kw_learned): g_E, g_L learned by Eq. 4;
+                          # network sizes, lr, alpha_g, batch_size come from the score group
+    num_score_steps: 20   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step
+    warmup_steps: 1000    # extra Eq. 4 steps before the first reward step
+    num_rollouts: 1000    # learner agents simulated from the soft-optimal pi_theta (the RL step)
+    resample_every: 1     # reward steps between fresh learner rollouts
+    hidden_dim: 256       # overrides score.hidden_dim on kw (null: the score group's 1024)
+    alpha_g: 0.02         # overrides score.alpha_g on kw (null: the score group's 0.005); the
+                          # 10-period bootstrap converges in ~1000 steps at 0.02, ~3000 at 0.005
 dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 3, needs score=learned
   _target_: gac.algos.gac.GAC
   obs_shape: ???              # filled at runtime from the env: (D,) states

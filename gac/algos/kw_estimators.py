@@ -105,14 +105,37 @@ class GCLObjective:
         self.init = demos.initial(model.num_types, len(model.space.periods[0].states))
         self.calls = 0
         self.samples: PathRewards | None = None
+        self.sample_paths: Demos | None = None
+        self.sample_theta = np.zeros(0)  # theta_q the samples were drawn from
         self.sample_return = np.zeros(0)
 
     def _resample(self, theta: np.ndarray) -> None:
         model = self.problem.model
         sol = solve(model, theta)
         paths = simulate(model, sol, self.num_samples, self.rng, initial=self.init)
-        self.samples = PathRewards(model, paths)
-        self.sample_return = self.samples.values(theta) @ self.disc
+        self._use_samples(paths, theta)
+
+    def _use_samples(self, paths: Demos, theta_q: np.ndarray) -> None:
+        self.sample_paths, self.sample_theta = paths, np.array(theta_q, dtype=np.float64)
+        self.samples = PathRewards(self.problem.model, paths)
+        self.sample_return = self.samples.values(self.sample_theta) @ self.disc
+
+    def state_dict(self) -> dict:
+        """The samples in use, their theta_q, the call counter and the RNG state (for resume)."""
+        p = self.sample_paths
+        return {
+            "paths": None if p is None else {k: np.asarray(v) for k, v in p._asdict().items()},
+            "theta_q": self.sample_theta,
+            "calls": self.calls,
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        """Inverse of `state_dict`: a resumed run draws the same samples as an uninterrupted one."""
+        if state["paths"] is not None:
+            self._use_samples(Demos(**state["paths"]), np.asarray(state["theta_q"]))
+        self.calls = int(state["calls"])
+        self.rng.bit_generator.state = state["rng"]
 
     def __call__(self, theta: np.ndarray) -> Step:
         if self.samples is None or self.calls % self.resample_every == 0:

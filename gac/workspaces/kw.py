@@ -4,7 +4,10 @@
 demonstrations from the env's true theta, runs the estimator from theta_init for `num_steps`
 steps (gradient steps, L-BFGS iterations, or MSM function evaluations) and writes
 `eval/reward_mse`, `eval/param_mse`, `eval/log_likelihood` to metrics.json and the estimate to
-theta.json. A run that finds checkpoints/latest.pt resumes from its theta (and Adam state).
+theta.json. `algo=gac score=learned` learns the Q-gradients by score-learning
+(gac.algos.kw_learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds
+checkpoints/latest.pt resumes from its theta, Adam state and the estimator's own state (GCL's
+samples and RNG, the learned Q-gradient networks), so it continues as an uninterrupted run would.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from gac.algos.kw_estimators import (
     gac_exact_objective,
     mle_objective,
 )
+from gac.algos.kw_learned import LearnedGACObjective
 from gac.algos.msm import MSM
 from gac.checkpoint import FINAL, atomic_write_text, load_checkpoint, save_checkpoint
 from gac.envs.kw.metrics import evaluate_estimate
@@ -96,8 +100,41 @@ class KWWorkspace(Workspace):
         p = self.problem
         return evaluate_estimate(self.model, self.demos, p.paths, self.theta_true, theta)
 
-    def _iterate(self, num_steps: int, theta_start: np.ndarray | None, adam: AdamState | None):
-        """The configured estimator as an iterator of (step, theta, metrics, adam_state)."""
+    def _learned_objective(self) -> LearnedGACObjective:
+        """Eq. 7 with Q-gradients learned by Eq. 4: network settings from `cfg.score`, the
+        schedule from `algo.kw.learned` (whose `hidden_dim` / `alpha_g`, when set, override the
+        score group's)."""
+        s, learned = self.cfg.score, self.algo_cfg.get("learned") or {}
+        hidden, alpha_g = learned.get("hidden_dim"), learned.get("alpha_g")
+        score_kwargs = {
+            "hidden_dim": int(s.hidden_dim if hidden is None else hidden),
+            "hidden_depth": int(s.hidden_depth),
+            "lr_q_gradient": float(s.lr_q_gradient),
+            "alpha_g": float(s.alpha_g if alpha_g is None else alpha_g),
+            "num_indicators": int(s.get("num_indicators", 0)),
+            "device": str(self.cfg.device),
+        }
+        return LearnedGACObjective(
+            self.problem,
+            self.algo_rng,
+            score_kwargs,
+            num_score_steps=int(learned.get("num_score_steps", 20)),
+            batch_size=int(s.batch_size),
+            num_rollouts=int(learned.get("num_rollouts", 1000)),
+            resample_every=int(learned.get("resample_every", 1)),
+            warmup_steps=int(learned.get("warmup_steps", 0)),
+            seed=int(self.cfg.seed),
+        )
+
+    def _iterate(
+        self,
+        num_steps: int,
+        theta_start: np.ndarray | None,
+        adam: AdamState | None,
+        objective_state: dict[str, Any] | None = None,
+    ):
+        """The configured estimator as an iterator of (step, theta, metrics, adam_state); sets
+        `self.objective` (whose `state_dict`, if any, the checkpoints carry)."""
         a, p = self.algo_cfg, self.problem
         if self.algo_name == "msm":
             msm = MSM(
@@ -117,17 +154,18 @@ class KWWorkspace(Workspace):
         if self.algo_name == "gac":
             score = str(self.cfg.score.name)
             if score == "learned":
-                raise NotAvailableError(
-                    "gac with score=learned on kw needs the score-learning module (gac.score); "
-                    "use score=exact"
-                )
-            if score != "exact":
+                objective = self._learned_objective()
+            elif score == "exact":
+                objective = gac_exact_objective(p)
+            else:
                 raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
-            objective = gac_exact_objective(p)
         elif self.algo_name == "mle":
             objective = mle_objective(p)
         else:
             objective = GCLObjective(p, int(a.num_samples), int(a.resample_every), self.algo_rng)
+        self.objective = objective
+        if objective_state is not None and hasattr(objective, "load_state_dict"):
+            objective.load_state_dict(objective_state)
         yield from ascend(
             objective,
             p.theta_init,
@@ -144,11 +182,12 @@ class KWWorkspace(Workspace):
         logger = self.make_logger()
         num_steps = int(self.cfg.num_steps)
         eval_every = int(self.cfg.env.get("eval_every", 10))
-        theta, adam, start = self.problem.theta_init, None, 0
+        theta, adam, start, objective_state = self.problem.theta_init, None, 0, None
         if self.latest_checkpoint.is_file():
             state = load_checkpoint(self.latest_checkpoint)
             theta, start = np.asarray(state["theta"]), int(state["step"])
             adam = AdamState(**state["adam"]) if state.get("adam") else None
+            objective_state = state.get("objective")
             logger.truncate_after(start)
         save_demos(self.run_dir / DEMOS_FILE, self.demos)
         init_metrics = {
@@ -163,7 +202,8 @@ class KWWorkspace(Workspace):
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
         resumed_adam = adam is not None
         remaining = num_steps if resumed_adam or start == 0 else max(num_steps - start, 1)
-        last_step, iterator = start, self._iterate(remaining, theta if start else None, adam)
+        last_step = start
+        iterator = self._iterate(remaining, theta if start else None, adam, objective_state)
         for local_step, theta_k, metrics, adam_k in iterator:
             step = local_step if adam_k is not None else start + local_step
             theta, adam, last_step = theta_k, adam_k, step
@@ -180,12 +220,14 @@ class KWWorkspace(Workspace):
         return final
 
     def _save(self, path: Path, theta: np.ndarray, step: int, adam: AdamState | None) -> None:
+        objective = getattr(self, "objective", None)
         save_checkpoint(
             path,
             {
                 "theta": np.asarray(theta),
                 "step": int(step),
                 "adam": adam._asdict() if adam is not None else None,
+                "objective": objective.state_dict() if hasattr(objective, "state_dict") else None,
                 "config": OmegaConf.to_container(self.cfg, resolve=True),
             },
         )

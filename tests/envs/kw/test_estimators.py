@@ -23,7 +23,6 @@ from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import initial_distribution, simulate, state_occupancy
 from gac.envs.kw.solve import solve
-from gac.workspace import NotAvailableError
 from gac.workspaces.kw import KWWorkspace
 
 
@@ -164,13 +163,6 @@ def test_same_seed_same_metrics_and_resume(tmp_path):
     fresh = KWWorkspace(longer, tmp_path / "c").train()
     assert resumed["train/steps"] == 30
     assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-9)
-
-
-def test_learned_score_is_not_available_yet(tmp_path):
-    cfg = _cfg("gac", "num_steps=2")
-    cfg.score.name = "learned"
-    with pytest.raises(NotAvailableError, match="score-learning"):
-        KWWorkspace(cfg, tmp_path).train()
 
 
 def test_gac_train_console_script_on_kw(tmp_path):
