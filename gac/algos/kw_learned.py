@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from gac.algos.kw_estimators import KWProblem, Step
+from gac.algos.kw_estimators import KWProblem, Step, gac_exact_objective
 from gac.envs.kw.metrics import log_likelihood
 from gac.envs.kw.params import NUM_ACTIONS
 from gac.envs.kw.paths import PathRewards
@@ -146,7 +146,10 @@ class LearnedGACObjective:
 
     `score_kwargs` are ScoreLearner's keyword arguments (hidden_dim, hidden_depth, lr_q_gradient,
     alpha_g, num_indicators); `num_indicators = 2` shares one g_psi between expert and learner.
-    The first call runs `warmup_steps` extra Eq. 4 steps.
+    The first call runs `warmup_steps` extra Eq. 4 steps. `compare_exact` also computes the
+    exact Eq. 7 direction (one extra Theorem 1 pass per call) and logs `train/cos_exact` and
+    `train/rel_err_exact` of the learned one against it, in scaled coordinates (a diagnostic; it
+    changes nothing else).
     """
 
     def __init__(
@@ -160,6 +163,7 @@ class LearnedGACObjective:
         resample_every: int = 1,
         warmup_steps: int = 0,
         seed: int = 0,
+        compare_exact: bool = False,
     ) -> None:
         for name, value in (
             ("num_score_steps", num_score_steps),
@@ -179,6 +183,7 @@ class LearnedGACObjective:
         self.num_score_steps, self.batch_size = num_score_steps, batch_size
         self.num_rollouts, self.resample_every = num_rollouts, resample_every
         self.warmup_steps = warmup_steps
+        self.exact = gac_exact_objective(problem) if compare_exact else None
         model = problem.model
         self.scale = np.asarray(problem.scale, dtype=np.float64)
         dims = (25, NUM_ACTIONS, model.num_params, model.delta)
@@ -258,6 +263,13 @@ class LearnedGACObjective:
         grad = eq7_direction(g_e, g_l, self.scale, model.sigma)
         value = log_likelihood(solution, self.problem.demos, discount=model.delta)
         metrics["train/discounted_log_likelihood"] = value
+        if self.exact is not None:
+            ref, got = self.exact(theta).grad * self.scale, grad * self.scale
+            norms = float(np.linalg.norm(ref) * np.linalg.norm(got))
+            metrics["train/cos_exact"] = float(ref @ got) / norms if norms > 0 else 0.0
+            metrics["train/rel_err_exact"] = float(
+                np.linalg.norm(got - ref) / max(np.linalg.norm(ref), 1e-300)
+            )
         return Step(value, grad, metrics)
 
     # ----- checkpoints ---------------------------------------------------------------------------

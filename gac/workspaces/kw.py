@@ -124,6 +124,7 @@ class KWWorkspace(Workspace):
             resample_every=int(learned.get("resample_every", 1)),
             warmup_steps=int(learned.get("warmup_steps", 0)),
             seed=int(self.cfg.seed),
+            compare_exact=bool(learned.get("compare_exact", False)),
         )
 
     def _iterate(

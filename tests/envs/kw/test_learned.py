@@ -15,6 +15,7 @@ from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import simulate
 from gac.envs.kw.solve import ScoreQuery, backward_pass, make_model, solve
+from gac.logging import read_metrics
 from gac.workspaces.kw import KWWorkspace
 
 SMALL_NET = {"hidden_dim": 64, "hidden_depth": 2, "lr_q_gradient": 1e-3, "alpha_g": 0.1}
@@ -116,9 +117,18 @@ def _learned(**changes: object) -> list[str]:
 
 
 def test_learned_gac_through_the_real_configs_reduces_the_reward_mse(tmp_path):
-    metrics = KWWorkspace(_cfg("gac", "num_steps=60", *_learned()), tmp_path).train()
-    # stated bound: below 0.3 x the start's reward MSE
+    cfg = _cfg("gac", "num_steps=60", *_learned(compare_exact="true"))
+    metrics = KWWorkspace(cfg, tmp_path).train()
+    # stated bound: below 0.3 x the start's reward MSE (measured 0.14 x, from 0.535)
     assert metrics["eval/reward_mse"] < 0.3 * metrics["eval/init_reward_mse"]
+    rows = [r for r in read_metrics(tmp_path / "metrics.jsonl") if "train/cos_exact" in r]
+    cosines = np.array([r["train/cos_exact"] for r in rows])
+    # the learned Eq. 7 direction against the exact one (compare_exact): measured cos >= 0.94
+    # over the first 8 steps, median 0.84 over the first 40; near the optimum the direction
+    # shrinks to the size of the learning noise and the cosine wanders (late steps -0.7..0.9)
+    assert len(cosines) == 60
+    assert cosines[:5].min() > 0.9
+    assert np.median(cosines[:40]) > 0.7
     assert metrics["train/steps"] == 60 and np.isfinite(metrics["eval/log_likelihood"])
     assert (tmp_path / "metrics.json").is_file() and (tmp_path / "theta.json").is_file()
 
