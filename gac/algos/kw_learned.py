@@ -203,7 +203,8 @@ class LearnedGACObjective:
         self.actions = torch.eye(NUM_ACTIONS)
 
     # ----- the RL step: learner transitions from the soft-optimal policy of r_theta --------------
-    def _resample(self, solution: Solution) -> None:
+    def resample(self, solution: Solution) -> None:
+        """Draw `num_rollouts` learner agents from pi_theta (`solution`) at the demos' x0."""
         model = self.problem.model
         self.rollouts = simulate(model, solution, self.num_rollouts, self.rng, initial=self.init)
         self.learner = kw_transitions(model, self.rollouts)
@@ -223,7 +224,8 @@ class LearnedGACObjective:
     ) -> dict[str, float]:
         """`num_steps` Eq. 4 steps on g_E (demos, expert next action) and g_L (rollouts, exact
         E_{a' ~ pi_theta}) at fixed theta; returns the last losses."""
-        assert self.learner is not None
+        if self.learner is None:
+            raise RuntimeError("no learner rollouts yet: call the objective (or resample) first")
         grad_e = row_reward_grads(self.expert.paths, theta, self.scale)
         grad_l = row_reward_grads(self.learner.paths, theta, self.scale)
         next_pi = policy_rows(solution, self.learner.next_index)
@@ -255,7 +257,7 @@ class LearnedGACObjective:
         model = self.problem.model
         solution = solve(model, theta)
         if self.learner is None or self.calls % self.resample_every == 0:
-            self._resample(solution)
+            self.resample(solution)
         steps = self.num_score_steps + (self.warmup_steps if self.calls == 0 else 0)
         metrics = self.score_steps(theta, solution, steps)
         self.calls += 1

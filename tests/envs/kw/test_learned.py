@@ -55,7 +55,7 @@ def test_learned_q_gradients_match_the_exact_ones(model3):
         problem, np.random.default_rng(1), SMALL_NET, num_rollouts=2000, batch_size=256
     )
     sol = solve(model3, theta)
-    obj._resample(sol)
+    obj.resample(sol)
     obj.score_steps(theta, sol, 1000)
     g_e, g_l = (g.double().numpy() for g in obj.initial_q_gradients(sol))
     d = problem.demos
