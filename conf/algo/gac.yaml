@@ -46,3 +46,4 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
   initial_batch_size: 64      # learner initial state-actions per reward step
   initial_capacity: 1000      # learner episode starts kept
+  reward_states: initial      # initial: Eq. 7 at x0 (Algorithm 3) | demonstrations: at demo states (a variant)

@@ -75,6 +75,11 @@ class GAC(LearnedRewardImitation):
             reward_grad, discount).
         initial_batch_size: learner initial state-actions per reward step.
         initial_capacity: learner initial observations kept (a ring).
+        reward_states: "initial" (Algorithm 3: Eq. 7 at x0) or "demonstrations" (a variant, not
+            the paper's: Eq. 7 with the demonstrations' states as start states, the expert's
+            g_E(x_t, a_t) against g_L(x_t, a~ ~ pi(.|x_t)) at the same x_t, `initial_batch_size`
+            of them per step; Theorem 2 holds for any start distribution, so this ascends the
+            likelihood of the demonstration's suffixes).
     """
 
     name = "gac"
@@ -85,6 +90,7 @@ class GAC(LearnedRewardImitation):
         score: Mapping[str, Any],
         initial_batch_size: int = 64,
         initial_capacity: int = 1000,
+        reward_states: str = "initial",
         **kwargs: Any,
     ) -> None:
         score = dict(score)
@@ -103,6 +109,11 @@ class GAC(LearnedRewardImitation):
         self.score_cfg = score
         self.initial_batch_size = int(initial_batch_size)
         self.initial_capacity = int(initial_capacity)
+        if reward_states not in ("initial", "demonstrations"):
+            raise ValueError(
+                f"reward_states must be 'initial' or 'demonstrations'; got {reward_states!r}"
+            )
+        self.reward_states = reward_states
         super().__init__(*args, **kwargs)
 
     def build(self, seed: int) -> None:
@@ -187,14 +198,18 @@ class GAC(LearnedRewardImitation):
 
     def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """theta <- Adam step up mean g_E(x0, a0) - mean g_L(x0~, a0~) (Algorithm 3, Eq. 7)."""
-        x0 = self.learner_initial_obs()
+        if self.reward_states == "demonstrations":
+            expert = self.sample_expert(self.initial_batch_size)
+            expert_x, expert_a, x0 = expert.obs, expert.action, expert.obs
+        else:
+            expert_x, expert_a, x0 = self.expert_x0, self.expert_a0, self.learner_initial_obs()
         a0 = policy_sample(self.sac, x0)
-        g_expert = self.q_gradient(self.expert_x0, self.expert_a0, EXPERT)
+        g_expert = self.q_gradient(expert_x, expert_a, EXPERT)
         g_learner = self.q_gradient(x0, a0, LEARNER)
         direction = maxent_irl_direction(g_expert, g_learner)
         self.ascend_reward(direction)
         with torch.no_grad():
-            r_expert = self.reward_net(self.expert_x0, self.expert_a0).mean()
+            r_expert = self.reward_net(expert_x, expert_a).mean()
             r_learner = self.reward_net(x0, a0).mean()
         return {
             "train/reward_step_norm": float(direction.norm()),

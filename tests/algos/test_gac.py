@@ -110,6 +110,25 @@ def test_reward_step_ascends_eq7_at_initial_state_actions() -> None:
     )
 
 
+def test_demonstration_states_variant_pairs_expert_and_learner_at_the_same_states() -> None:
+    demos = reach_demonstrations(2)
+    agent = GAC(
+        [2], 1, demos, sac=SAC_SMALL, score=SCORE, reward_states="demonstrations",
+        initial_batch_size=16,
+    )  # fmt: skip
+    seen = []
+    original = agent.q_gradient
+    agent.q_gradient = lambda x, a, who: seen.append((x, who)) or original(x, a, who)  # type: ignore
+    metrics = agent.update_reward(random_replay(8).sample(8, np.random.default_rng(0)), 0)
+    (x_expert, who_e), (x_learner, who_l) = seen
+    assert (who_e, who_l) == (EXPERT, LEARNER) and x_expert.shape == (16, 2)
+    torch.testing.assert_close(x_expert, x_learner)  # the same demonstration states
+    assert all(any(torch.equal(x, d) for d in demos.obs) for x in x_expert)
+    assert math.isfinite(metrics["train/reward_step_norm"])
+    with pytest.raises(ValueError, match="reward_states must be"):
+        GAC([2], 1, demos, sac=SAC_SMALL, score=SCORE, reward_states="all")
+
+
 def test_learner_episode_starts_are_recorded_from_act_then_update() -> None:
     agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE)
     assert agent.episode_length == 50
