@@ -22,6 +22,7 @@ import torch
 
 DIRECT_MAX_STATES = 400  # LU fill-in on random graphs grows fast; Krylov wins above this
 TORCH_MIN_NNZ = 200_000
+TORCH_MIN_COLUMNS = 4  # for single vectors scipy's matvec is faster than torch's CSR kernel
 NEUMANN_MAX_ITER = 200
 
 
@@ -45,12 +46,10 @@ class SparseProduct:
                 )
 
     def __matmul__(self, X: np.ndarray) -> np.ndarray:
-        if self.torch_matrix is None or X.dtype != np.float64:
+        wide = X.ndim == 2 and X.shape[1] >= TORCH_MIN_COLUMNS
+        if self.torch_matrix is None or X.dtype != np.float64 or not wide:
             return np.asarray(self.M @ X)
-        vector = X.ndim == 1
-        Xt = torch.from_numpy(np.ascontiguousarray(X.reshape(X.shape[0], -1)))
-        out = (self.torch_matrix @ Xt).numpy()
-        return out.ravel() if vector else out
+        return (self.torch_matrix @ torch.from_numpy(np.ascontiguousarray(X))).numpy()
 
 
 def solve_discounted(
@@ -82,14 +81,20 @@ def _extrapolated_neumann(
     product: SparseProduct, B: np.ndarray, gamma: float, tol: float
 ) -> tuple[np.ndarray, bool]:
     """Neumann series with the mixed-tail estimate Z_k / (1 - gamma); see the module docstring."""
-    b_norm = np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+    limit = (tol * (1.0 - gamma)) ** 2 * np.maximum(np.einsum("ij,ij->j", B, B), 1e-300)
     X = B.astype(np.float64, copy=True)  # X_1 = Z_0
     Z = B.astype(np.float64, copy=True)
+    diff = np.empty_like(Z)
     for _ in range(NEUMANN_MAX_ITER):
-        Z_next = gamma * (product @ Z)
-        residual = np.linalg.norm(Z_next - gamma * Z, axis=0) / (1.0 - gamma)
-        if np.all(residual <= tol * b_norm):
-            return X - Z + Z / (1.0 - gamma), True  # X_k + Z_k / (1 - gamma), with X_k = X - Z
+        Z_next = product @ Z
+        Z_next *= gamma
+        np.multiply(Z, gamma, out=diff)
+        np.subtract(Z_next, diff, out=diff)  # (1 - gamma) * residual of the estimate
+        if np.all(np.einsum("ij,ij->j", diff, diff) <= limit):
+            X -= Z
+            Z *= 1.0 / (1.0 - gamma)
+            X += Z  # X_k + Z_k / (1 - gamma), with X_k = X - Z
+            return X, True
         X += Z_next
         Z = Z_next
     return X, False
