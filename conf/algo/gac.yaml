@@ -19,6 +19,7 @@ kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with e
     hidden_dim: 256       # overrides score.hidden_dim on kw (null: the score group's 1024)
     alpha_g: 0.02         # overrides score.alpha_g on kw (null: the score group's 0.005); the
                           # 10-period bootstrap converges in ~1000 steps at 0.02, ~3000 at 0.005
+    use_target: false     # true: Eq. 7 from the target networks bar g_psi (less noise)
     compare_exact: false  # diagnostic: also log the cosine / relative error against exact Eq. 7
 dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 3, needs score=learned
   _target_: gac.algos.gac.GAC

@@ -125,6 +125,7 @@ class KWWorkspace(Workspace):
             warmup_steps=int(learned.get("warmup_steps", 0)),
             seed=int(self.cfg.seed),
             compare_exact=bool(learned.get("compare_exact", False)),
+            use_target=bool(learned.get("use_target", False)),
         )
 
     def _iterate(

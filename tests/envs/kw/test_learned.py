@@ -151,3 +151,21 @@ def test_resumed_run_equals_an_uninterrupted_one(tmp_path, algo, overrides):
     assert resumed["train/steps"] == 16
     assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-12)
     assert resumed["eval/param_mse"] == pytest.approx(fresh["eval/param_mse"], rel=1e-12)
+
+
+def test_use_target_reads_the_target_networks(model3):
+    # alpha_g = 1 copies g_psi into bar g_psi after every step: both evaluations agree exactly;
+    # with alpha_g < 1 they differ (the target lags).
+    problem = _problem(model3, 50)
+    sol = solve(model3, problem.theta_init)
+    out = {}
+    for alpha, use_target in ((1.0, False), (1.0, True), (0.1, True)):
+        net = {**SMALL_NET, "alpha_g": alpha}
+        obj = LearnedGACObjective(
+            problem, np.random.default_rng(3), net, num_rollouts=50, use_target=use_target
+        )
+        obj.resample(sol)
+        obj.score_steps(problem.theta_init, sol, 5)
+        out[alpha, use_target] = torch.cat(obj.initial_q_gradients(sol))
+    torch.testing.assert_close(out[1.0, True], out[1.0, False])
+    assert not torch.allclose(out[0.1, True], out[1.0, True])
