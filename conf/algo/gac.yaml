@@ -12,7 +12,8 @@ kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with e
   l2: 0.0                 # ridge on u (a prior toward theta_init)
   learned:                # score=learned (gac.algos.kw_learned): g_E, g_L learned by Eq. 4;
                           # network sizes, lr, alpha_g, batch_size come from the score group
-    num_score_steps: 20   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step
+    num_score_steps: 60   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step (Table 1:
+                          # 60 beats 20 on both envs, docs/kw.md)
     warmup_steps: 1000    # extra Eq. 4 steps before the first reward step
     num_rollouts: 1000    # learner agents simulated from the soft-optimal pi_theta (the RL step)
     resample_every: 1     # reward steps between fresh learner rollouts

@@ -159,7 +159,7 @@ class LearnedGACObjective:
         problem: KWProblem,
         rng: np.random.Generator,
         score_kwargs: dict[str, Any],
-        num_score_steps: int = 20,
+        num_score_steps: int = 60,
         batch_size: int = 256,
         num_rollouts: int = 1000,
         resample_every: int = 1,

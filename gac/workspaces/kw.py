@@ -118,7 +118,7 @@ class KWWorkspace(Workspace):
             self.problem,
             self.algo_rng,
             score_kwargs,
-            num_score_steps=int(learned.get("num_score_steps", 20)),
+            num_score_steps=int(learned.get("num_score_steps", 60)),
             batch_size=int(s.batch_size),
             num_rollouts=int(learned.get("num_rollouts", 1000)),
             resample_every=int(learned.get("resample_every", 1)),
