@@ -210,6 +210,8 @@ class DMCWorkspace(Workspace):
         state = self.state_dict()
         save_checkpoint(self.checkpoint_dir / FINAL, state)
         save_checkpoint(self.latest_checkpoint, state)
+        if hasattr(self.agent, "save_reward"):  # learned-reward algorithms: kept for gac-transfer
+            self.agent.save_reward(self.run_dir / "reward.pt")
         final = {"step": self.step, "episode": self.episode, **self.last_eval}
         logger.summary(final)
         logger.close()

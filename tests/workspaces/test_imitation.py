@@ -55,6 +55,8 @@ def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, t
     assert type(ws.agent).__name__ == algo.upper()
     final = ws.train()
     assert final["step"] == 300 and math.isfinite(final["eval/episode_reward"])
+    # training itself leaves the learned reward beside the checkpoints, for gac-transfer
+    assert (tmp_path / REWARD_FILE).is_file() == (algo != "bc")
     rows = [
         r
         for r in read_metrics(tmp_path / "metrics.jsonl")
