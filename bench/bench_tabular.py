@@ -6,7 +6,7 @@ in a fresh subprocess so peak memory (max RSS above the process's state after bu
 per method:
   - soft value iteration (Newton / soft policy iteration, the policy all methods need);
   - the Q-gradient by the sparse linear solve (`method="solve"`);
-  - score iteration (Algorithm 1, to max-change 1e-10);
+  - score iteration (Algorithm 1, to max-change 1e-12);
   - torch autograd (forward mode, jacfwd) through soft value iteration run to convergence;
   - central finite differences through soft VI (2d solves).
 Costly baselines above `--full-max` state-actions are timed on a prefix of their iterations (or
@@ -85,7 +85,7 @@ def measure_one(size: int, method: str, full: bool) -> dict:
             g = policy_q_gradient(mdp, jac, policy, method="solve")
         elif method == "iteration":
             if full:
-                g = policy_q_gradient(mdp, jac, policy, method="iteration", tol=1e-10)
+                g = policy_q_gradient(mdp, jac, policy, method="iteration", tol=1e-12)
             else:
                 g = _extrapolate_iteration(mdp, jac, policy, out)
         elif method == "autograd":
