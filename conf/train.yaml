@@ -12,6 +12,7 @@ defaults:
 seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
 num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)
 device: cpu               # torch device for learned components
+num_threads: null         # torch intra-op threads (null: torch's default); 1 on a busy shared CPU
 progress: true            # tqdm progress bar
 demos: null               # imitation on DMC: path of a demonstrations file (gac-demos writes one)
 num_demos: null           # ... and how many of its episodes to use (null: all)

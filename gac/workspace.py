@@ -47,6 +47,8 @@ class Workspace(ABC):
         self.checkpoint_dir = self.run_dir / "checkpoints"
         self.rng = seed_everything(int(cfg.seed))
         self.device = torch.device(cfg.get("device", "cpu"))
+        if cfg.get("num_threads"):  # small networks on a shared CPU lose much to oversubscription
+            torch.set_num_threads(int(cfg.num_threads))
 
     @property
     def latest_checkpoint(self) -> Path:

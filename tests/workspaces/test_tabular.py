@@ -109,3 +109,14 @@ def test_wandb_logger_runs_offline_beside_the_plain_files(tmp_path, monkeypatch)
     assert final["step"] == 10
     assert list((tmp_path / "wandb").glob("offline-run-*")), "no offline wandb run written"
     assert read_metrics(tmp_path / "metrics.jsonl")[-1]["step"] == 10
+
+
+def test_num_threads_sets_torch_threads(tmp_path):
+    import torch
+
+    before = torch.get_num_threads()
+    try:
+        make_workspace(compose_train(["num_threads=1"]), tmp_path)
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)
