@@ -34,5 +34,17 @@ def console_script():
 
 
 @pytest.fixture(autouse=True)
+def _one_torch_thread():
+    """Tests run tiny networks: one intra-op thread is fastest and does not oversubscribe a
+    shared 2-core machine (with the default count and a loaded CPU some ran 20x slower)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+@pytest.fixture(autouse=True)
 def _quiet_wandb(monkeypatch):
     monkeypatch.setenv("WANDB_MODE", os.environ.get("WANDB_MODE", "offline"))

@@ -15,7 +15,6 @@ from tests.workspaces.imitation_demos import reach_demonstrations
 
 
 def test_airl_logit_is_f_minus_log_pi_and_its_loss_falls() -> None:
-    torch.set_num_threads(1)
     demos = reach_demonstrations(2)
     agent = AIRL([2], 1, demos, sac=SAC_SMALL, reward_lr=3e-3, seed=0)
     learner = random_replay(128).sample(128, np.random.default_rng(0))

@@ -12,14 +12,6 @@ from gac.algos.bc import BC
 from tests.workspaces.imitation_demos import expert_action, reach_demonstrations
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def test_bc_lowers_its_loss_and_imitates_the_expert() -> None:
     demos = reach_demonstrations(2)
     agent = BC([2], 1, demos, hidden_dim=64, lr=1e-3, batch_size=64, seed=0)

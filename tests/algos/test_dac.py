@@ -15,7 +15,6 @@ from tests.workspaces.imitation_demos import reach_demonstrations
 
 
 def test_dac_discriminator_learns_and_rewards_expert_actions() -> None:
-    torch.set_num_threads(1)
     demos = reach_demonstrations(2)
     agent = DAC([2], 1, demos, sac=SAC_SMALL, reward_lr=3e-3, seed=0)
     assert agent.gradient_penalty == 10.0

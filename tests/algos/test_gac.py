@@ -34,14 +34,6 @@ SCORE = {
 }
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def test_reward_jacobian_at_cartpole_size_equals_autograd() -> None:
     """The paper's reward ([x, a] -> 64 -> 1, sigmoid) on cartpole (D=5, A=1): P = 513."""
     torch.manual_seed(0)

@@ -15,7 +15,6 @@ from tests.workspaces.imitation_demos import reach_demonstrations
 
 
 def test_gcl_step_is_the_weighted_eq8_gradient_and_widens_the_gap() -> None:
-    torch.set_num_threads(1)
     demos = reach_demonstrations(2)
     agent = GCL([2], 1, demos, sac=SAC_SMALL, reward_lr=1e-3, expert_batch_size=100, seed=0)
     learner = random_replay(128).sample(128, np.random.default_rng(0))

@@ -32,14 +32,6 @@ from tests.workspaces.imitation_demos import reach_demonstrations
 SAC_SMALL = {"hidden_dim": 32, "hidden_depth": 2}
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def random_replay(num: int = 256, seed: int = 0) -> ReplayBuffer:
     """Uniformly random mock_reach-shaped transitions (obs [2], action [1])."""
     rng = np.random.default_rng(seed)

@@ -14,15 +14,6 @@ from gac.algos.sac import SAC, soft_q_target, squashed_gaussian_sample
 from gac.data.batches import TransitionBatch
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_torch_thread():
-    """Two shared cores: intra-op threads only add contention for these small networks."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 def _batch(batch_size: int = 64, obs_dim: int = 4, action_dim: int = 2, seed: int = 0):
     g = torch.Generator().manual_seed(seed)
     return TransitionBatch(

@@ -23,14 +23,6 @@ ALGOS = ["bc", "dac", "airl", "gcl", "gac"]
 GAC_SCORE = ["score=learned", "score.hidden_dim=64", "score.batch_size=32"]
 
 
-@pytest.fixture(autouse=True, scope="module")
-def _one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
-
-
 @pytest.fixture(scope="module")
 def demos_path(tmp_path_factory) -> Path:
     return save_reach_demonstrations(tmp_path_factory.mktemp("demos") / "demos.pt", 2)

@@ -116,7 +116,8 @@ def test_num_threads_sets_torch_threads(tmp_path):
 
     before = torch.get_num_threads()
     try:
-        make_workspace(compose_train(["num_threads=1"]), tmp_path)
-        assert torch.get_num_threads() == 1
+        # the test suite runs with one thread (tests/conftest.py), so ask for two
+        make_workspace(compose_train(["num_threads=2"]), tmp_path)
+        assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
