@@ -82,6 +82,7 @@ def maxent_irl_gradient(
     theta: np.ndarray,
     expert: Expert,
     form: str = "q_gradient",
+    q: np.ndarray | None = None,
 ) -> np.ndarray:
     """Theorem 2: the gradient of the MaxEnt IRL objective (Eq. 6) at theta, shape (d,).
 
@@ -91,11 +92,12 @@ def maxent_irl_gradient(
         form: "q_gradient" (Eq. 7, Q-gradients at initial state-actions), "occupancy" (Eq. 8), or
             "likelihood": the exact gradient of the *sampled* demonstrations' discounted
             log-likelihood, sum_k gamma^k s_{T-k}(x_k, a_k) (equal to the others in expectation).
+        q: the soft-optimal Q-values of r_theta if the caller has them (skips one soft VI).
     """
     if form not in ("q_gradient", "occupancy", "likelihood"):
         raise ValueError(f"unknown form {form!r}; choose 'q_gradient', 'occupancy' or 'likelihood'")
     jac = np.asarray(reward.jacobian(theta), dtype=np.float64)
-    policy = soft_policy(soft_q(mdp, reward, theta))
+    policy = soft_policy(soft_q(mdp, reward, theta) if q is None else q)
     if form == "likelihood":
         if not isinstance(expert, Demonstrations):
             raise ValueError("form='likelihood' needs sampled Demonstrations")
@@ -205,11 +207,11 @@ def irl_step(
     mdp: TabularMDP, reward: Reward, theta: np.ndarray, expert: Expert, form: str, l2: float = 0.0
 ) -> tuple[np.ndarray, dict[str, float]]:
     """One exact evaluation: the ascent direction (Theorem 2 minus the ridge term) and metrics."""
-    grad = maxent_irl_gradient(mdp, reward, theta, expert, form=form) - l2 * theta
+    q = soft_q(mdp, reward, theta)  # one soft VI serves the gradient and the likelihood
+    grad = maxent_irl_gradient(mdp, reward, theta, expert, form=form, q=q) - l2 * theta
     metrics = {"train/grad_norm": float(np.linalg.norm(grad))}
     if isinstance(expert, Demonstrations):
-        log_pi = log_soft_policy(soft_q(mdp, reward, theta))
-        metrics["train/log_likelihood"] = demo_log_likelihood(mdp, log_pi, expert)
+        metrics["train/log_likelihood"] = demo_log_likelihood(mdp, log_soft_policy(q), expert)
     return grad, metrics
 
 
