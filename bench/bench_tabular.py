@@ -99,6 +99,14 @@ def measure_one(size: int, method: str, full: bool) -> dict:
     return out
 
 
+def _record(out: dict, elapsed: float, done: int, total: int, result):
+    """Store the time of `done` of `total` units of work; a prefix is scaled up linearly and
+    its (partial) result dropped, a full run keeps its result for the agreement check."""
+    out["seconds"] = elapsed * total / done
+    out["extrapolated"] = done < total
+    return None if done < total else result
+
+
 def _extrapolate_iteration(mdp, jac, policy, out, sample_iters: int = 30):
     from gac.tabular.score import score_operator
 
@@ -106,10 +114,7 @@ def _extrapolate_iteration(mdp, jac, policy, out, sample_iters: int = 30):
     start = time.perf_counter()
     for _ in range(sample_iters):
         g = score_operator(mdp, jac, policy, g)
-    per_iter = (time.perf_counter() - start) / sample_iters
-    out["seconds"] = per_iter * vi_iterations_needed()
-    out["extrapolated"] = True
-    return None
+    return _record(out, time.perf_counter() - start, sample_iters, vi_iterations_needed(), None)
 
 
 def _autograd(features, theta, idx, prob, mdp, full, out):
@@ -133,13 +138,7 @@ def _autograd(features, theta, idx, prob, mdp, full, out):
 
     start = time.perf_counter()
     jac = torch.func.jacfwd(soft_vi)(torch.as_tensor(theta)).numpy()
-    elapsed = time.perf_counter() - start
-    if iters < K:
-        out["seconds"] = elapsed * K / iters
-        out["extrapolated"] = True
-        return None
-    out["seconds"] = elapsed
-    return jac
+    return _record(out, time.perf_counter() - start, iters, K, jac)
 
 
 def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
@@ -153,13 +152,7 @@ def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
             (gt.soft_q(mdp, reward, theta + eps * e) - gt.soft_q(mdp, reward, theta - eps * e))
             / (2 * eps)
         )
-    elapsed = time.perf_counter() - start
-    if dirs < DIM:
-        out["seconds"] = elapsed * DIM / dirs
-        out["extrapolated"] = True
-        return None
-    out["seconds"] = elapsed
-    return np.stack(cols, axis=-1)
+    return _record(out, time.perf_counter() - start, dirs, DIM, np.stack(cols, axis=-1))
 
 
 def run(sizes: list[int], methods: list[str], full_max: int, autograd_full_max: int) -> list[dict]:
