@@ -39,12 +39,17 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     actor_update_every_steps: ${rl.actor_update_every_steps}
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
-  score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators)
+  score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators) ...
+  score_overrides:            # ... with these DMC values over it (null keeps the group's)
+    hidden_dim: ${rl.hidden_dim}  # g_psi as wide as SAC's critic (the authors': 1024 and 1024)
+    batch_size: ${rl.gac.q_gradient_batch_size}  # rows per side per Eq. 4 step (the rl preset's)
+    alpha_g: ${rl.gac.alpha_g}
+    num_indicators: 2         # one g_psi with a learner/expert input (the authors'); 0: two networks
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1
   reward_sigmoid: true
-  reward_lr: 1.0e-5           # eta_r: Adam on the Eq. 7 direction (the authors': 1e-5)
-  reward_update_every_steps: 20  # N_theta (the authors': every 20 env steps)
+  reward_lr: ${rl.gac.reward_lr}  # eta_r: Adam on the Eq. 7 direction (paper preset: the authors' 1e-5)
+  reward_update_every_steps: ${rl.gac.reward_update_every_steps}  # N_theta (paper preset: the authors' 20)
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
   initial_batch_size: 64      # learner initial state-actions per reward step
   initial_capacity: 1000      # learner episode starts kept

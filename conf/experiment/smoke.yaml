@@ -5,6 +5,8 @@ progress: false
 rl:
   seed_steps: 100
   batch_size: 32
+  gac:
+    q_gradient_batch_size: 16
   hidden_dim: 32
   eval_every_steps: 100
   num_eval_episodes: 2

@@ -18,3 +18,9 @@ num_eval_episodes: 10
 log_every_steps: 1000         # train/* losses and steps/s
 checkpoint_every_steps: 10000 # checkpoints/latest.pt at the next episode end
 save_replay: true             # store the replay buffer inside latest.pt (exact resume)
+# GAC (algo=gac, conf/algo/gac.yaml) at the paper's budget: the authors' settings.
+gac:
+  q_gradient_batch_size: 512  # learner rows (the replay batch's first) + expert rows per Eq. 4 step: SAC's batch in halves
+  alpha_g: 0.005              # target mixing (the authors': 0.005)
+  reward_lr: 1.0e-5           # Adam on Eq. 7 (the authors': 1e-5 ...
+  reward_update_every_steps: 20   # ... every 20 env steps)

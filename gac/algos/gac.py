@@ -35,7 +35,7 @@ import torch
 from torch import Tensor
 
 from gac.algos.imitation import LearnedRewardImitation, policy_sample
-from gac.data.batches import TransitionBatch
+from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.losses import maxent_irl_direction
 from gac.score.learner import ScoreLearner
 from gac.score.reward_grad import num_params, per_sample_reward_grad
@@ -57,15 +57,6 @@ def episode_starts(lengths: Tensor) -> Tensor:
     return torch.cumsum(lengths, 0) - lengths
 
 
-def concat_batches(a: TransitionBatch, b: TransitionBatch) -> TransitionBatch:
-    """Rows of `a` then `b` (fields present in both; next_action only if both carry it)."""
-    fields = {}
-    for name in TransitionBatch._fields:
-        x, y = getattr(a, name), getattr(b, name)
-        fields[name] = None if x is None or y is None else torch.cat([x, y])
-    return TransitionBatch(**fields)
-
-
 class GAC(LearnedRewardImitation):
     """GAC over SAC (see module doc).
 
@@ -73,6 +64,8 @@ class GAC(LearnedRewardImitation):
         score: the `score` config group as a mapping; must be `name: learned` (ScoreLearner
             sizes, learning rates, alpha_g, num_indicators, num_q_updates, batch_size,
             reward_grad, discount).
+        score_overrides: values that replace the `score` group's on DMC (None entries keep
+            the group's): the `rl` preset's Q-gradient width, batch split and alpha_g.
         initial_batch_size: learner initial state-actions per reward step.
         initial_capacity: learner initial observations kept (a ring).
         reward_states: "initial" (Algorithm 3: Eq. 7 at x0) or "demonstrations" (a variant, not
@@ -88,6 +81,7 @@ class GAC(LearnedRewardImitation):
         self,
         *args: Any,
         score: Mapping[str, Any],
+        score_overrides: Mapping[str, Any] | None = None,
         initial_batch_size: int = 64,
         initial_capacity: int = 1000,
         reward_states: str = "initial",
@@ -99,6 +93,10 @@ class GAC(LearnedRewardImitation):
                 f"algo=gac on a DMC env needs score=learned (score-learning, Algorithm 2); got "
                 f"score={score.get('name')!r}: exact Q-gradients need a known tabular model"
             )
+        unknown = set(score_overrides or {}) - set(score)
+        if unknown:
+            raise ValueError(f"score_overrides names keys the score group lacks: {sorted(unknown)}")
+        score.update({k: v for k, v in (score_overrides or {}).items() if v is not None})
         if int(score.get("num_indicators", 0)) not in (0, 2):
             raise ValueError(
                 "score.num_indicators must be 0 (two Q-gradient networks) or 2 (one network with "
@@ -151,9 +149,15 @@ class GAC(LearnedRewardImitation):
         return self.learners[who].q_gradient(obs, action)
 
     def update_q_gradients(self, batch: TransitionBatch) -> dict[str, float]:
-        """One Eq. 4 step each for g_L (replay, a' ~ pi) and g_E (demos, a' = expert's)."""
+        """One Eq. 4 step each for g_L (replay, a' ~ pi) and g_E (demos, a' = expert's).
+
+        `score.batch_size` rows each: the learner's are the first rows of the replay batch, so
+        with `score.batch_size` = half the SAC batch both regressions together see one SAC
+        batch of rows (the authors' split).
+        """
         expert = self.sample_expert(self.score_batch_size)
-        learner = batch._replace(next_action=policy_sample(self.sac, batch.next_obs))
+        learner = first_rows(batch, self.score_batch_size)
+        learner = learner._replace(next_action=policy_sample(self.sac, learner.next_obs))
         if self.one_network:  # both regressions in one batched step of the indicator network
             both = concat_batches(learner, expert)
             ids = torch.cat(

@@ -43,3 +43,15 @@ def to_batch(arrays: dict[str, np.ndarray], device: torch.device | str = "cpu") 
             tensor = tensor.unsqueeze(-1)
         fields[name] = tensor
     return TransitionBatch(**fields)
+
+
+def first_rows(batch: TransitionBatch, num: int) -> TransitionBatch:
+    """The first `num` transitions of `batch` (all of them when it holds fewer)."""
+    return TransitionBatch(*(None if x is None else x[:num] for x in batch))
+
+
+def concat_batches(a: TransitionBatch, b: TransitionBatch) -> TransitionBatch:
+    """Rows of `a` then `b` (fields present in both; next_action only if both carry it)."""
+    return TransitionBatch(
+        *(None if x is None or y is None else torch.cat([x, y]) for x, y in zip(a, b, strict=True))
+    )

@@ -146,6 +146,32 @@ def test_gac_errors_name_the_problem() -> None:
         GAC([2], 1, demos, sac=SAC_SMALL, score={"name": "exact", "method": "solve"})
     with pytest.raises(ValueError, match="num_indicators must be 0"):
         GAC([2], 1, demos, sac=SAC_SMALL, score={**SCORE, "num_indicators": 3})
+    with pytest.raises(ValueError, match="score_overrides names keys the score group lacks"):
+        GAC([2], 1, demos, sac=SAC_SMALL, score=SCORE, score_overrides={"widht": 8})
+
+
+def test_score_overrides_replace_the_score_groups_values_and_none_keeps_them() -> None:
+    overrides = {"hidden_dim": 16, "alpha_g": None, "num_indicators": 0}
+    agent = GAC(
+        [2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE, score_overrides=overrides
+    )
+    assert agent.score_cfg["hidden_dim"] == 16 and agent.score_cfg["alpha_g"] == SCORE["alpha_g"]
+    assert len(agent.learners) == 2  # num_indicators 0: two networks
+    assert agent.learners[0].q_gradient_net.net[0].out_features == 16
+
+
+def test_learner_rows_are_the_first_rows_of_the_replay_batch() -> None:
+    """score.batch_size = 16 of a 64-row SAC batch: g_L's Eq. 4 step sees exactly those rows."""
+    score = {**SCORE, "batch_size": 16, "num_indicators": 0}
+    agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=score, seed=0)
+    batch = random_replay(128).sample(64, np.random.default_rng(0))
+    seen = []
+    learner = agent.learners[LEARNER]
+    original = learner.update_q_gradient
+    learner.update_q_gradient = lambda part, *a, **k: seen.append(part) or original(part, *a, **k)
+    agent.update_q_gradients(batch)
+    assert seen[0].obs.shape[0] == 16
+    torch.testing.assert_close(seen[0].obs, batch.obs[:16])
 
 
 def test_gac_reward_ranks_expert_actions_above_random_ones() -> None:

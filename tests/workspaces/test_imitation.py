@@ -20,7 +20,7 @@ from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 ALGOS = ["bc", "dac", "airl", "gcl", "gac"]
-GAC_SCORE = ["score=learned", "score.hidden_dim=64", "score.batch_size=32"]
+GAC_SCORE = ["score=learned"]
 
 
 @pytest.fixture(scope="module")
@@ -66,7 +66,7 @@ def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, t
 
 
 def test_gac_with_exact_scores_on_dmc_fails_clearly(demos_path: Path, tmp_path) -> None:
-    cfg = compose_train(overrides("gac", demos_path)[:-3] + ["score=exact"])
+    cfg = compose_train(overrides("gac", demos_path)[: -len(GAC_SCORE)] + ["score=exact"])
     # hydra wraps the agent's ValueError in an InstantiationException carrying its message
     with pytest.raises((ValueError, InstantiationException), match="needs score=learned"):
         make_workspace(cfg, tmp_path)
