@@ -4,7 +4,9 @@ Every run directory under the sweep (any depth) that holds `config.yaml` and `me
 Rows are environments, columns algorithms (GAC runs are labelled with their score learner), cells
 `mean ± std (n)` of the final metric over seeds: the layout of the paper's Tables 1-3. The metric
 defaults to `eval/reward_mse` for identification runs (tabular and KW families) and
-`eval/episode_reward` for RL runs.
+`eval/episode_reward` for RL runs. Imitation runs (a `demos` file in their config) add an
+`expert (demos)` column: the true return of the demonstrations they learned from, as the
+paper's Table 2 reports the expert beside the algorithms.
 """
 
 from __future__ import annotations
@@ -17,7 +19,10 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from gac.checkpoint import atomic_write_text
+from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.logging import read_metrics
+
+EXPERT_LABEL = "expert (demos)"
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -40,12 +45,33 @@ def _label(cfg) -> str:
     return algo
 
 
+def demonstration_returns(cfg) -> list[float]:
+    """True returns of the demonstrations an imitation run used ([] if none or unreadable)."""
+    if cfg.get("demos") is None or cfg.env.get("family") != "dmc":
+        return []
+    try:
+        demos = load_demonstrations(cfg.demos, num_episodes=cfg.get("num_demos"))
+    except DemonstrationsError:
+        return []
+    return [float(r) for r in demos.episode_returns]
+
+
 def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
-    """Final values and curves keyed by (env, algo label): lists over seeds."""
+    """Final values and curves keyed by (env, algo label): lists over seeds.
+
+    Also the demonstrations' returns under (env, EXPERT_LABEL), each distinct demos file and
+    count once, when the metric is the default episode return.
+    """
     finals: dict[tuple[str, str], list[float]] = defaultdict(list)
     curves: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
+    seen_demos: set[tuple[str, str, str]] = set()
     for run in runs:
         cfg = OmegaConf.load(run / "config.yaml")
+        demos_key = (cfg.env.name, str(cfg.get("demos")), str(cfg.get("num_demos")))
+        if metric in (None, "eval/episode_reward") and demos_key not in seen_demos:
+            seen_demos.add(demos_key)
+            if returns := demonstration_returns(cfg):
+                finals[(cfg.env.name, EXPERT_LABEL)].extend(returns)
         key_metric = metric or DEFAULT_METRIC.get(cfg.env.get("family"), "eval/reward_mse")
         final = json.loads((run / "metrics.json").read_text())
         if final.get(key_metric) is None:
