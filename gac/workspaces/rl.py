@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -235,13 +236,32 @@ class DMCWorkspace(Workspace):
         return episodes
 
     def run_eval(self, num_episodes: int, step: int) -> dict[str, float]:
-        """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`."""
+        """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`; for
+        learned-reward agents also `eval/reward_corr_replay` (see `reward_correlation`)."""
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET + step)
         returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
-        return {
+        metrics = {
             "eval/episode_reward": float(np.mean(returns)),
             "eval/episode_reward_std": float(np.std(returns)),
         }
+        if hasattr(self.agent, "reward_net") and len(self.replay) > 1:
+            metrics["eval/reward_corr_replay"] = self.reward_correlation(step)
+        return metrics
+
+    def reward_correlation(self, step: int, num: int = 10_000) -> float:
+        """Pearson correlation of the learned r_theta(x, a) with the true reward on `num`
+        replay transitions (every policy the run has had; its own RNG, so training is
+        unaffected). A diagnostic of reward recovery: a policy needs only the reward's
+        ranking up to shaping, so 1 is sufficient, not necessary."""
+        batch = self.replay.sample(
+            min(num, len(self.replay)), np.random.default_rng(step), self.device
+        )
+        with torch.no_grad():
+            learned = self.agent.reward_net(batch.obs, batch.action).flatten().double()
+        true = batch.reward.flatten().double()
+        if learned.std() == 0 or true.std() == 0:
+            return 0.0
+        return float(torch.corrcoef(torch.stack([learned, true]))[0, 1])
 
     # ----- commands on a trained run --------------------------------------------------------
     def evaluate(self, num_episodes: int) -> dict[str, Any]:

@@ -8,6 +8,7 @@ import math
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from hydra.errors import InstantiationException
@@ -47,6 +48,8 @@ def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, t
     assert type(ws.agent).__name__ == algo.upper()
     final = ws.train()
     assert final["step"] == 300 and math.isfinite(final["eval/episode_reward"])
+    if algo != "bc":  # learned-reward agents report how their reward tracks the true one
+        assert -1.0 <= final["eval/reward_corr_replay"] <= 1.0
     # training itself leaves the learned reward beside the checkpoints, for gac-transfer
     assert (tmp_path / REWARD_FILE).is_file() == (algo != "bc")
     rows = [
@@ -90,3 +93,17 @@ def test_gac_train_subprocess(demos_path: Path, tmp_path, console_script) -> Non
     )
     final = json.loads((run_dir / "metrics.json").read_text())
     assert final["step"] == 150 and math.isfinite(final["eval/episode_reward"])
+
+
+def test_reward_correlation_is_one_for_an_affine_copy_of_the_true_reward(
+    demos_path: Path, tmp_path
+) -> None:
+    ws = make_workspace(compose_train(overrides("gcl", demos_path)), tmp_path)
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        obs = rng.standard_normal(2).astype(np.float32)
+        ws.replay.add(obs, np.zeros(1, np.float32), float(obs[0]), obs, 1.0)
+    ws.agent.reward_net = lambda obs, action: 3.0 * obs[:, 0] - 1.0
+    assert ws.reward_correlation(step=0) == pytest.approx(1.0)
+    ws.agent.reward_net = lambda obs, action: -obs[:, 0]
+    assert ws.reward_correlation(step=0) == pytest.approx(-1.0)
