@@ -64,11 +64,18 @@ def _run_command(fn) -> None:
 
 
 def evaluate() -> None:
-    """`gac-evaluate run=<run dir> num_episodes=20`: mean and std of the true return."""
+    """`gac-evaluate run=<run dir> num_episodes=20 [q_gradient_rollouts=0]`: mean and std of
+    the true return; for a GAC run with `q_gradient_rollouts=k > 0` also its learned Eq. 7
+    direction against Monte Carlo on k sampled episodes (`q_gradient_check`)."""
 
     def main(argv: list[str]) -> None:
-        args = _parse_args(argv, ("run",), {"run": None, "num_episodes": 20})
-        result = load_run(args.run).evaluate(int(args.num_episodes))
+        args = _parse_args(
+            argv, ("run",), {"run": None, "num_episodes": 20, "q_gradient_rollouts": 0}
+        )
+        ws = load_run(args.run)
+        result = ws.evaluate(int(args.num_episodes))
+        if int(args.q_gradient_rollouts) > 0:
+            result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
         atomic_write_text(Path(args.run) / "evaluation.json", json.dumps(result, indent=2) + "\n")
         print(json.dumps(result, indent=2))
 

@@ -38,6 +38,7 @@ from gac.algos.imitation import LearnedRewardImitation, policy_sample
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.losses import maxent_irl_direction
 from gac.score.learner import ScoreLearner
+from gac.score.monte_carlo import direction_agreement, discounted_grad_sum
 from gac.score.reward_grad import num_params, per_sample_reward_grad
 
 LEARNER, EXPERT = 0, 1  # indicator ids of the one-network form
@@ -226,6 +227,35 @@ class GAC(LearnedRewardImitation):
         if not eval_mode:  # the observation the next `update` is called at (episode starts)
             self.last_obs = np.asarray(obs, dtype=np.float32)
         return self.sac.act(obs, eval_mode)
+
+    # ----- diagnostics ------------------------------------------------------------------------
+    def check_q_gradients(self, rollouts: list[tuple[Tensor, Tensor]]) -> dict[str, float]:
+        """The learned Eq. 7 direction against Monte Carlo (gac.score.monte_carlo).
+
+        `rollouts`: learner episodes from P_0 as (obs `[T, D]`, action `[T, A]`), actions
+        sampled from pi. Expert side: each demonstration's discounted sum of grad r against
+        g_E at its first state-action; learner side: each rollout's against g_L at its first.
+        """
+        if not rollouts:
+            raise ValueError("check_q_gradients needs at least one learner rollout")
+        gamma = self.learners[0].gamma
+        starts = episode_starts(self.demos.episode_lengths)
+        mc_expert = torch.stack(
+            [
+                discounted_grad_sum(
+                    self.reward_net, self.demos.obs[s : s + n], self.demos.action[s : s + n], gamma
+                )
+                for s, n in zip(starts.tolist(), self.demos.episode_lengths.tolist(), strict=True)
+            ]
+        ).mean(0)
+        mc_learner = torch.stack(
+            [discounted_grad_sum(self.reward_net, obs, act, gamma) for obs, act in rollouts]
+        ).mean(0)
+        x0 = torch.stack([obs[0] for obs, _ in rollouts]).to(self.device)
+        a0 = torch.stack([act[0] for _, act in rollouts]).to(self.device)
+        g_expert = self.q_gradient(self.expert_x0, self.expert_a0, EXPERT).mean(0)
+        g_learner = self.q_gradient(x0, a0, LEARNER).mean(0)
+        return direction_agreement(g_expert.cpu(), g_learner.cpu(), mc_expert, mc_learner)
 
     # ----- checkpoints ------------------------------------------------------------------------
     def extra_state(self) -> dict[str, Any]:

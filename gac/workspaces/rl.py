@@ -31,7 +31,7 @@ from gac.checkpoint import FINAL, CheckpointError, load_checkpoint, save_checkpo
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
-from gac.workspace import Workspace
+from gac.workspace import NotAvailableError, Workspace
 
 # Seed offsets keep training, evaluation and demonstration episodes apart.
 EVAL_SEED_OFFSET = 100_000
@@ -218,14 +218,15 @@ class DMCWorkspace(Workspace):
         logger.close()
         return final
 
-    def rollout(self, env, num_episodes: int) -> list[dict[str, Any]]:
-        """Deterministic episodes of the agent in `env`; per step obs, action, reward, discount."""
+    def rollout(self, env, num_episodes: int, sample: bool = False) -> list[dict[str, Any]]:
+        """Episodes of the agent in `env` (deterministic actions, or sampled from pi when
+        `sample`); per step obs, action, reward, discount."""
         episodes = []
         for _ in range(num_episodes):
             time_step = env.reset()
             steps: dict[str, list] = {"obs": [], "action": [], "reward": [], "discount": []}
             while not time_step.last():
-                action = self.agent.act(time_step.observation, eval_mode=True)
+                action = self.agent.act(time_step.observation, eval_mode=not sample)
                 steps["obs"].append(time_step.observation)
                 steps["action"].append(action)
                 time_step = env.step(action)
@@ -277,6 +278,28 @@ class DMCWorkspace(Workspace):
             "eval/episode_reward": float(np.mean(returns)),
             "eval/episode_reward_std": float(np.std(returns)),
             "returns": returns,
+        }
+
+    def check_q_gradients(self, num_rollouts: int) -> dict[str, Any]:
+        """A trained GAC run's learned Eq. 7 direction against Monte Carlo (see
+        `gac.algos.gac.GAC.check_q_gradients`) on `num_rollouts` sampled learner episodes."""
+        if not hasattr(self.agent, "check_q_gradients"):
+            raise NotAvailableError(
+                f"algo={self.cfg.algo.name} learns no Q-gradients (q_gradient_rollouts: algo=gac only)"
+            )
+        step = self.load_policy()
+        env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)
+        rollouts = [
+            (
+                torch.as_tensor(np.asarray(ep["obs"][:-1]), dtype=torch.float32),
+                torch.as_tensor(np.asarray(ep["action"]), dtype=torch.float32),
+            )
+            for ep in self.rollout(env, num_rollouts, sample=True)
+        ]
+        return {
+            "checkpoint_step": step,
+            "num_rollouts": num_rollouts,
+            **self.agent.check_q_gradients(rollouts),
         }
 
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:

@@ -16,7 +16,7 @@ from hydra.errors import InstantiationException
 from gac.algos.imitation import REWARD_FILE, export_reward, load_reward_file
 from gac.checkpoint import load_checkpoint
 from gac.logging import read_metrics
-from gac.workspace import make_workspace
+from gac.workspace import NotAvailableError, make_workspace
 from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -107,3 +107,17 @@ def test_reward_correlation_is_one_for_an_affine_copy_of_the_true_reward(
     assert ws.reward_correlation(step=0) == pytest.approx(1.0)
     ws.agent.reward_net = lambda obs, action: -obs[:, 0]
     assert ws.reward_correlation(step=0) == pytest.approx(-1.0)
+
+
+def test_q_gradient_check_on_a_trained_gac_run_and_its_error_for_other_algos(
+    demos_path: Path, tmp_path
+) -> None:
+    ws = make_workspace(compose_train(overrides("gac", demos_path)), tmp_path / "gac")
+    ws.train()
+    check = ws.check_q_gradients(num_rollouts=2)
+    assert check["num_rollouts"] == 2 and check["checkpoint_step"] == 300
+    assert -1.0 <= check["direction_cosine"] <= 1.0
+    assert all(math.isfinite(v) for v in check.values())
+    other = make_workspace(compose_train(overrides("dac", demos_path)), tmp_path / "dac")
+    with pytest.raises(NotAvailableError, match="learns no Q-gradients"):
+        other.check_q_gradients(num_rollouts=1)
