@@ -18,6 +18,7 @@ num_eval_episodes: 10
 log_every_steps: 1000         # train/* losses and steps/s
 checkpoint_every_steps: 10000 # checkpoints/latest.pt at the next episode end
 save_replay: true             # store the replay buffer inside latest.pt (exact resume)
+q_gradient_check_rollouts: 0  # algo=gac: k > 0 checks the Eq. 7 direction against Monte Carlo on k sampled episodes at each eval
 # GAC (algo=gac, conf/algo/gac.yaml) at the paper's budget: the authors' settings.
 gac:
   q_gradient_batch_size: 512  # learner rows (the replay batch's first) + expert rows per Eq. 4 step: SAC's batch in halves

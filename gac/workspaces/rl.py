@@ -238,7 +238,9 @@ class DMCWorkspace(Workspace):
 
     def run_eval(self, num_episodes: int, step: int) -> dict[str, float]:
         """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`; for
-        learned-reward agents also `eval/reward_corr_replay` (see `reward_correlation`)."""
+        learned-reward agents also `eval/reward_corr_replay` (see `reward_correlation`), and for
+        GAC with `rl.q_gradient_check_rollouts: k > 0` the Monte Carlo check of its Eq. 7
+        direction on k sampled episodes (`eval/q_gradient_direction_cosine`, ...)."""
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET + step)
         returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
         metrics = {
@@ -247,6 +249,10 @@ class DMCWorkspace(Workspace):
         }
         if hasattr(self.agent, "reward_net") and len(self.replay) > 1:
             metrics["eval/reward_corr_replay"] = self.reward_correlation(step)
+        num_check = int(self.cfg.rl.get("q_gradient_check_rollouts") or 0)
+        if num_check > 0 and hasattr(self.agent, "check_q_gradients"):
+            check = self.agent.check_q_gradients(self.sampled_rollouts(env, num_check))
+            metrics.update({f"eval/q_gradient_{k}": v for k, v in check.items()})
         return metrics
 
     def reward_correlation(self, step: int, num: int = 10_000) -> float:
@@ -289,18 +295,21 @@ class DMCWorkspace(Workspace):
             )
         step = self.load_policy()
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)
-        rollouts = [
+        return {
+            "checkpoint_step": step,
+            "num_rollouts": num_rollouts,
+            **self.agent.check_q_gradients(self.sampled_rollouts(env, num_rollouts)),
+        }
+
+    def sampled_rollouts(self, env, num_episodes: int) -> list[tuple[Any, Any]]:
+        """(obs `[T, D]`, action `[T, A]`) float32 tensors of episodes with actions ~ pi."""
+        return [
             (
                 torch.as_tensor(np.asarray(ep["obs"][:-1]), dtype=torch.float32),
                 torch.as_tensor(np.asarray(ep["action"]), dtype=torch.float32),
             )
-            for ep in self.rollout(env, num_rollouts, sample=True)
+            for ep in self.rollout(env, num_episodes, sample=True)
         ]
-        return {
-            "checkpoint_step": step,
-            "num_rollouts": num_rollouts,
-            **self.agent.check_q_gradients(rollouts),
-        }
 
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
         """Roll the trained policy out (deterministic actions) into a demonstrations file."""

@@ -112,8 +112,10 @@ def test_reward_correlation_is_one_for_an_affine_copy_of_the_true_reward(
 def test_q_gradient_check_on_a_trained_gac_run_and_its_error_for_other_algos(
     demos_path: Path, tmp_path
 ) -> None:
-    ws = make_workspace(compose_train(overrides("gac", demos_path)), tmp_path / "gac")
-    ws.train()
+    cfg = compose_train(overrides("gac", demos_path) + ["rl.q_gradient_check_rollouts=1"])
+    ws = make_workspace(cfg, tmp_path / "gac")
+    final = ws.train()  # the check also runs at every evaluation
+    assert -1.0 <= final["eval/q_gradient_direction_cosine"] <= 1.0
     check = ws.check_q_gradients(num_rollouts=2)
     assert check["num_rollouts"] == 2 and check["checkpoint_step"] == 300
     assert -1.0 <= check["direction_cosine"] <= 1.0
