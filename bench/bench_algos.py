@@ -3,10 +3,13 @@
 
 Same batch (the `cpu` preset: 256x2 SAC, batch 256), one torch thread, a replay of 5000 random
 transitions and synthetic 1000-step demonstrations with cartpole_swingup's shapes (D=5, A=1),
-so no env is stepped: the numbers are the agents' `act` + `update` per env step. GAC is timed
-with its Q-gradient network at each `--score-hidden` width (the paper's 1024x2 and a 256x2
-matching the cpu preset). Hot spots, profiled apart: the per-sample reward Jacobian
-(closed form vs torch.func) and one Eq. 4 step, at cartpole's dim theta (513) and
+so no env is stepped: the numbers are the agents' `act` + `update` per env step, the agents
+taking turns so that load on the shared machine hits all of them alike. GAC is timed as the
+cpu preset runs it (one indicator Q-gradient network, the SAC batch split into 128 learner +
+128 expert rows, a reward step every env step) at each `--score-hidden` width (the cpu
+preset's 256x2 and the paper's 1024x2), then with 256 rows a side and with the authors' reward
+cadence (every 20 steps). Hot spots, profiled apart: the per-sample reward Jacobian (closed
+form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513) and
 quadruped_run's (D=78, A=12: 5889).
 Results: bench/results/algos.json and bench/results/algos.md.
 """
@@ -26,6 +29,8 @@ import torch
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SAC_CPU = {"hidden_dim": 256, "hidden_depth": 2, "lr": 3e-4}
+SAC_WIDE = {**SAC_CPU, "hidden_dim": 1024}  # the paper's 1024x2 actor and critic
+WIDE = "(SAC 1024x2)"  # suffix of the agents whose baseline is the wide SAC
 BATCH = 256
 
 
@@ -66,7 +71,8 @@ def random_replay(obs_dim: int, action_dim: int, num: int = 5000, seed: int = 0)
     return replay
 
 
-def score_cfg(hidden_dim: int) -> dict[str, Any]:
+def score_cfg(hidden_dim: int, rows: int = BATCH // 2) -> dict[str, Any]:
+    """GAC's score group: one indicator network, `rows` learner + `rows` expert rows per step."""
     return {
         "name": "learned",
         "hidden_dim": hidden_dim,
@@ -74,7 +80,7 @@ def score_cfg(hidden_dim: int) -> dict[str, Any]:
         "lr_q_gradient": 3e-4,
         "alpha_g": 0.005,
         "num_q_updates": 1,
-        "batch_size": BATCH,
+        "batch_size": rows,
         "use_score_net": False,
         "num_indicators": 2,
         "reward_grad": "auto",
@@ -99,30 +105,52 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
         "airl": AIRL(shape, action_dim, demos, sac=SAC_CPU),
         "gcl": GCL(shape, action_dim, demos, sac=SAC_CPU),
     }
-    for width in score_hidden:  # the authors' cadence: a reward step every 20 env steps
-        agents[f"gac (g {width}x2)"] = GAC(
-            shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(width),
-            reward_lr=1e-5, reward_update_every_steps=20,
+    # the cpu preset's GAC: halves of the SAC batch for g_L and g_E, a reward step every step;
+    # then the full batch on each side, and the authors' cadence (a reward step per 20 steps)
+    variants = [(w, BATCH // 2, 1) for w in score_hidden] + [(score_hidden[0], BATCH, 1)]
+    variants += [(w, BATCH // 2, 20) for w in score_hidden[:1]]
+    for width, rows, every in variants:
+        agents[f"gac (g {width}x2, {rows}+{rows} rows, reward every {every})"] = GAC(
+            shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(width, rows),
+            reward_lr=1e-5, reward_update_every_steps=every,
         )  # fmt: skip
+    # the paper's widths: SAC and g_psi both 1024x2, same batch
+    agents[f"sac {WIDE}"] = SAC(shape, action_dim, **SAC_WIDE)
+    agents[f"gac (g 1024x2, 128+128 rows, reward every 1) {WIDE}"] = GAC(
+        shape, action_dim, demos, sac=SAC_WIDE, score=score_cfg(1024), reward_lr=1e-5
+    )
     return agents
 
 
-def time_agent(agent: Any, replay, num_updates: int, obs_dim: int) -> float:
-    """Seconds per env step of `act` + `update` (best of two halves of `num_updates`)."""
+def baseline_of(name: str) -> str:
+    """The SAC an agent is compared with: the wide one for the paper-width rows."""
+    return f"sac {WIDE}" if name.endswith(WIDE) else "sac"
+
+
+def time_agents(
+    agents: dict[str, Any], replay, num_updates: int, obs_dim: int, rounds: int = 4
+) -> dict[str, float]:
+    """Seconds per env step of `act` + `update` for each agent.
+
+    The agents take turns: `rounds` rounds of `num_updates / rounds` steps each, the best
+    round per agent kept, so a burst of load on the shared machine hits all of them alike.
+    """
     rng = np.random.default_rng(0)
     obs = np.zeros(obs_dim, np.float32)
     batches = [replay.sample(BATCH, rng) for _ in range(num_updates)]
-    for step in range(5):  # warm-up
-        agent.act(obs, eval_mode=False)
-        agent.update(batches[step], step)
-    best = float("inf")
-    half = num_updates // 2
-    for start in (0, half):
-        t0 = time.perf_counter()
-        for step in range(start, start + half):
+    chunk = max(num_updates // rounds, 1)
+    for agent in agents.values():  # warm-up
+        for step in range(5):
             agent.act(obs, eval_mode=False)
             agent.update(batches[step], step)
-        best = min(best, (time.perf_counter() - t0) / half)
+    best = dict.fromkeys(agents, float("inf"))
+    for r in range(rounds):
+        for name, agent in agents.items():
+            t0 = time.perf_counter()
+            for step in range(r * chunk, (r + 1) * chunk):
+                agent.act(obs, eval_mode=False)
+                agent.update(batches[step % num_updates], step)
+            best[name] = min(best[name], (time.perf_counter() - t0) / chunk)
     return best
 
 
@@ -138,7 +166,7 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
         "quadruped_run": (78, 12),
     }.items():
         net = RewardMLP(obs_dim, action_dim)
-        obs, action = torch.randn(2 * BATCH, obs_dim), torch.rand(2 * BATCH, action_dim)
+        obs, action = torch.randn(BATCH, obs_dim), torch.rand(BATCH, action_dim)
 
         def best_of(fn) -> float:
             fn()
@@ -155,15 +183,13 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
         grad = per_sample_reward_grad(net, obs, action)
         from gac.data.batches import TransitionBatch
 
-        batch = TransitionBatch(
-            obs, action, torch.zeros(2 * BATCH, 1), obs, torch.ones(2 * BATCH, 1)
-        )
+        batch = TransitionBatch(obs, action, torch.zeros(BATCH, 1), obs, torch.ones(BATCH, 1))
         for width in (256, 1024):
             learner = ScoreLearner(
                 obs_dim, action_dim, row["dim_theta"], 0.99, hidden_dim=width,
                 use_score_net=False, num_indicators=2,
             )  # fmt: skip
-            ids = torch.arange(2 * BATCH) % 2
+            ids = torch.arange(BATCH) % 2
             row[f"eq4_step_{width}_ms"] = 1e3 * best_of(
                 partial(learner.update_q_gradient, batch, action, grad, indicator=ids)
             )
@@ -172,19 +198,20 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
 
 
 def markdown(per_step: dict[str, float], spots: list[dict[str, Any]]) -> str:
-    sac = per_step["sac"]
     lines = [
         "### Imitation algorithms: cost per env step (act + update), cpu preset, batch 256, "
         "1 thread, cartpole_swingup shapes",
         "",
-        "| algorithm | ms / step | x SAC |",
+        "| algorithm | ms / step | x SAC (same widths) |",
         "|---|---|---|",
     ]
-    lines += [f"| {k} | {1e3 * v:.2f} | {v / sac:.2f} |" for k, v in per_step.items()]
+    lines += [
+        f"| {k} | {1e3 * v:.2f} | {v / per_step[baseline_of(k)]:.2f} |" for k, v in per_step.items()
+    ]
     lines += [
         "",
-        "Hot spots (learner + expert batch of 2 x 256): per-sample reward Jacobian and one "
-        "Eq. 4 step of the indicator Q-gradient network",
+        f"Hot spots ({BATCH // 2} learner + {BATCH // 2} expert rows): per-sample reward "
+        "Jacobian and one Eq. 4 step of the indicator Q-gradient network",
         "",
         "| task | dim theta | Jacobian closed form ms | Jacobian torch.func ms "
         "| Eq. 4 step 256x2 ms | Eq. 4 step 1024x2 ms |",
@@ -201,7 +228,7 @@ def markdown(per_step: dict[str, float], spots: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=200)
+    parser.add_argument("--updates", type=int, default=400)
     parser.add_argument("--score-hidden", type=int, nargs="+", default=[256, 1024])
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv if argv is not None else [])
@@ -209,17 +236,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     torch.manual_seed(0)
     obs_dim, action_dim = 5, 1
     replay = random_replay(obs_dim, action_dim)
-    per_step = {
-        name: time_agent(agent, replay, args.updates, obs_dim)
-        for name, agent in make_agents(obs_dim, action_dim, args.score_hidden).items()
-    }
+    agents = make_agents(obs_dim, action_dim, args.score_hidden)
+    per_step = time_agents(agents, replay, args.updates, obs_dim)
     spots = hot_spots()
     result = {
         "machine": platform.processor() or platform.machine(),
         "torch": torch.__version__,
         "updates": args.updates,
         "seconds_per_step": per_step,
-        "ratio_to_sac": {k: v / per_step["sac"] for k, v in per_step.items()},
+        "ratio_to_sac": {k: v / per_step[baseline_of(k)] for k, v in per_step.items()},
         "hot_spots": spots,
     }
     args.out.mkdir(parents=True, exist_ok=True)
