@@ -240,7 +240,8 @@ class DMCWorkspace(Workspace):
         """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`; for
         learned-reward agents also `eval/reward_corr_replay` (see `reward_correlation`), and for
         GAC with `rl.q_gradient_check_rollouts: k > 0` the Monte Carlo check of its Eq. 7
-        direction on k sampled episodes (`eval/q_gradient_direction_cosine`, ...)."""
+        direction on k sampled episodes (`eval/q_gradient_direction_cosine`, ...; their actions
+        draw on torch's RNG, so a run with the check is not bit-identical to one without)."""
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET + step)
         returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
         metrics = {
