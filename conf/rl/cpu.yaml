@@ -19,10 +19,11 @@ log_every_steps: 1000         # train/* losses and steps/s
 checkpoint_every_steps: 10000 # checkpoints/latest.pt at the next episode end
 save_replay: true             # store the replay buffer inside latest.pt (exact resume)
 q_gradient_check_rollouts: 0  # algo=gac: k > 0 checks the Eq. 7 direction against Monte Carlo on k sampled episodes at each eval
-# GAC (algo=gac, conf/algo/gac.yaml) at this preset's budget (~1e4 steps): the rates that let
-# the Q-gradients converge and the reward move within it. The paper preset has the authors'.
+# GAC (algo=gac, conf/algo/gac.yaml) at this preset's budget (~1e4 steps): the authors' reward
+# cadence with rates that let the reward move and the Q-gradients converge within it. The paper
+# preset has the authors' values.
 gac:
   q_gradient_batch_size: 128  # learner rows (the replay batch's first) + expert rows per Eq. 4 step: SAC's batch in halves
-  alpha_g: 0.05               # target mixing; 0.005 propagates only ~35 steps of horizon in 7000 updates
-  reward_lr: 1.0e-5           # Adam on Eq. 7 ...
-  reward_update_every_steps: 1   # ... every env step (the authors' 1e-5 per 20 steps moves theta by <= 4e-3 in 8000 steps)
+  alpha_g: 0.2                # target mixing; 0.005 propagates only ~35 steps of horizon in 7000 updates
+  reward_lr: 1.0e-4           # Adam on Eq. 7 ... (the authors' 1e-5 moves theta by <= 4e-3 in 8000 steps)
+  reward_update_every_steps: 20   # ... every N_theta = 20 env steps (the authors')
