@@ -6,9 +6,9 @@ transitions and synthetic 1000-step demonstrations with cartpole_swingup's shape
 so no env is stepped: the numbers are the agents' `act` + `update` per env step, the agents
 taking turns so that load on the shared machine hits all of them alike. GAC is timed as the
 cpu preset runs it (one indicator Q-gradient network, the SAC batch split into 128 learner +
-128 expert rows, a reward step every env step) at each `--score-hidden` width (the cpu
-preset's 256x2 and the paper's 1024x2), then with 256 rows a side and with the authors' reward
-cadence (every 20 steps). Hot spots, profiled apart: the per-sample reward Jacobian (closed
+128 expert rows, a reward step every 20 env steps) at each `--score-hidden` width (the cpu
+preset's 256x2 and the paper's 1024x2), then with 256 rows a side and with a reward step every
+env step. Hot spots, profiled apart: the per-sample reward Jacobian (closed
 form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513) and
 quadruped_run's (D=78, A=12: 5889).
 Results: bench/results/algos.json and bench/results/algos.md.
@@ -105,20 +105,21 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
         "airl": AIRL(shape, action_dim, demos, sac=SAC_CPU),
         "gcl": GCL(shape, action_dim, demos, sac=SAC_CPU),
     }
-    # the cpu preset's GAC: halves of the SAC batch for g_L and g_E, a reward step every step;
-    # then the full batch on each side, and the authors' cadence (a reward step per 20 steps)
-    variants = [(w, BATCH // 2, 1) for w in score_hidden] + [(score_hidden[0], BATCH, 1)]
-    variants += [(w, BATCH // 2, 20) for w in score_hidden[:1]]
+    # the cpu preset's GAC: halves of the SAC batch for g_L and g_E, a reward step every 20 env
+    # steps; then the full batch on each side, and a reward step every env step
+    variants = [(w, BATCH // 2, 20) for w in score_hidden] + [(score_hidden[0], BATCH, 20)]
+    variants += [(w, BATCH // 2, 1) for w in score_hidden[:1]]
     for width, rows, every in variants:
         agents[f"gac (g {width}x2, {rows}+{rows} rows, reward every {every})"] = GAC(
             shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(width, rows),
-            reward_lr=1e-5, reward_update_every_steps=every,
+            reward_lr=1e-4, reward_update_every_steps=every,
         )  # fmt: skip
     # the paper's widths: SAC and g_psi both 1024x2, same batch
     agents[f"sac {WIDE}"] = SAC(shape, action_dim, **SAC_WIDE)
-    agents[f"gac (g 1024x2, 128+128 rows, reward every 1) {WIDE}"] = GAC(
-        shape, action_dim, demos, sac=SAC_WIDE, score=score_cfg(1024), reward_lr=1e-5
-    )
+    agents[f"gac (g 1024x2, 128+128 rows, reward every 20) {WIDE}"] = GAC(
+        shape, action_dim, demos, sac=SAC_WIDE, score=score_cfg(1024), reward_lr=1e-4,
+        reward_update_every_steps=20,
+    )  # fmt: skip
     return agents
 
 

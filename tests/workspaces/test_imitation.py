@@ -123,3 +123,11 @@ def test_q_gradient_check_on_a_trained_gac_run_and_its_error_for_other_algos(
     other = make_workspace(compose_train(overrides("dac", demos_path)), tmp_path / "dac")
     with pytest.raises(NotAvailableError, match="learns no Q-gradients"):
         other.check_q_gradients(num_rollouts=1)
+
+
+def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
+    cfg = compose_train(["experiment=table2_cpu", "env=ball_in_cup_catch", "algo=gac"])
+    assert cfg.num_steps == 8000 and cfg.num_demos == 1 and cfg.score.name == "learned"
+    assert cfg.demos == "outputs/demos/ball_in_cup_catch_10.pt"
+    assert cfg.rl.name == "cpu" and cfg.rl.eval_every_steps == 4000
+    assert cfg.algo.dmc.score_overrides.alpha_g == cfg.rl.gac.alpha_g
