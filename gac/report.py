@@ -39,9 +39,12 @@ def find_runs(sweep_dir: Path) -> list[Path]:
 
 
 def _label(cfg) -> str:
+    """Column name: the algo, GAC with its score learner (and its non-default reward states)."""
     algo = cfg.algo.name
     if algo == "gac" and cfg.get("score") is not None:
-        return f"gac ({cfg.score.name})"
+        states = OmegaConf.select(cfg, "algo.dmc.reward_states", default="initial")
+        extra = "" if states in (None, "initial") else f", Eq. 7 at {states}"
+        return f"gac ({cfg.score.name}{extra})"
     return algo
 
 

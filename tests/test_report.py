@@ -4,7 +4,7 @@ import subprocess
 from omegaconf import OmegaConf
 
 from gac.data.demos import load_demonstrations
-from gac.report import write_report
+from gac.report import _label, write_report
 from tests.conftest import REPO
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -49,3 +49,14 @@ def test_imitation_runs_get_an_expert_column_from_their_demonstrations(tmp_path)
     report = write_report(tmp_path / "sweep").read_text()
     assert "| final metric (mean ± std (seeds)) | bc | expert (demos) |" in report
     assert f"| mock_reach | 15 ± 7.1 (2) | {first_return:.4g} ± 0 (1) |" in report
+
+
+def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> None:
+    base = {
+        "algo": {"name": "gac", "dmc": {"reward_states": "initial"}},
+        "score": {"name": "learned"},
+    }
+    assert _label(OmegaConf.create(base)) == "gac (learned)"
+    base["algo"]["dmc"]["reward_states"] = "demonstrations"
+    assert _label(OmegaConf.create(base)) == "gac (learned, Eq. 7 at demonstrations)"
+    assert _label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
