@@ -48,6 +48,17 @@ def _label(cfg) -> str:
     return algo
 
 
+def run_env(run: Path) -> str:
+    """The environment name of a run directory."""
+    return str(OmegaConf.load(run / "config.yaml").env.name)
+
+
+def default_metric(run: Path) -> str:
+    """The metric a run's family reports by default (DEFAULT_METRIC)."""
+    family = OmegaConf.load(run / "config.yaml").env.get("family")
+    return DEFAULT_METRIC.get(family, "eval/reward_mse")
+
+
 def demonstration_returns(cfg) -> list[float]:
     """True returns of the demonstrations an imitation run used ([] if none or unreadable)."""
     if cfg.get("demos") is None or cfg.env.get("family") != "dmc":
@@ -75,7 +86,7 @@ def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
             seen_demos.add(demos_key)
             if returns := demonstration_returns(cfg):
                 finals[(cfg.env.name, EXPERT_LABEL)].extend(returns)
-        key_metric = metric or DEFAULT_METRIC.get(cfg.env.get("family"), "eval/reward_mse")
+        key_metric = metric or default_metric(run)
         final = json.loads((run / "metrics.json").read_text())
         if final.get(key_metric) is None:
             continue
@@ -109,8 +120,9 @@ def markdown_table(finals: dict[tuple[str, str], list[float]], metric_name: str)
     return "\n".join(lines) + "\n"
 
 
-def plot_curves(curves: dict, metric_name: str, out_dir: Path) -> list[Path]:
-    """One PNG per environment: mean ± std over seeds of the metric against steps."""
+def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> list[Path]:
+    """One PNG per environment: mean ± std over seeds of its metric (`metric_names[env]`)
+    against steps."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -128,7 +140,7 @@ def plot_curves(curves: dict, metric_name: str, out_dir: Path) -> list[Path]:
             ax.plot(grid, mean, label=f"{algo} (n={len(runs)})")
             ax.fill_between(grid, mean - std, mean + std, alpha=0.2)
         ax.set_xlabel("step")
-        ax.set_ylabel(metric_name)
+        ax.set_ylabel(metric_names.get(env, "metric"))
         ax.set_title(env)
         ax.legend(fontsize=8)
         fig.tight_layout()
@@ -151,7 +163,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     name = metric or "final metric (mean ± std (seeds))"
     text = f"# Report for {sweep_dir}\n\n{len(runs)} runs.\n\n" + markdown_table(finals, name)
     out = out or sweep_dir / "report.md"
-    pngs = plot_curves(curves, metric or "metric", out.parent) if curves else []
+    names = {env: metric or default_metric(run) for run in runs for env in [run_env(run)]}
+    pngs = plot_curves(curves, names, out.parent) if curves else []
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
     atomic_write_text(out, text)
