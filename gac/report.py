@@ -38,7 +38,7 @@ def find_runs(sweep_dir: Path) -> list[Path]:
     )
 
 
-def _label(cfg) -> str:
+def column_label(cfg) -> str:
     """Column name: the algo, GAC with its score learner (and its non-default reward states)."""
     algo = cfg.algo.name
     if algo == "gac" and cfg.get("score") is not None:
@@ -90,7 +90,7 @@ def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
         final = json.loads((run / "metrics.json").read_text())
         if final.get(key_metric) is None:
             continue
-        key = (cfg.env.name, _label(cfg))
+        key = (cfg.env.name, column_label(cfg))
         finals[key].append(float(final[key_metric]))
         points = [
             (r["step"], r[key_metric])

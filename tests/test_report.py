@@ -4,7 +4,7 @@ import subprocess
 from omegaconf import OmegaConf
 
 from gac.data.demos import load_demonstrations
-from gac.report import _label, write_report
+from gac.report import column_label, write_report
 from tests.conftest import REPO
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -56,7 +56,7 @@ def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> 
         "algo": {"name": "gac", "dmc": {"reward_states": "initial"}},
         "score": {"name": "learned"},
     }
-    assert _label(OmegaConf.create(base)) == "gac (learned)"
+    assert column_label(OmegaConf.create(base)) == "gac (learned)"
     base["algo"]["dmc"]["reward_states"] = "demonstrations"
-    assert _label(OmegaConf.create(base)) == "gac (learned, Eq. 7 at demonstrations)"
-    assert _label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
+    assert column_label(OmegaConf.create(base)) == "gac (learned, Eq. 7 at demonstrations)"
+    assert column_label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
