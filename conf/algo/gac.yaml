@@ -36,7 +36,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     init_temperature: ${rl.init_temperature}
     tau: ${rl.tau}
     target_update_every_steps: ${rl.target_update_every_steps}
-    actor_update_every_steps: ${rl.actor_update_every_steps}
+    actor_update_every_steps: ${rl.gac.actor_update_every_steps}  # GAC's own policy cadence (rl.gac)
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
   score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators) ...

@@ -25,3 +25,4 @@ gac:
   alpha_g: 0.005              # target mixing (the authors': 0.005)
   reward_lr: 1.0e-5           # Adam on Eq. 7 (the authors': 1e-5 ...
   reward_update_every_steps: 20   # ... every 20 env steps)
+  actor_update_every_steps: 1   # SAC actor step every env step under GAC (the authors')

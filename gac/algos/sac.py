@@ -120,6 +120,7 @@ class SAC:
         self.gamma = float(discount)
         self.target_update_every_steps = int(target_update_every_steps)
         self.actor_update_every_steps = int(actor_update_every_steps)
+        self.last_actor_metrics: dict[str, float] = {}  # repeated on steps without an actor step
         self.target_entropy = -float(self.action_dim)
         self.reward_fn = reward_fn
 
@@ -250,7 +251,8 @@ class SAC:
         """One SAC step at env step `step`: critic, then actor/alpha and target on their cadence."""
         metrics = self.update_critic(batch)
         if step % self.actor_update_every_steps == 0:
-            metrics.update(self.update_actor_and_temperature(batch.obs))
+            self.last_actor_metrics = self.update_actor_and_temperature(batch.obs)
+        metrics.update(self.last_actor_metrics)  # so a periodic log always sees them
         if step % self.target_update_every_steps == 0:
             self.update_target()
         return metrics

@@ -159,3 +159,15 @@ def test_pixel_observations_use_an_encoder() -> None:
     assert math.isfinite(metrics["train/critic_loss"])
     with pytest.raises(ValueError, match="obs_shape"):
         SAC((2, 3), 1)
+
+
+def test_actor_steps_on_its_cadence_and_its_last_metrics_are_repeated_between() -> None:
+    agent = SAC((4,), 2, hidden_dim=32, actor_update_every_steps=2, seed=0)
+    actor_before = copy.deepcopy(agent.actor.state_dict())
+    first = agent.update(_batch(), step=0)  # an actor step
+    moved = copy.deepcopy(agent.actor.state_dict())
+    assert any(not torch.equal(actor_before[k], moved[k]) for k in moved)
+    second = agent.update(_batch(seed=1), step=1)  # critic only: the actor stays put
+    assert all(torch.equal(moved[k], v) for k, v in agent.actor.state_dict().items())
+    assert second["train/actor_loss"] == first["train/actor_loss"]
+    assert second["train/critic_loss"] != first["train/critic_loss"]
