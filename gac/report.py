@@ -48,17 +48,6 @@ def column_label(cfg) -> str:
     return algo
 
 
-def run_env(run: Path) -> str:
-    """The environment name of a run directory."""
-    return str(OmegaConf.load(run / "config.yaml").env.name)
-
-
-def default_metric(run: Path) -> str:
-    """The metric a run's family reports by default (DEFAULT_METRIC)."""
-    family = OmegaConf.load(run / "config.yaml").env.get("family")
-    return DEFAULT_METRIC.get(family, "eval/reward_mse")
-
-
 def demonstration_returns(cfg) -> list[float]:
     """True returns of the demonstrations an imitation run used ([] if none or unreadable)."""
     if cfg.get("demos") is None or cfg.env.get("family") != "dmc":
@@ -70,12 +59,14 @@ def demonstration_returns(cfg) -> list[float]:
     return [float(r) for r in demos.episode_returns]
 
 
-def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
-    """Final values and curves keyed by (env, algo label): lists over seeds.
+def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict, dict[str, str]]:
+    """Final values and curves keyed by (env, algo label): lists over seeds; and the metric
+    reported for each env (`metric`, else its family's default).
 
     Also the demonstrations' returns under (env, EXPERT_LABEL), each distinct demos file and
     count once, when the metric is the default episode return.
     """
+    metric_names: dict[str, str] = {}
     finals: dict[tuple[str, str], list[float]] = defaultdict(list)
     curves: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = defaultdict(list)
     seen_demos: set[tuple[str, str, str]] = set()
@@ -86,7 +77,8 @@ def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
             seen_demos.add(demos_key)
             if returns := demonstration_returns(cfg):
                 finals[(cfg.env.name, EXPERT_LABEL)].extend(returns)
-        key_metric = metric or default_metric(run)
+        key_metric = metric or DEFAULT_METRIC.get(cfg.env.get("family"), "eval/reward_mse")
+        metric_names[cfg.env.name] = key_metric
         final = json.loads((run / "metrics.json").read_text())
         if final.get(key_metric) is None:
             continue
@@ -100,7 +92,7 @@ def collect(runs: list[Path], metric: str | None) -> tuple[dict, dict]:
         if len(points) > 1:
             steps, values = np.array(points, dtype=float).T
             curves[key].append((steps, values))
-    return finals, curves
+    return finals, curves, metric_names
 
 
 def markdown_table(finals: dict[tuple[str, str], list[float]], metric_name: str) -> str:
@@ -159,12 +151,11 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     runs = find_runs(sweep_dir)
     if not runs:
         raise SystemExit(f"no runs (config.yaml + metrics.json) under {sweep_dir}")
-    finals, curves = collect(runs, metric)
+    finals, curves, metric_names = collect(runs, metric)
     name = metric or "final metric (mean ± std (seeds))"
     text = f"# Report for {sweep_dir}\n\n{len(runs)} runs.\n\n" + markdown_table(finals, name)
     out = out or sweep_dir / "report.md"
-    names = {env: metric or default_metric(run) for run in runs for env in [run_env(run)]}
-    pngs = plot_curves(curves, names, out.parent) if curves else []
+    pngs = plot_curves(curves, metric_names, out.parent) if curves else []
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
     atomic_write_text(out, text)
