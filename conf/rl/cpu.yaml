@@ -27,4 +27,4 @@ gac:
   alpha_g: 0.2                # target mixing; 0.005 propagates only ~35 steps of horizon in 7000 updates
   reward_lr: 1.0e-4           # Adam on Eq. 7 ... (the authors' 1e-5 moves theta by <= 4e-3 in 8000 steps)
   reward_update_every_steps: 20   # ... every N_theta = 20 env steps (the authors')
-  actor_update_every_steps: 4   # SAC actor steps every 4 env steps under GAC: a slower policy stays covered by the replay g_L is regressed on (Monte Carlo check: direction cosine 0.73/0.92 vs -0.20/0.56 at 8k steps)
+  actor_update_every_steps: 1   # SAC actor step per env step under GAC (the authors'); 4 keeps g_L accurate (docs/imitation.md)
