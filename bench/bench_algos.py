@@ -6,10 +6,10 @@ transitions and synthetic 1000-step demonstrations with cartpole_swingup's shape
 so no env is stepped: the numbers are the agents' `act` + `update` per env step, the agents
 taking turns so that load on the shared machine hits all of them alike. GAC is timed as the
 cpu preset runs it (one indicator Q-gradient network, the SAC batch split into 128 learner +
-128 expert rows, a reward step every 20 env steps) but with SAC's actor stepping every env step
-as in the baselines, at each `--score-hidden` width (the cpu preset's 256x2 and the paper's
-1024x2); then with 256 rows a side, with a reward step every env step, and exactly as `rl=cpu`
-runs it (actor every 4 env steps). Hot spots, profiled apart: the per-sample reward Jacobian (closed
+128 expert rows, a reward step every 20 env steps, SAC's actor every env step) at each
+`--score-hidden` width (the cpu preset's 256x2 and the paper's 1024x2); then with 256 rows a
+side, with a reward step every env step, and with the `rl.gac` option of an actor step every 4
+env steps. Hot spots, profiled apart: the per-sample reward Jacobian (closed
 form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513) and
 quadruped_run's (D=78, A=12: 5889).
 Results: bench/results/algos.json and bench/results/algos.md.
@@ -106,14 +106,14 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
         "airl": AIRL(shape, action_dim, demos, sac=SAC_CPU),
         "gcl": GCL(shape, action_dim, demos, sac=SAC_CPU),
     }
-    # GAC with the SAC actor stepping every env step (as the baselines' SAC): halves of the SAC
-    # batch for g_L and g_E, a reward step every 20 env steps; then the full batch on each side,
-    # a reward step every env step; last GAC exactly as rl=cpu runs it (actor every 4 steps)
+    # GAC as rl=cpu runs it: halves of the SAC batch for g_L and g_E, a reward step every 20 env
+    # steps, the SAC actor every env step (as the baselines'); then the full batch on each side,
+    # a reward step every env step, and the rl.gac option of an actor step every 4 env steps
     variants = [(w, BATCH // 2, 20, 1) for w in score_hidden] + [(score_hidden[0], BATCH, 20, 1)]
     variants += [(score_hidden[0], BATCH // 2, 1, 1), (score_hidden[0], BATCH // 2, 20, 4)]
     for width, rows, every, actor_every in variants:
         name = f"gac (g {width}x2, {rows}+{rows} rows, reward every {every}"
-        name += ")" if actor_every == 1 else f", actor every {actor_every}: rl=cpu as run)"
+        name += ")" if actor_every == 1 else f", actor every {actor_every})"
         agents[name] = GAC(
             shape, action_dim, demos, sac={**SAC_CPU, "actor_update_every_steps": actor_every},
             score=score_cfg(width, rows), reward_lr=1e-4, reward_update_every_steps=every,
