@@ -19,6 +19,12 @@ Where this differs from the paper's Algorithm 3:
     Q-gradient steps; Algorithm 3 leaves the order inside an iteration implicit;
   - the reward step uses Adam on the ascent direction (the authors' choice, lr 1e-5) rather
     than the plain step theta + eta_r (...);
+  - the rates are tied to the budget through the `rl` preset (`rl.gac`): `rl=paper` has the
+    authors' (alpha_g 0.005, Adam lr 1e-5 every 20 env steps); `rl=cpu` alpha_g 0.2 and lr 1e-4
+    every 20 steps, since at ~1e4 steps the authors' rates neither converge the Q-gradients nor
+    move theta (docs/imitation.md measures the Eq. 7 direction against Monte Carlo);
+  - each Eq. 4 step takes `score.batch_size` learner rows (the replay batch's first) and as many
+    demonstration rows: the SAC batch in halves, as the authors split it;
   - the learner's initial observations x0~ are kept by the agent itself: the replay has no
     first-step flag, so the agent records the observation it acted on at every step
     `step % L == 0`, L the demonstrations' (fixed) episode length. Until it holds one, the
