@@ -12,16 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import OmegaConf
 
 from gac.checkpoint import load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
 from gac.workspaces.rl import DMCWorkspace
+from tests.conftest import compose_train
 
-CONF_DIR = str(Path(__file__).resolve().parents[2] / "conf")
 BIN = Path(sys.executable).parent
 TABLE2 = [
     "ball_in_cup_catch",
@@ -44,11 +43,6 @@ SMOKE = [
 ]
 
 
-def _compose(overrides: list[str]) -> DictConfig:
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(config_name="train", overrides=overrides)
-
-
 def _records(run_dir: Path) -> list[dict]:
     """metrics.jsonl without wall-clock keys."""
     return [
@@ -59,14 +53,14 @@ def _records(run_dir: Path) -> list[dict]:
 
 @pytest.mark.parametrize("name", TABLE2 + [f"{n}_pixels" for n in TABLE2])
 def test_every_env_config_composes_with_sac(name: str) -> None:
-    cfg = _compose([f"env={name}", "algo=sac"])
+    cfg = compose_train([f"env={name}", "algo=sac"])
     assert cfg.env.name == name and cfg.env.family == "dmc"
     assert cfg.env.workspace == "gac.workspaces.rl.DMCWorkspace"
     assert cfg.algo.dmc.hidden_dim == cfg.rl.hidden_dim == 256  # the cpu preset
     assert cfg.env.from_pixels == name.endswith("_pixels")
     if cfg.env.from_pixels:
         assert (cfg.env.action_repeat, cfg.env.frame_stack, cfg.env.image_size) == (2, 3, 84)
-    paper = _compose([f"env={name}", "algo=sac", "rl=paper"])
+    paper = compose_train([f"env={name}", "algo=sac", "rl=paper"])
     assert (paper.algo.dmc.hidden_dim, paper.rl.batch_size, paper.algo.dmc.lr) == (1024, 1024, 1e-4)
     assert (paper.rl.seed_steps, paper.algo.dmc.init_temperature) == (5000, 0.1)
 
@@ -74,7 +68,7 @@ def test_every_env_config_composes_with_sac(name: str) -> None:
 def test_sac_solves_the_mock_task(tmp_path: Path) -> None:
     """Threshold: eval return >= 45 of a best possible ~49 after 1500 steps; the zero action
     policy gets ~37 (50 E[1 - |g|], g uniform on [-1, 1])."""
-    cfg = _compose(
+    cfg = compose_train(
         SMOKE[:3]
         + [
             "num_steps=1500",
@@ -97,7 +91,7 @@ def test_sac_solves_the_mock_task(tmp_path: Path) -> None:
 def test_same_seed_same_metrics_and_checkpoint_round_trip(tmp_path: Path) -> None:
     runs = []
     for name in ("a", "b"):
-        cfg = _compose(SMOKE)
+        cfg = compose_train(SMOKE)
         make_workspace(cfg, tmp_path / name).train()
         runs.append(_records(tmp_path / name))
     assert runs[0] == runs[1]
@@ -107,18 +101,18 @@ def test_same_seed_same_metrics_and_checkpoint_round_trip(tmp_path: Path) -> Non
     assert other != runs[0]
 
     # final.pt into a fresh workspace gives the same actions
-    ws = make_workspace(_compose(SMOKE), tmp_path / "a")
+    ws = make_workspace(compose_train(SMOKE), tmp_path / "a")
     state = load_checkpoint(tmp_path / "a" / "checkpoints" / "final.pt")
     assert state["step"] == 300 and "replay" in state and state["replay"]["size"] == 300
     ws.agent.load_state_dict(state["agent"])
-    fresh = make_workspace(_compose(SMOKE), tmp_path / "a")
+    fresh = make_workspace(compose_train(SMOKE), tmp_path / "a")
     assert fresh.load_policy() == 300
     obs = np.array([0.3, -0.5], dtype=np.float32)
     np.testing.assert_array_equal(ws.agent.act(obs, True), fresh.agent.act(obs, True))
 
 
 def _records_of_seed(run_dir: Path, seed: int) -> list[dict]:
-    make_workspace(_compose(SMOKE + [f"seed={seed}"]), run_dir).train()
+    make_workspace(compose_train(SMOKE + [f"seed={seed}"]), run_dir).train()
     return _records(run_dir)
 
 
@@ -128,10 +122,10 @@ class _Killed(RuntimeError):
 
 def test_a_killed_run_resumes_where_it_stopped(tmp_path: Path) -> None:
     full = tmp_path / "full"
-    make_workspace(_compose(SMOKE), full).train()
+    make_workspace(compose_train(SMOKE), full).train()
 
     killed = tmp_path / "killed"
-    ws = make_workspace(_compose(SMOKE), killed)
+    ws = make_workspace(compose_train(SMOKE), killed)
     update = ws.agent.update
 
     def update_then_die(batch, step):
@@ -145,12 +139,12 @@ def test_a_killed_run_resumes_where_it_stopped(tmp_path: Path) -> None:
     assert load_checkpoint(killed / "checkpoints" / "latest.pt")["step"] == 200
     assert max(r["step"] for r in read_metrics(killed / "metrics.jsonl")) > 200
 
-    resumed = make_workspace(_compose(SMOKE), killed)
+    resumed = make_workspace(compose_train(SMOKE), killed)
     metrics = resumed.train()
     assert metrics["step"] == 300
     assert _records(killed) == _records(full)  # identical to the uninterrupted run
     # resuming a finished run changes nothing (no second final evaluation)
-    assert make_workspace(_compose(SMOKE), killed).train() == metrics
+    assert make_workspace(compose_train(SMOKE), killed).train() == metrics
     assert _records(killed) == _records(full)
     a = load_checkpoint(full / "checkpoints" / "final.pt")["agent"]["actor"]
     b = load_checkpoint(killed / "checkpoints" / "final.pt")["agent"]["actor"]
@@ -159,10 +153,10 @@ def test_a_killed_run_resumes_where_it_stopped(tmp_path: Path) -> None:
 
 
 def test_resume_without_saved_replay_refills_it(tmp_path: Path) -> None:
-    cfg = _compose(SMOKE + ["rl.save_replay=false", "num_steps=200"])
+    cfg = compose_train(SMOKE + ["rl.save_replay=false", "num_steps=200"])
     make_workspace(cfg, tmp_path).train()
     assert "replay" not in load_checkpoint(tmp_path / "checkpoints" / "latest.pt")
-    cfg = _compose(SMOKE + ["rl.save_replay=false", "num_steps=400"])
+    cfg = compose_train(SMOKE + ["rl.save_replay=false", "num_steps=400"])
     ws = make_workspace(cfg, tmp_path)
     metrics = ws.train()
     assert metrics["step"] == 400
@@ -171,7 +165,7 @@ def test_resume_without_saved_replay_refills_it(tmp_path: Path) -> None:
 
 
 def test_evaluate_and_demonstrations(tmp_path: Path) -> None:
-    cfg = _compose(SMOKE)
+    cfg = compose_train(SMOKE)
     make_workspace(cfg, tmp_path).train()
     ws = make_workspace(cfg, tmp_path)
     result = ws.evaluate(num_episodes=3)
@@ -198,9 +192,11 @@ def test_evaluate_and_demonstrations(tmp_path: Path) -> None:
 
 def test_agents_that_ask_receive_demonstrations(tmp_path: Path) -> None:
     expert = tmp_path / "expert"
-    make_workspace(_compose(SMOKE), expert).train()
-    demos_path = make_workspace(_compose(SMOKE), expert).make_demonstrations(3, tmp_path / "d.pt")
-    cfg = _compose(SMOKE + [f"demos={demos_path}", "num_demos=2"])
+    make_workspace(compose_train(SMOKE), expert).train()
+    demos_path = make_workspace(compose_train(SMOKE), expert).make_demonstrations(
+        3, tmp_path / "d.pt"
+    )
+    cfg = compose_train(SMOKE + [f"demos={demos_path}", "num_demos=2"])
     OmegaConf.set_struct(cfg, False)
     cfg.algo.dmc = {"_target_": "builtins.dict", "obs_shape": "???", "demonstrations": "???"}
     ws = DMCWorkspace(cfg, tmp_path / "imitator")
@@ -213,7 +209,7 @@ def test_agents_that_ask_receive_demonstrations(tmp_path: Path) -> None:
 
 
 def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
-    cfg = _compose(
+    cfg = compose_train(
         ["env=cartpole_swingup", "algo=sac", "experiment=smoke", "num_steps=1000"]
         + ["progress=false", "rl.eval_every_steps=1000", "rl.num_eval_episodes=1"]
     )
@@ -255,7 +251,7 @@ def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_pixels_end_to_end(tmp_path: Path) -> None:
     """One 500-step pixel episode of SAC (encoder, uint8 replay), evaluation and demos."""
-    cfg = _compose(
+    cfg = compose_train(
         ["env=cartpole_swingup_pixels", "algo=sac", "experiment=smoke", "num_steps=500"]
         + ["progress=false", "rl.seed_steps=450", "rl.batch_size=8"]
         + ["rl.eval_every_steps=500", "rl.num_eval_episodes=1"]

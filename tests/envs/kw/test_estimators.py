@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
 
 from gac.algos.kw_estimators import (
     GCLObjective,
@@ -17,13 +16,13 @@ from gac.algos.kw_estimators import (
     mle_objective,
 )
 from gac.algos.msm import agent_moments, expected_moments
-from gac.cli import CONF_DIR
 from gac.envs.kw.metrics import log_likelihood
 from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import initial_distribution, simulate, state_occupancy
 from gac.envs.kw.solve import solve
 from gac.workspaces.kw import KWWorkspace
+from tests.conftest import compose_train
 
 
 def _problem(model, n=60, seed=0):
@@ -119,19 +118,10 @@ def test_expected_moments_match_simulated_moments(model4):
 
 
 def _cfg(algo: str, *overrides: str):
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(
-            "train",
-            overrides=[
-                "env=kw_mil",
-                f"algo={algo}",
-                "env.horizon=5",
-                "env.num_demos=2000",
-                "env.init_noise=0.0",
-                "progress=false",
-                *overrides,
-            ],
-        )
+    return compose_train(
+        ["env=kw_mil", f"algo={algo}", "env.horizon=5", "env.num_demos=2000",
+         "env.init_noise=0.0", "progress=false", *overrides]
+    )  # fmt: skip
 
 
 # (algo, overrides, stated bound on reward_mse / init_reward_mse); init MSE is 1.81.

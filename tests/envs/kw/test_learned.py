@@ -6,17 +6,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
 from gac.algos.kw_estimators import KWProblem
 from gac.algos.kw_learned import LearnedGACObjective, eq7_direction, kw_transitions
-from gac.cli import CONF_DIR
 from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import simulate
 from gac.envs.kw.solve import ScoreQuery, backward_pass, make_model, solve
 from gac.logging import read_metrics
 from gac.workspaces.kw import KWWorkspace
+from tests.conftest import compose_train
 
 SMALL_NET = {"hidden_dim": 64, "hidden_depth": 2, "lr_q_gradient": 1e-3, "alpha_g": 0.1}
 
@@ -82,19 +81,10 @@ def test_learned_q_gradients_match_the_exact_ones(model3):
 
 
 def _cfg(algo: str, *overrides: str):
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(
-            "train",
-            overrides=[
-                "env=kw_edu",
-                f"algo={algo}",
-                "env.horizon=4",
-                "env.num_demos=2000",
-                "env.init_noise=2.0",
-                "progress=false",
-                *overrides,
-            ],
-        )
+    return compose_train(
+        ["env=kw_edu", f"algo={algo}", "env.horizon=4", "env.num_demos=2000",
+         "env.init_noise=2.0", "progress=false", *overrides]
+    )  # fmt: skip
 
 
 def _learned(**changes: object) -> list[str]:
