@@ -33,7 +33,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     hidden_dim: ${rl.hidden_dim}
     hidden_depth: ${rl.hidden_depth}
     lr: ${rl.lr}
-    init_temperature: ${rl.init_temperature}
+    init_temperature: ${rl.gac.init_temperature}  # GAC's own (rl.gac): the sigmoid reward's spread is small
     tau: ${rl.tau}
     target_update_every_steps: ${rl.target_update_every_steps}
     actor_update_every_steps: ${rl.gac.actor_update_every_steps}  # GAC's own policy cadence (rl.gac)
@@ -44,13 +44,18 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     hidden_dim: ${rl.hidden_dim}  # g_psi as wide as SAC's critic (the authors': 1024 and 1024)
     batch_size: ${rl.gac.q_gradient_batch_size}  # rows per side per Eq. 4 step (the rl preset's)
     alpha_g: ${rl.gac.alpha_g}
+    target_update_every: ${rl.gac.target_update_every}  # mix alpha_g every k Eq. 4 steps (the authors': 2)
+    lr_q_gradient: ${rl.gac.lr_q_gradient}
     num_indicators: 2         # one g_psi with a learner/expert input (the authors'); 0: two networks
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1
   reward_sigmoid: true
   reward_lr: ${rl.gac.reward_lr}  # eta_r: Adam on the Eq. 7 direction (paper preset: the authors' 1e-5)
   reward_update_every_steps: ${rl.gac.reward_update_every_steps}  # N_theta (paper preset: the authors' 20)
+  reward_update_until_step: ${rl.gac.reward_update_until_step}  # freeze r_theta after this env step (null: never)
+  reward_lr_decay: ${rl.gac.reward_lr_decay}  # constant | linear (to 0 at reward_update_until_step)
+  warmup_updates: ${rl.gac.warmup_updates}    # first updates train only g_psi (the authors': 100)
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
-  initial_batch_size: 64      # learner initial state-actions per reward step
+  initial_batch_size: ${rl.gac.initial_batch_size}  # learner initial state-actions per reward step
   initial_capacity: 1000      # learner episode starts kept
   reward_states: initial      # initial: Eq. 7 at x0 (Algorithm 3) | demonstrations: at demo states (a variant)

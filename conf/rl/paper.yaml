@@ -4,7 +4,7 @@ hidden_dim: 1024
 hidden_depth: 2
 batch_size: 1024
 lr: 1.0e-4
-init_temperature: 0.1
+init_temperature: 0.01          # the authors' (SAC expert and GAC alike)
 tau: 0.005
 target_update_every_steps: 2
 actor_update_every_steps: 1
@@ -26,3 +26,10 @@ gac:
   reward_lr: 1.0e-5           # Adam on Eq. 7 (the authors': 1e-5 ...
   reward_update_every_steps: 20   # ... every 20 env steps)
   actor_update_every_steps: 1   # SAC actor step every env step under GAC (the authors')
+  init_temperature: ${rl.init_temperature}  # 0.01
+  lr_q_gradient: 1.0e-4       # irl_grad_lr
+  target_update_every: 2      # irl_grad_tau 0.005 every 2 g-steps
+  initial_batch_size: 1024    # learner (x0, a ~ pi) samples per reward step
+  warmup_updates: 100         # g from step 5001, reward and SAC from 5100
+  reward_update_until_step: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)
+  reward_lr_decay: constant

@@ -7,6 +7,7 @@ hidden_depth: 2           # hidden layers of g_psi and s_omega
 lr_q_gradient: 3.0e-4     # eta_psi, Adam step size of g_psi (Eq. 4)
 lr_score: 3.0e-4          # eta_omega, Adam step size of s_omega (Eq. 5)
 alpha_g: 0.005            # target Q-gradient mixing rate: bar psi <- (1 - alpha_g) bar psi + alpha_g psi
+target_update_every: 1    # ... applied every this many Eq. 4 steps
 num_q_updates: 1          # N_psi, Eq. 4 steps per score-learning iteration
 batch_size: 256           # transitions per Eq. 4 / Eq. 5 step
 use_score_net: false      # GAC needs only g_psi; true also trains s_omega (Eq. 5, for Eq. 9)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from gac.algos.agent import Agent
 from gac.algos.imitation import check_state_observations
 from gac.algos.sac import Actor, squashed_gaussian_sample
 from gac.data.batches import TransitionBatch
@@ -22,7 +23,7 @@ from gac.data.demos import Demonstrations
 from gac.losses import bc_loss, squashed_gaussian_log_prob
 
 
-class BC:
+class BC(Agent):
     """Tanh-Gaussian policy fit to demonstrations.
 
     Args:

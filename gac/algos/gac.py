@@ -25,10 +25,10 @@ Where this differs from the paper's Algorithm 3:
     move theta (docs/imitation.md measures the Eq. 7 direction against Monte Carlo);
   - each Eq. 4 step takes `score.batch_size` learner rows (the replay batch's first) and as many
     demonstration rows: the SAC batch in halves, as the authors split it;
-  - the learner's initial observations x0~ are kept by the agent itself: the replay has no
-    first-step flag, so the agent records the observation it acted on at every step
-    `step % L == 0`, L the demonstrations' (fixed) episode length. Until it holds one, the
-    demonstrations' x0 stand in (the same distribution P_0 in Theorem 2).
+  - the learner's initial observations x0~ are kept by the agent itself, in a ring filled by
+    `observe_reset` (the Workspace calls it at every training episode's start, the random seed
+    episodes included, as the authors' replay rows with idx % 1000 == 0). Until it holds one,
+    the demonstrations' x0 stand in (the same distribution P_0 in Theorem 2).
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ _LEARNER_KEYS = (
     "lr_score",
     "alpha_g",
     "num_indicators",
+    "target_update_every",
 )
 
 
@@ -141,12 +142,8 @@ class GAC(LearnedRewardImitation):
         starts = episode_starts(self.demos.episode_lengths)
         self.expert_x0 = self.demos.obs[starts].float().to(self.device)
         self.expert_a0 = self.demos.action[starts].to(self.device)
-        lengths = self.demos.episode_lengths
-        fixed = bool((lengths == lengths[0]).all()) and bool((self.demos.discount == 1).all())
-        self.episode_length = int(lengths[0]) if fixed else None
         self.initial_obs = np.zeros((self.initial_capacity, self.obs_dim), np.float32)
         self.num_initial = 0
-        self.last_obs: np.ndarray | None = None
 
     # ----- Q-gradients ------------------------------------------------------------------------
     def q_gradient(self, obs: Tensor, action: Tensor, who: int) -> Tensor:
@@ -187,11 +184,13 @@ class GAC(LearnedRewardImitation):
             metrics.update({k.replace("train/", f"train/{tag}_"): v for k, v in out.items()})
         return metrics
 
+    def observe_reset(self, obs: np.ndarray) -> None:
+        """Keep a training episode's first observation: a learner draw x0~ of P_0."""
+        self.initial_obs[self.num_initial % self.initial_capacity] = np.asarray(obs, np.float32)
+        self.num_initial += 1
+
     def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """Record an episode start, then N_psi Q-gradient steps (on the same replay batch)."""
-        if self.episode_length and step % self.episode_length == 0 and self.last_obs is not None:
-            self.initial_obs[self.num_initial % self.initial_capacity] = self.last_obs
-            self.num_initial += 1
+        """N_psi Q-gradient steps (on the same replay batch)."""
         metrics: dict[str, float] = {}
         for _ in range(self.num_q_updates):
             metrics = self.update_q_gradients(batch)
@@ -228,11 +227,6 @@ class GAC(LearnedRewardImitation):
             "train/reward_learner_x0": float(r_learner),
             "train/num_initial_obs": float(self.num_initial),
         }
-
-    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
-        if not eval_mode:  # the observation the next `update` is called at (episode starts)
-            self.last_obs = np.asarray(obs, dtype=np.float32)
-        return self.sac.act(obs, eval_mode)
 
     # ----- diagnostics ------------------------------------------------------------------------
     def check_q_gradients(self, rollouts: list[tuple[Tensor, Tensor]]) -> dict[str, float]:

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
+from gac.algos.agent import Agent
 from gac.algos.sac import SAC, squashed_gaussian_sample
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
@@ -102,7 +103,7 @@ def load_reward_file(path: str | Path) -> nn.Module:
     return net
 
 
-class LearnedRewardImitation:
+class LearnedRewardImitation(Agent):
     """SAC on a learned reward `r_theta`, trained from expert demonstrations (see module doc).
 
     Args:
@@ -112,6 +113,12 @@ class LearnedRewardImitation:
         reward_hidden_dim, reward_hidden_depth, reward_sigmoid: the reward MLP
             ([x, a] -> hidden -> 1, sigmoid output as the paper's authors).
         reward_lr: Adam step size of the reward; reward_update_every_steps: N_theta.
+        reward_update_until_step: env step after which the reward is frozen (None: never; the
+            authors' GAC stops at 2e6 of 8e6 steps).
+        reward_lr_decay: "constant" or "linear" (the reward's lr falls linearly from
+            `reward_lr` at step 0 to 0 at `reward_update_until_step`).
+        warmup_updates: the first `warmup_updates` calls of `update` run only `update_models`
+            (GAC: the Q-gradient networks), no reward or SAC step (the authors' 100).
         expert_batch_size: demonstration transitions per reward step (None: the replay batch's).
         device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
     """
@@ -129,6 +136,9 @@ class LearnedRewardImitation:
         reward_sigmoid: bool = True,
         reward_lr: float = 3e-4,
         reward_update_every_steps: int = 1,
+        reward_update_until_step: int | None = None,
+        reward_lr_decay: str = "constant",
+        warmup_updates: int = 0,
         expert_batch_size: int | None = None,
         device: str | torch.device = "cpu",
         seed: int = 0,
@@ -144,6 +154,21 @@ class LearnedRewardImitation:
             )
         if reward_lr <= 0:
             raise ValueError(f"reward_lr must be positive; got {reward_lr}")
+        if reward_lr_decay not in ("constant", "linear"):
+            raise ValueError(f"reward_lr_decay must be constant or linear; got {reward_lr_decay!r}")
+        if reward_lr_decay == "linear" and reward_update_until_step is None:
+            raise ValueError("reward_lr_decay=linear needs reward_update_until_step")
+        if reward_update_until_step is not None and reward_update_until_step < 1:
+            raise ValueError(f"reward_update_until_step must be >= 1; got {reward_update_until_step}")
+        if warmup_updates < 0:
+            raise ValueError(f"warmup_updates must be >= 0; got {warmup_updates}")
+        self.reward_lr = float(reward_lr)
+        self.reward_update_until_step = (
+            None if reward_update_until_step is None else int(reward_update_until_step)
+        )
+        self.reward_lr_decay = reward_lr_decay
+        self.warmup_updates = int(warmup_updates)
+        self.num_updates = 0
         self.obs_dim = check_state_observations(obs_shape, self.name)
         self.action_dim = int(action_dim)
         if demonstrations.obs.shape[1:] != (self.obs_dim,):
@@ -193,6 +218,18 @@ class LearnedRewardImitation:
         raise NotImplementedError
 
     # ----- shared pieces ----------------------------------------------------------------------
+    def learned_reward(self) -> nn.Module:
+        return self.reward_net
+
+    def reward_lr_at(self, step: int) -> float:
+        """The reward's step size at env step `step` (0 once the reward is frozen)."""
+        until = self.reward_update_until_step
+        if until is not None and step >= until:
+            return 0.0
+        if self.reward_lr_decay == "linear":
+            return self.reward_lr * (1.0 - step / until)
+        return self.reward_lr
+
     def sample_expert(self, batch_size: int) -> TransitionBatch:
         """`batch_size` demonstration transitions, uniformly with replacement."""
         return self.demos.sample(batch_size, self.rng, self.device)
@@ -217,10 +254,17 @@ class LearnedRewardImitation:
         return self.sac.act(obs, eval_mode)
 
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """update_models, then update_reward every N_theta steps, then one SAC step."""
+        """update_models, then update_reward every N_theta steps (while its lr is > 0), then one
+        SAC step; during the first `warmup_updates` calls only update_models."""
+        self.num_updates += 1
         metrics = self.update_models(batch, step)
-        if step % self.reward_update_every_steps == 0:
-            self.last_reward_metrics = self.update_reward(batch, step)
+        if self.num_updates <= self.warmup_updates:
+            return metrics
+        lr = self.reward_lr_at(step)
+        if step % self.reward_update_every_steps == 0 and lr > 0:
+            for group in self.reward_opt.param_groups:
+                group["lr"] = lr
+            self.last_reward_metrics = {**self.update_reward(batch, step), "train/reward_lr": lr}
         metrics.update(self.last_reward_metrics)  # repeated, so the Workspace's log sees them
         metrics.update(self.sac.update(batch, step))
         return metrics
@@ -243,6 +287,7 @@ class LearnedRewardImitation:
             "reward_kwargs": dict(self.reward_kwargs),
             "reward_opt": self.reward_opt.state_dict(),
             "rng": self.rng.bit_generator.state,
+            "num_updates": self.num_updates,
             **self.extra_state(),
         }
 
@@ -251,6 +296,7 @@ class LearnedRewardImitation:
         self.reward_net.load_state_dict(state["reward"])
         self.reward_opt.load_state_dict(state["reward_opt"])
         self.rng.bit_generator.state = state["rng"]
+        self.num_updates = int(state.get("num_updates", 0))
         self.load_extra_state(state)
 
 

@@ -23,6 +23,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from gac.algos.agent import Agent
 from gac.data.batches import TransitionBatch
 from gac.nets import DoubleQ, PixelEncoder, mlp
 
@@ -89,12 +90,14 @@ def soft_q_target(
     return reward + gamma * discount * next_v
 
 
-class SAC:
+class SAC(Agent):
     """SAC learner with plain typed arguments; see the module docstring.
 
     `obs_shape` is `(D,)` (states) or `(C, H, W)` (pixels). Randomness (initial weights, action
     noise) comes from `seed` only, so two agents with the same seed act identically.
     """
+
+    name = "sac"
 
     def __init__(
         self,

@@ -34,7 +34,8 @@ ActionFn = Callable[[Tensor], "Tensor | DiscreteActionDist"]
 
 
 class ScoreLearner:
-    """g_psi (with target bar g_psi, mixing rate alpha_g) and the optional score network s_omega."""
+    """g_psi (with target bar g_psi, mixing rate alpha_g every `target_update_every` Eq. 4
+    steps: the authors' GAC mixes 0.005 every 2) and the optional score network s_omega."""
 
     def __init__(
         self,
@@ -49,9 +50,12 @@ class ScoreLearner:
         lr_score: float = 3e-4,
         alpha_g: float = 0.005,
         num_indicators: int = 0,
+        target_update_every: int = 1,
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
+        if target_update_every < 1:
+            raise ValueError(f"target_update_every must be >= 1; got {target_update_every}")
         if not 0.0 <= gamma < 1.0:
             raise ValueError(f"gamma must be in [0, 1) (infinite-horizon Eq. 4); got {gamma}")
         if not 0.0 < alpha_g <= 1.0:
@@ -61,6 +65,7 @@ class ScoreLearner:
         self.device = torch.device(device)
         self.param_dim = param_dim
         self.alpha_g = alpha_g
+        self.target_update_every = int(target_update_every)
         self.gamma = gamma
         with torch.random.fork_rng(devices=[]):  # explicit seed, global RNG left untouched
             torch.manual_seed(seed)
@@ -134,7 +139,8 @@ class ScoreLearner:
         reward_grad: Tensor,
         indicator: int | Tensor | None = None,
     ) -> dict[str, float]:
-        """One step on Eq. 4, then the soft target update with rate alpha_g.
+        """One step on Eq. 4, then (every `target_update_every` steps) the soft target update
+        with rate alpha_g.
 
         Args:
             batch: transitions (x, a, x', continuation); next_action: a' `[B, action_dim]` or
@@ -156,8 +162,9 @@ class ScoreLearner:
         self.q_gradient_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.q_gradient_opt.step()
-        soft_update(self.q_gradient_target, self.q_gradient_net, self.alpha_g)
         self.num_q_updates += 1
+        if self.num_q_updates % self.target_update_every == 0:
+            soft_update(self.q_gradient_target, self.q_gradient_net, self.alpha_g)
         return {
             "train/q_gradient_loss": loss.item(),
             "train/q_gradient_target_norm": target.norm(dim=-1).mean().item(),

@@ -156,6 +156,7 @@ class DMCWorkspace(Workspace):
         update_metrics: dict[str, float] = {}
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
         time_step = self.env.reset()
+        self.agent.observe_reset(time_step.observation)
         episode_reward, episode_length = 0.0, 0
         start_time, start_step = time.perf_counter(), self.step
         while self.step < num_steps:
@@ -202,6 +203,7 @@ class DMCWorkspace(Workspace):
                     save_checkpoint(self.latest_checkpoint, self.state_dict())
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
                 time_step = self.env.reset()
+                self.agent.observe_reset(time_step.observation)
                 episode_reward, episode_length = 0.0, 0
         bar.close()
 
@@ -211,8 +213,7 @@ class DMCWorkspace(Workspace):
         state = self.state_dict()
         save_checkpoint(self.checkpoint_dir / FINAL, state)
         save_checkpoint(self.latest_checkpoint, state)
-        if hasattr(self.agent, "save_reward"):  # learned-reward algorithms: kept for gac-transfer
-            self.agent.save_reward(self.run_dir / "reward.pt")
+        self.agent.save_reward(self.run_dir / "reward.pt")  # learned rewards, for gac-transfer
         final = {"step": self.step, "episode": self.episode, **self.last_eval}
         logger.summary(final)
         logger.close()
@@ -248,10 +249,10 @@ class DMCWorkspace(Workspace):
             "eval/episode_reward": float(np.mean(returns)),
             "eval/episode_reward_std": float(np.std(returns)),
         }
-        if hasattr(self.agent, "reward_net") and len(self.replay) > 1:
+        if self.agent.learned_reward() is not None and len(self.replay) > 1:
             metrics["eval/reward_corr_replay"] = self.reward_correlation(step)
         num_check = int(self.cfg.rl.get("q_gradient_check_rollouts") or 0)
-        if num_check > 0 and hasattr(self.agent, "check_q_gradients"):
+        if num_check > 0 and self.agent.has_q_gradients:
             check = self.agent.check_q_gradients(self.sampled_rollouts(env, num_check))
             metrics.update({f"eval/q_gradient_{k}": v for k, v in check.items()})
         return metrics
@@ -265,7 +266,7 @@ class DMCWorkspace(Workspace):
             min(num, len(self.replay)), np.random.default_rng(step), self.device
         )
         with torch.no_grad():
-            learned = self.agent.reward_net(batch.obs, batch.action).flatten().double()
+            learned = self.agent.learned_reward()(batch.obs, batch.action).flatten().double()
         true = batch.reward.flatten().double()
         if learned.std() == 0 or true.std() == 0:
             return 0.0
@@ -290,7 +291,7 @@ class DMCWorkspace(Workspace):
     def check_q_gradients(self, num_rollouts: int) -> dict[str, Any]:
         """A trained GAC run's learned Eq. 7 direction against Monte Carlo (see
         `gac.algos.gac.GAC.check_q_gradients`) on `num_rollouts` sampled learner episodes."""
-        if not hasattr(self.agent, "check_q_gradients"):
+        if not self.agent.has_q_gradients:
             raise NotAvailableError(
                 f"algo={self.cfg.algo.name} learns no Q-gradients (q_gradient_rollouts: algo=gac only)"
             )

@@ -121,17 +121,20 @@ def test_demonstration_states_variant_pairs_expert_and_learner_at_the_same_state
         GAC([2], 1, demos, sac=SAC_SMALL, score=SCORE, reward_states="all")
 
 
-def test_learner_episode_starts_are_recorded_from_act_then_update() -> None:
-    agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE)
-    assert agent.episode_length == 50
+def test_learner_episode_starts_come_from_observe_reset_and_feed_the_reward_step() -> None:
+    agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE, initial_batch_size=64)
     batch = random_replay(32).sample(32, np.random.default_rng(0))
     for step in range(0, 120):
         obs = np.array([step / 100.0, 0.0], np.float32)
+        if step % 50 == 0:
+            agent.observe_reset(obs)
         agent.act(obs, eval_mode=False)
         agent.sac.update = lambda b, s: {}  # type: ignore[method-assign]  (speed)
         agent.update(batch, step)
     assert agent.num_initial == 3
     np.testing.assert_allclose(agent.initial_obs[:3, 0], [0.0, 0.5, 1.0])
+    x0 = agent.learner_initial_obs()  # the reward step's x0~ are drawn from those three
+    assert x0.shape == (64, 2) and set(x0[:, 0].tolist()) <= {0.0, 0.5, 1.0}
     state = copy.deepcopy(agent.state_dict())
     other = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE, seed=3)
     other.load_state_dict(state)

@@ -1,0 +1,73 @@
+"""The agent protocol the DMC Workspace drives: one base class with the optional hooks.
+
+Every DMC agent (SAC, BC, the learned-reward imitation agents) derives from `Agent`. The
+Workspace calls only these methods; optional capabilities have a default here instead of being
+probed with `hasattr`:
+
+    act(obs, eval_mode) -> action          required
+    update(batch, step) -> metrics         required (one call per env step after the seed steps)
+    state_dict() / load_state_dict(state)  required
+    observe_reset(obs)                     every episode start, seed steps included (default: no-op)
+    learned_reward() -> nn.Module | None   the learned r_theta(x, a), if any (default: None)
+    save_reward(path) -> Path | None       write it as reward.pt (default: nothing to save)
+    check_q_gradients(rollouts) -> dict    learned Eq. 7 vs Monte Carlo (default: not available)
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from torch import Tensor, nn
+
+from gac.data.batches import TransitionBatch
+
+
+class CapabilityError(RuntimeError):
+    """An agent was asked for a capability its algorithm does not have."""
+
+
+class Agent(ABC):
+    """Base of every agent the DMC Workspace trains (see module doc)."""
+
+    name = "agent"
+
+    @abstractmethod
+    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
+        """An action for one observation (deterministic when `eval_mode`)."""
+
+    @abstractmethod
+    def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """One training step on a replay batch; returns `train/*` metrics."""
+
+    @abstractmethod
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resumed run needs."""
+
+    @abstractmethod
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Inverse of `state_dict`."""
+
+    def observe_reset(self, obs: np.ndarray) -> None:
+        """Called with the first observation of every training episode (a draw of P_0)."""
+
+    def learned_reward(self) -> nn.Module | None:
+        """The learned reward network `(obs, action) -> [B]`, or None for fixed-reward agents."""
+        return None
+
+    def save_reward(self, path: str | Path) -> Path | None:
+        """Write the learned reward to `path` (reward.pt); None when there is none."""
+        return None
+
+    def check_q_gradients(self, rollouts: list[tuple[Tensor, Tensor]]) -> dict[str, float]:
+        """The learned Eq. 7 direction against Monte Carlo on learner `rollouts`."""
+        raise CapabilityError(
+            f"algo={self.name} learns no Q-gradients (the Monte Carlo check is for algo=gac)"
+        )
+
+    @property
+    def has_q_gradients(self) -> bool:
+        """Whether `check_q_gradients` is implemented."""
+        return type(self).check_q_gradients is not Agent.check_q_gradients
