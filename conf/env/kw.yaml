@@ -5,7 +5,7 @@ family: kw
 workspace: gac.workspaces.kw.KWWorkspace
 num_steps: 200            # estimator budget: gradient steps | L-BFGS iterations | MSM evaluations
 table: reestimated        # reestimated (respy's re-estimates, theta*) | published | path to a CSV;
-                          # names resolve in $GAC_KW_DIR, else <repo>/../shared/kw
+                          # names resolve in $GAC_KW_DIR, else the package's gac/envs/kw/tables/
 horizon: 50               # periods T (ages 16..16+T-1); 50 = the full model (59.3M states)
 sigma: 2.5                # logit shock scale, thousand dollars (2.5: mean final schooling ~12 y)
 exp_caps: null            # null | int | [wc, bc, mil]: occupation experience caps (work

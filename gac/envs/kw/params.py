@@ -1,10 +1,14 @@
 """Keane-Wolpin parameter tables: the 63 reward parameters, delta and the initial conditions.
 
-The tables in `../shared/kw/` list (category, name, value). Reward parameters are kept in the
+The tables ship with the package in `gac/envs/kw/tables/` (`$GAC_KW_DIR` overrides the folder;
+provenance in its README.md) and list (category, name, value). Reward parameters are kept in the
 model's units: log-wage coefficients unitless, non-pecuniary coefficients in *thousands* of dollars
 (the table's dollars / 1000), so rewards are in thousands of dollars per year.
 The three coefficients shared by several alternatives (`common_hs_graduate`,
 `common_co_graduate`, `military_dropout`) are one parameter each: 63 in all.
+A table is refused (ValueError naming the file) if a value is not a number or is NaN/±inf, a
+(category, name) row is repeated, or a required row is missing. -1e300 is a legitimate value
+(the logit of an impossible lagged choice) and is kept.
 """
 
 from __future__ import annotations
@@ -16,8 +20,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-import gac
-
 ACTIONS = ("white_collar", "blue_collar", "military", "school", "home")
 WHITE_COLLAR, BLUE_COLLAR, MILITARY, SCHOOL, HOME = range(5)
 OCCUPATIONS = (WHITE_COLLAR, BLUE_COLLAR, MILITARY)
@@ -25,6 +27,12 @@ NUM_ACTIONS = 5
 NUM_TYPES = 4
 SHARED = ("common_hs_graduate", "common_co_graduate", "military_dropout")
 REWARD_CATEGORIES = tuple(f"wage_{a}" for a in ACTIONS[:3]) + tuple(f"nonpec_{a}" for a in ACTIONS)
+# The non-pecuniary rewards each shared coefficient enters (one table row per alternative).
+SHARED_IN = {
+    "common_hs_graduate": tuple(f"nonpec_{a}" for a in ACTIONS),
+    "common_co_graduate": tuple(f"nonpec_{a}" for a in ACTIONS),
+    "military_dropout": tuple(f"nonpec_{a}" for a in ACTIONS if a != "military"),
+}
 TABLES = {
     "reestimated": "kw97_extended_reestimated.csv",
     "published": "kw97_extended_published.csv",
@@ -54,11 +62,11 @@ class KWParams(NamedTuple):
 
 
 def kw_data_dir() -> Path:
-    """`$GAC_KW_DIR` if set, else `<repo root>/../shared/kw` (the repo root holds `gac/`)."""
+    """`$GAC_KW_DIR` if set, else the tables shipped with the package (`gac/envs/kw/tables`)."""
     env = os.environ.get("GAC_KW_DIR")
     if env:
         return Path(env)
-    return Path(gac.__file__).resolve().parents[1].parent / "shared" / "kw"
+    return Path(__file__).resolve().parent / "tables"
 
 
 def resolve_table(table: str | Path) -> Path:
@@ -68,21 +76,45 @@ def resolve_table(table: str | Path) -> Path:
         path = kw_data_dir() / TABLES[str(table)]
     if not path.is_file():
         raise FileNotFoundError(
-            f"Keane-Wolpin parameter table not found: {path} (set GAC_KW_DIR or env.table to "
-            f"the folder/CSV; names: {', '.join(TABLES)})"
+            f"Keane-Wolpin parameter table not found: {path} (the names {', '.join(TABLES)} "
+            f"resolve in $GAC_KW_DIR if set, else in the package folder "
+            f"{Path(__file__).resolve().parent / 'tables'}; env.table may also be a CSV path)"
         )
     return path
 
 
 def read_rows(path: Path) -> list[tuple[str, str, float]]:
-    """Rows (category, name, value) of a table; raises ValueError on a malformed file."""
+    """Rows (category, name, value) of a table.
+
+    Raises ValueError naming the file (and the line) on a malformed file: wrong columns, a row
+    without exactly three fields, a value that is not a number or is NaN/±inf, or a repeated
+    (category, name). -1e300 (an impossible lagged choice) is finite and accepted.
+    """
+    rows: list[tuple[str, str, float]] = []
+    seen: dict[tuple[str, str], int] = {}
     with open(path, newline="", encoding="utf-8") as f:
         reader = csv.DictReader(f)
         if reader.fieldnames != ["category", "name", "value"]:
             raise ValueError(
                 f"{path}: expected columns category,name,value, got {reader.fieldnames}"
             )
-        return [(r["category"], r["name"], float(r["value"])) for r in reader]
+        for r in reader:
+            line = reader.line_num
+            cat, name, text = r["category"], r["name"], r["value"]
+            if None in r or text is None:
+                raise ValueError(f"{path}, line {line}: expected 3 fields category,name,value")
+            where = f"{path}, line {line} ({cat}, {name})"
+            try:
+                value = float(text)
+            except ValueError:
+                raise ValueError(f"{where}: value {text!r} is not a number") from None
+            if not np.isfinite(value):
+                raise ValueError(f"{where}: value {text!r} is not finite")
+            if (cat, name) in seen:
+                raise ValueError(f"{where}: duplicated row, first on line {seen[(cat, name)]}")
+            seen[(cat, name)] = line
+            rows.append((cat, name, value))
+    return rows
 
 
 def load_params(table: str | Path = "reestimated") -> KWParams:
@@ -106,7 +138,15 @@ def load_params(table: str | Path = "reestimated") -> KWParams:
             values.append(scaled)
         terms[cat].append((names.index(key), name))
     if len(names) != 63:
-        raise ValueError(f"{path}: expected 63 reward parameters, found {len(names)}")
+        raise ValueError(
+            f"{path}: expected 63 reward parameters, found {len(names)} (a reward row is missing "
+            f"or extra; reward categories: {', '.join(REWARD_CATEGORIES)})"
+        )
+    for name, cats in SHARED_IN.items():
+        missing = [c for c in cats if all(n != name for _, n in terms[c])]
+        if missing:
+            rows_missing = ", ".join(f"({c}, {name})" for c in missing)
+            raise ValueError(f"{path}: missing reward row(s) {rows_missing}")
     words = ("seven", "eight", "nine", "ten", "eleven")
     starts = np.arange(7, 12)
     try:
