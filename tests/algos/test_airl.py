@@ -35,10 +35,26 @@ def test_airl_logit_is_f_minus_log_pi_and_its_loss_falls() -> None:
         with torch.no_grad():
             return discriminator_loss(agent.logits(expert), agent.logits(learner)).item()
 
-    before = loss()
-    for step in range(150):
+    def snapshot() -> dict[str, list[torch.Tensor]]:
+        return {
+            name: [p.detach().clone() for p in net.parameters()]
+            for name, net in (("g", agent.reward_net), ("h", agent.shaping_net))
+        }
+
+    def moved(old: dict[str, list[torch.Tensor]]) -> dict[str, list[bool]]:
+        new = snapshot()
+        return {
+            k: [not torch.equal(a, b) for a, b in zip(old[k], new[k], strict=True)] for k in old
+        }
+
+    before, start = loss(), snapshot()
+    agent.update_reward(learner, 0)
+    # one reward update moves both g and h (not only the reward network)
+    first = moved(start)
+    assert any(first["g"]) and any(first["h"]), first
+    for step in range(1, 150):
         metrics = agent.update_reward(learner, step)
     assert all(math.isfinite(v) for v in metrics.values())
     assert loss() < before - 0.3  # BCE
-    # both g and h were trained (one optimizer over both)
-    assert len(agent.reward_opt.param_groups[0]["params"]) == 4 + 4
+    # after training every weight and bias of both g and h has changed
+    assert all(all(v) for v in moved(start).values()), moved(start)

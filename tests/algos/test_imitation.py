@@ -133,8 +133,8 @@ def test_reward_file_round_trip_and_export(tmp_path: Path) -> None:
     save_checkpoint(tmp_path / "run" / "checkpoints" / "final.pt", {"agent": agent.state_dict()})
     exported = load_reward_file(export_reward(tmp_path / "run"))
     torch.testing.assert_close(exported(x, a), agent.reward_net(x, a))
+    save_checkpoint(tmp_path / "bad.pt", {"x": 1})
     with pytest.raises(ValueError, match="not a gac learned-reward file"):
-        save_checkpoint(tmp_path / "bad.pt", {"x": 1})
         load_reward_file(tmp_path / "bad.pt")
 
 

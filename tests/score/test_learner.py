@@ -153,24 +153,39 @@ def test_score_learning_loop_follows_algorithm_2() -> None:
 
 
 def test_shared_network_with_indicator() -> None:
-    """One g_psi for learner (0) and expert (1): score_learning(indicator=1) runs through the
-    expert slot (Eq. 4 and Eq. 5), and a mixed-id batch returns each row's own Q-gradient."""
+    """One g_psi for learner (0) and expert (1): score_learning(indicator=1) trains the expert
+    slot (Eq. 4 and Eq. 5) toward its regression target, and a mixed-id batch returns each
+    row's own Q-gradient."""
     torch.manual_seed(0)
     reward = RewardMLP(OBS, ACT, 4, 1)
-    learner = make_learner(num_params(reward), num_indicators=2)
+    # gamma = 0: Eq. 4's target is grad r(x, a) itself, fixed, so the fit can be measured
+    learner = make_learner(num_params(reward), gamma=0.0, num_indicators=2)
     obs, action = torch.randn(8, OBS), torch.randn(8, ACT)
-    score_learning(
+    batch = make_batch()  # make_batch() is the same batch at every call
+    target = per_sample_reward_grad(reward, batch.obs, batch.action)
+
+    def error(indicator: int) -> float:
+        got = learner.q_gradient(batch.obs, batch.action, indicator=indicator)
+        return float((got - target).norm() / target.norm())
+
+    assert error(1) == pytest.approx(1.0)  # zero-initialised output: g = 0
+    metrics = score_learning(
         reward,
         learner,
         make_batch,
-        num_steps=20,
+        num_steps=300,
         indicator=1,
         policy=lambda x: torch.zeros(x.shape[0], ACT),
     )
+    assert error(1) < 0.1, error(1)
+    # Eq. 4 loss at the last step vs. its value at g = 0 (the mean squared target)
+    assert metrics["train/q_gradient_loss"] < 0.01 * float(target.pow(2).mean())
+    # the fit is the expert slot's: the untrained learner slot (0) is much further off
+    assert error(0) > 2 * error(1), (error(0), error(1))
     expert = learner.q_gradient(obs, action, indicator=1)
     both = learner.q_gradient(obs, action, indicator=torch.tensor([0, 1] * 4))
     torch.testing.assert_close(both[1::2], expert[1::2])
-    assert learner.num_score_updates == 20
+    assert learner.num_q_updates == 300 and learner.num_score_updates == 300
 
 
 def test_score_learning_reads_the_shared_replay_buffer() -> None:

@@ -31,11 +31,26 @@ def test_iterative_routes_match_the_lu_solve(lazy):
     X, ok = _bicgstab_block(SparseProduct(M), B, gamma, 1e-12, 1000, None)
     assert ok
     np.testing.assert_allclose(X, exact, rtol=1e-8, atol=1e-8)
-    X, ok = _extrapolated_neumann(SparseProduct(M), B, gamma, 1e-12)
-    if ok:  # fast-mixing chains converge here; slow ones hand over to BiCGSTAB
-        np.testing.assert_allclose(X, exact, rtol=1e-8, atol=1e-8)
-    assert ok or lazy > 0
+    # the fast-mixing chain converges in the Neumann stage (compared in the test below); the
+    # lazy one does not within NEUMANN_MAX_ITER, so solve_discounted hands over to BiCGSTAB
+    _, ok = _extrapolated_neumann(SparseProduct(M), B, gamma, 1e-12)
+    assert ok == (lazy == 0.0)
     np.testing.assert_allclose(solve_discounted(M, B, gamma), exact, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize(("lazy", "gamma"), [(0.0, 0.99), (0.0, 0.5), (0.9, 0.5), (0.9, 0.9)])
+def test_extrapolated_neumann_matches_the_lu_solve(lazy, gamma):
+    """Converges whenever (gamma |lambda_2|)^k is small within NEUMANN_MAX_ITER steps: a
+    fast-mixing chain at any gamma, a slowly mixing one at moderate gamma (0.5^200 ~ 1e-60)."""
+    M = chain(600, 6, 0, lazy)
+    B = np.random.default_rng(1).normal(size=(600, 5))
+    exact = _direct(M, B, gamma)
+    X, ok = _extrapolated_neumann(SparseProduct(M), B, gamma, 1e-12)
+    assert ok
+    np.testing.assert_allclose(X, exact, rtol=1e-8, atol=1e-8)
+    # and its residual meets the requested tolerance
+    residual = np.linalg.norm(B - (X - gamma * (M @ X)), axis=0)
+    assert np.all(residual <= 1e-9 * np.linalg.norm(B, axis=0))
 
 
 def test_vector_right_hand_side_keeps_its_shape():

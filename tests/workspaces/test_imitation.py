@@ -49,7 +49,19 @@ def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, t
     final = ws.train()
     assert final["step"] == 300 and math.isfinite(final["eval/episode_reward"])
     if algo != "bc":  # learned-reward agents report how their reward tracks the true one
-        assert -1.0 <= final["eval/reward_corr_replay"] <= 1.0
+        # the logged value is the Pearson correlation of the final learned reward with the true
+        # one on the replay sample drawn at the last evaluation (step 300), recomputed here
+        assert len(ws.replay) == 300
+        batch = ws.replay.sample(300, np.random.default_rng(300), ws.device)
+        with torch.no_grad():
+            learned = ws.agent.learned_reward()(batch.obs, batch.action).flatten().double()
+        learned, true = learned.numpy(), batch.reward.flatten().double().numpy()
+        assert learned.std() > 0 and true.std() > 0  # not the degenerate "0.0" fallback
+        assert final["eval/reward_corr_replay"] == pytest.approx(
+            np.corrcoef(learned, true)[0, 1], rel=1e-6, abs=1e-9
+        )
+    else:
+        assert "eval/reward_corr_replay" not in final
     # training itself leaves the learned reward beside the checkpoints, for gac-transfer
     assert (tmp_path / REWARD_FILE).is_file() == (algo != "bc")
     rows = [
