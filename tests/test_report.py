@@ -1,10 +1,11 @@
 import json
 import subprocess
+from pathlib import Path
 
 from omegaconf import OmegaConf
 
 from gac.data.demos import load_demonstrations
-from gac.report import column_label, write_report
+from gac.report import column_label, find_runs, write_report
 from tests.conftest import REPO
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -27,7 +28,7 @@ def test_seed_sweep_becomes_a_markdown_table(tmp_path, console_script):
     )
     assert out.returncode == 0, out.stderr
     report = write_report(sweep).read_text()
-    assert "| gridworld |" in report and "(2)" in report  # two seeds aggregated
+    assert "| gridworld |" in report and "(n=2)" in report  # two seeds aggregated
     assert (sweep / "curves_gridworld.png").exists()
 
 
@@ -48,7 +49,10 @@ def test_imitation_runs_get_an_expert_column_from_their_demonstrations(tmp_path)
         )
     report = write_report(tmp_path / "sweep").read_text()
     assert "| final metric (mean ± std (seeds)) | bc | expert (demos) |" in report
-    assert f"| mock_reach | 15 ± 7.1 (2) | {first_return:.4g} ± 0 (1) |" in report
+    assert f"| mock_reach | 15 ± 7.1 (n=2) | {first_return:.4g} ± 0 (n=1) |" in report
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert doc["results"] == {"mock_reach": {"bc": [10.0, 20.0]}}  # the expert is not a result
+    assert doc["expert"] == {"mock_reach": first_return}
 
 
 def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> None:
@@ -60,3 +64,173 @@ def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> 
     base["algo"]["dmc"]["reward_states"] = "demonstrations"
     assert column_label(OmegaConf.create(base)) == "gac (learned, Eq. 7 at demonstrations)"
     assert column_label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
+
+
+def make_run(
+    sweep: Path,
+    name: str,
+    final: dict | None,
+    records: tuple[dict, ...] | list[dict] = (),
+    env: str = "gridworld",
+    algo: str = "maxent",
+    seed: int = 0,
+) -> Path:
+    """A fake run directory: config.yaml, metrics.json (`final`, none if None), metrics.jsonl."""
+    run = sweep / name
+    (run / ".hydra").mkdir(parents=True)
+    cfg = {"env": {"name": env, "family": "tabular"}, "algo": {"name": algo}, "seed": seed}
+    OmegaConf.save(cfg, run / "config.yaml")
+    OmegaConf.save({"hydra_only": True}, run / ".hydra" / "config.yaml")
+    if final is not None:
+        (run / "metrics.json").write_text(json.dumps(final))
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return run
+
+
+def curve(*values: float) -> list[dict]:
+    return [{"step": 10 * (i + 1), "eval/reward_mse": v} for i, v in enumerate(values)]
+
+
+def mixed_sweep(sweep: Path) -> Path:
+    """One cell with 2 finished, 1 diverged, 1 incomplete, 1 finished-without-metric run, and a
+    second algo with only a diverged run."""
+    make_run(sweep, "run0", {"status": "finished", "eval/reward_mse": 1.0}, curve(3.0, 1.0))
+    make_run(sweep, "run1", {"eval/reward_mse": 3.0}, curve(4.0, 3.0), seed=1)  # no status: old
+    diverged = {
+        "status": "diverged",
+        "diverged_step": 40,
+        "diverged_quantity": "train/loss",
+        "eval/reward_mse": None,
+    }
+    make_run(sweep, "run2", diverged, curve(5.0), seed=2)
+    make_run(sweep, "run3", None, curve(6.0, 5.0), seed=3)  # killed: no metrics.json
+    make_run(sweep, "run4", {"status": "finished", "train/loss": 0.5}, seed=4)
+    make_run(sweep, "run5", {**diverged, "diverged_step": 7}, algo="irl")
+    return sweep
+
+
+def test_runs_are_found_by_config_not_by_metrics_skipping_hydra_and_wandb(tmp_path) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    wandb_files = sweep / "run0" / "wandb" / "offline-run-1" / "files"
+    wandb_files.mkdir(parents=True)
+    (wandb_files / "config.yaml").write_text("_wandb: {}\n")
+    assert [p.name for p in find_runs(sweep)] == [f"run{i}" for i in range(6)]
+
+
+def test_cell_statistics_are_over_finished_runs_and_count_the_rest(tmp_path) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    report = write_report(sweep).read_text()
+    assert "| gridworld | - (n=0; 1 diverged) | 2 ± 1.4 (n=2; 1 diverged, 1 incomplete, " in report
+    assert "1 missing metric) |" in report
+    assert "| final metric (mean ± std (seeds)) | irl | maxent |" in report
+    assert "6 runs: 3 finished (1 without the metric), 2 diverged, 1 incomplete." in report
+    assert "Statistics are over finished runs only" in report
+    assert "- `run2` (gridworld, maxent): diverged at step 40 (train/loss)" in report
+    assert "- `run3` (gridworld, maxent): incomplete" in report
+    assert "- `run4` (gridworld, maxent): finished without eval/reward_mse" in report
+    assert "- `run5` (gridworld, irl): diverged at step 7 (train/loss)" in report
+    assert "`run0`" not in report and "`run1`" not in report
+    doc = json.loads((sweep / "report.json").read_text())
+    assert doc["results"]["gridworld"]["maxent"] == [1.0, 3.0]
+    assert doc["runs"]["gridworld"]["maxent"] == {
+        "finished": 2,
+        "diverged": 1,
+        "incomplete": 1,
+        "missing_metric": 1,
+    }
+    assert doc["runs"]["gridworld"]["irl"] == {
+        "finished": 0,
+        "diverged": 1,
+        "incomplete": 0,
+        "missing_metric": 0,
+    }
+    assert (sweep / "curves_gridworld.png").exists()
+
+
+def test_report_json_has_the_documented_shape(tmp_path) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    (tmp_path / "out").mkdir()
+    out = write_report(sweep, out=tmp_path / "out" / "table.md")
+    assert out == tmp_path / "out" / "table.md"
+    text = (tmp_path / "out" / "table.json").read_text()
+    doc = json.loads(text)
+    assert set(doc) == {"sweep", "metric", "results", "runs", "excluded"}  # no demos: no expert
+    assert doc["sweep"] == str(sweep)
+    assert doc["metric"] == {"gridworld": "eval/reward_mse"}
+    assert doc["results"] == {"gridworld": {"irl": [], "maxent": [1.0, 3.0]}}
+    assert set(doc["runs"]["gridworld"]) == {"irl", "maxent"}
+    assert doc["excluded"] == [
+        {
+            "run": "run2",
+            "env": "gridworld",
+            "algo": "maxent",
+            "status": "diverged",
+            "diverged_step": 40,
+            "diverged_quantity": "train/loss",
+        },
+        {"run": "run3", "env": "gridworld", "algo": "maxent", "status": "incomplete"},
+        {
+            "run": "run4",
+            "env": "gridworld",
+            "algo": "maxent",
+            "status": "finished",
+            "missing_metric": "eval/reward_mse",
+        },
+        {
+            "run": "run5",
+            "env": "gridworld",
+            "algo": "irl",
+            "status": "diverged",
+            "diverged_step": 7,
+            "diverged_quantity": "train/loss",
+        },
+    ]
+    write_report(sweep, out=tmp_path / "out" / "table.md")
+    assert (tmp_path / "out" / "table.json").read_text() == text  # deterministic
+    assert (tmp_path / "out" / "curves_gridworld.png").exists()
+
+
+def test_an_explicit_metric_is_reported_for_every_env(tmp_path) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    report = write_report(sweep, metric="train/loss").read_text()
+    assert "| train/loss | irl | maxent |" in report
+    assert "0.5 ± 0 (n=1; 1 diverged, 1 incomplete, 2 missing metric)" in report
+    doc = json.loads((sweep / "report.json").read_text())
+    assert doc["metric"] == {"gridworld": "train/loss"}
+    assert doc["results"]["gridworld"]["maxent"] == [0.5]
+
+
+def test_an_unknown_metric_raises_and_writes_nothing(tmp_path) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    previous = b"# an earlier report\n"
+    (sweep / "report.md").write_bytes(previous)
+    before = sorted(p.relative_to(sweep) for p in sweep.rglob("*"))
+    try:
+        write_report(sweep, metric="eval/reward_mes")
+    except ValueError as exc:
+        message = str(exc)
+    else:
+        raise AssertionError("an unknown metric must raise ValueError")
+    assert "'eval/reward_mes'" in message
+    assert "available metrics: eval/reward_mse, train/loss" in message
+    assert (sweep / "report.md").read_bytes() == previous
+    assert sorted(p.relative_to(sweep) for p in sweep.rglob("*")) == before  # no PNG, no JSON
+
+
+def test_the_console_script_exits_2_on_an_unknown_metric(tmp_path, console_script) -> None:
+    sweep = mixed_sweep(tmp_path / "sweep")
+    out = subprocess.run(
+        [console_script("gac-report"), str(sweep), "metric=eval/nope"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.startswith("error: ") and "eval/reward_mse" in out.stderr
+    assert "Traceback" not in out.stderr
+    assert not (sweep / "report.md").exists() and not (sweep / "report.json").exists()
+    ok = subprocess.run(
+        [console_script("gac-report"), str(sweep)], capture_output=True, text=True, timeout=300
+    )
+    assert ok.returncode == 0, ok.stderr
+    assert "(n=2; 1 diverged, 1 incomplete, 1 missing metric)" in ok.stdout
