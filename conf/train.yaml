@@ -18,10 +18,11 @@ demos: null               # imitation on DMC: path of a demonstrations file (gac
 num_demos: null           # ... and how many of its episodes to use (null: all)
 
 hydra:
-  run:
-    dir: outputs/${env.name}/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}
+  run:    # <time>_<6 random hex>: runs started in the same second never share a directory
+    dir: outputs/${env.name}/${algo.name}/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}
   sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}
     subdir: ${env.name}__${algo.name}__seed${seed}__${hydra.job.num}
+  output_subdir: null   # gac.cli writes .hydra/ itself, after checking the run directory
   job:
     chdir: false

@@ -1,1 +1,5 @@
 """gac: Bellman score estimation."""
+
+from gac.resolvers import register as _register_resolvers
+
+_register_resolvers()

@@ -2,65 +2,196 @@
 
 `gac-train` is a Hydra app (config groups env/, algo/, score/, rl/, logger/, experiment/).
 The other commands take `key=value` arguments and act on an existing run directory.
+
+Every command reports a user error (a bad value or option, a missing or mismatched file, a run
+directory of another config) as one line `error: <message>` on stderr with exit code 2, and a
+diverged run as `error: run diverged at step N: <quantity> = nan` with exit code 3;
+`GAC_DEBUG=1` shows their tracebacks. Anything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from gac.checkpoint import atomic_write_text
-from gac.workspace import NotAvailableError, make_workspace
+from gac.checkpoint import CheckpointError, atomic_write_text
+from gac.errors import DivergenceError, UserError
+from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
-RESOLVED_CONFIG = "config.yaml"
+USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
+# Errors that mean the request was wrong when raised while a run is being set up (reading
+# configs, files and demonstrations, building the env and the algorithm); during training the
+# same types are bugs and keep their traceback.
+SETUP_ERRORS = (UserError, CheckpointError, ValueError, TypeError, FileNotFoundError, KeyError)
+
+def fail(message: str, code: int = USER_ERROR_EXIT) -> None:
+    """Print `error: <message>` to stderr and exit with `code`."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+def _debug() -> bool:
+    return os.environ.get("GAC_DEBUG", "") not in ("", "0")
+
+
+def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
+    """Run `fn`; user errors (`SETUP_ERRORS` when `setup`, else `UserError`) and divergence
+    become one line and an exit code, unless GAC_DEBUG is set."""
+    expected = SETUP_ERRORS if setup else (UserError,)
+    try:
+        return fn()
+    except DivergenceError as exc:
+        if _debug():
+            raise
+        fail(str(exc), DIVERGED_EXIT)
+    except expected as exc:
+        if _debug():
+            raise
+        fail(str(exc) if not isinstance(exc, KeyError) else f"missing key {exc}")
+
+
+# ----- gac-train ----------------------------------------------------------------------------
+def positive_int(value: Any, name: str) -> int:
+    """`value` as an int > 0 (integral floats such as 1e5 accepted), else UserError."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise UserError(f"{name} must be a positive integer; got {value!r}") from None
+    if number != int(number) or number <= 0:
+        raise UserError(f"{name} must be a positive integer; got {value!r}")
+    return int(number)
+
+
+def takes_demonstrations(cfg: DictConfig) -> bool:
+    """Whether the chosen algorithm on the chosen env family reads `demos=`."""
+    family = cfg.env.get("family")
+    section = cfg.algo.get(family) if family else None
+    return isinstance(section, DictConfig) and "demonstrations" in section.keys()
+
+
+def override_keys(overrides: list[str]) -> set[str]:
+    """The top-level keys a user set on the command line (`demos=x`, `+a.b=c` -> demos, a)."""
+    return {o.lstrip("+~").split("=", 1)[0].split(".", 1)[0] for o in overrides if "=" in o}
+
+
+def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
+    """Refuse values and options the run cannot use, before anything is built or written.
+
+    `explicit`: the keys set on the command line; `demos=` / `num_demos=` typed for an
+    algorithm that takes no demonstrations is an error (an experiment preset's, as in the
+    Table 2 sweep's SAC column, is not: it is simply unused). None: check every key."""
+    cfg.num_steps = positive_int(cfg.num_steps, "num_steps")
+    try:
+        int(cfg.seed)
+    except (TypeError, ValueError):
+        raise UserError(f"seed must be an integer; got {cfg.seed!r}") from None
+    if cfg.get("num_demos") is not None:
+        positive_int(cfg.num_demos, "num_demos")
+    if not takes_demonstrations(cfg):
+        for key in ("demos", "num_demos"):
+            if cfg.get(key) is not None and (explicit is None or key in explicit):
+                raise UserError(
+                    f"{key}= is not used by algo={cfg.algo.name} on env={cfg.env.name} (only "
+                    "the imitation algorithms bc, dac, airl, gcl, gac on DMC envs take "
+                    "demonstrations); remove it"
+                )
+
+
+def write_hydra_files(run_dir: Path, cfg: DictConfig) -> None:
+    """Hydra's own record of the run (`.hydra/config.yaml` unresolved, `overrides.yaml`,
+    `hydra.yaml`), written by us after the run directory's checks: train.yaml sets
+    `hydra.output_subdir: null`, so Hydra writes nothing into a run directory before them."""
+    hydra_cfg = HydraConfig.get()
+    out = run_dir / ".hydra"
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(cfg))
+    overrides = OmegaConf.to_container(hydra_cfg.overrides.task)
+    atomic_write_text(out / "overrides.yaml", OmegaConf.to_yaml(overrides))
+    atomic_write_text(out / "hydra.yaml", OmegaConf.to_yaml({"hydra": hydra_cfg}))
+
+
+_FAILED_JOBS: list[str] = []
 
 
 @hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
-def _train(cfg: DictConfig) -> dict[str, Any]:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    atomic_write_text(run_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(cfg, resolve=True))
-    workspace = make_workspace(cfg, run_dir)
-    metrics = workspace.train()
+def _train(cfg: DictConfig) -> dict[str, Any] | None:
+    hydra_cfg = HydraConfig.get()
+    run_dir = Path(hydra_cfg.runtime.output_dir)
+    multirun = hydra_cfg.mode == RunMode.MULTIRUN
+
+    def setup() -> Workspace:
+        validate_config(cfg, override_keys(list(hydra_cfg.overrides.task)))
+        workspace = make_workspace(cfg, run_dir)
+        workspace.prepare()  # checks a checkpoint's config before anything is written
+        write_hydra_files(run_dir, cfg)
+        return workspace
+
+    try:
+        workspace = run_reporting_errors(setup, setup=True)
+        metrics = run_reporting_errors(workspace.train, setup=False)
+    except SystemExit as exc:
+        if not multirun:
+            raise
+        _FAILED_JOBS.append(f"{run_dir} (exit {exc.code})")  # the sweep goes on
+        return None
     print(f"run dir: {run_dir}")
     print(json.dumps(metrics, indent=2, default=float))
     return metrics
 
 
 def train() -> None:
-    """`gac-train [overrides]`: compose the config and run the job."""
+    """`gac-train [overrides]`: compose the config and run the job (or the sweep with -m)."""
     _train()
+    if _FAILED_JOBS:
+        print(f"error: {len(_FAILED_JOBS)} job(s) failed:", file=sys.stderr)
+        for job in _FAILED_JOBS:
+            print(f"  {job}", file=sys.stderr)
+        raise SystemExit(USER_ERROR_EXIT)
 
 
-def _parse_args(argv: list[str], required: tuple[str, ...], defaults: dict[str, Any]) -> DictConfig:
-    args = OmegaConf.merge(OmegaConf.create(defaults), OmegaConf.from_dotlist(argv))
+# ----- commands on a run directory ------------------------------------------------------------
+def parse_args(argv: list[str], required: tuple[str, ...], defaults: dict[str, Any]) -> DictConfig:
+    """`key=value` arguments over `defaults`; unknown keys and missing required ones are
+    UserErrors naming them."""
+    bad = [a for a in argv if "=" not in a]
+    if bad:
+        raise UserError(f"arguments must be key=value; got {' '.join(bad)}")
+    args = OmegaConf.from_dotlist(argv)
+    unknown = sorted(set(args) - set(defaults))
+    if unknown:
+        raise UserError(
+            f"unknown argument(s) {', '.join(unknown)}; this command takes "
+            f"{', '.join(f'{k}=' for k in defaults)}"
+        )
+    args = OmegaConf.merge(OmegaConf.create(defaults), args)
     missing = [k for k in required if args.get(k) in (None, "")]
     if missing:
-        raise SystemExit(f"missing argument(s): {', '.join(f'{k}=...' for k in missing)}")
+        raise UserError(f"missing argument(s): {', '.join(f'{k}=...' for k in missing)}")
     return args
 
 
-def load_run(run: str | Path):
+def load_run(run: str | Path) -> Workspace:
     """Rebuild the Workspace of an existing run directory from its resolved config."""
     run_dir = Path(run)
     config_path = run_dir / RESOLVED_CONFIG
     if not config_path.is_file():
-        raise SystemExit(f"{run_dir} is not a gac run directory (no {RESOLVED_CONFIG})")
+        raise UserError(f"{run_dir} is not a gac run directory (no {RESOLVED_CONFIG})")
     cfg = OmegaConf.load(config_path)
     return make_workspace(cfg, run_dir)
 
 
-def _run_command(fn) -> None:
-    try:
-        fn(sys.argv[1:])
-    except NotAvailableError as exc:
-        raise SystemExit(f"error: {exc}") from None
+def _run_command(main: Callable[[list[str]], None]) -> None:
+    run_reporting_errors(lambda: main(sys.argv[1:]), setup=True)
 
 
 def evaluate() -> None:
@@ -69,11 +200,12 @@ def evaluate() -> None:
     direction against Monte Carlo on k sampled episodes (`q_gradient_check`)."""
 
     def main(argv: list[str]) -> None:
-        args = _parse_args(
+        args = parse_args(
             argv, ("run",), {"run": None, "num_episodes": 20, "q_gradient_rollouts": 0}
         )
+        num_episodes = positive_int(args.num_episodes, "num_episodes")
         ws = load_run(args.run)
-        result = ws.evaluate(int(args.num_episodes))
+        result = ws.evaluate(num_episodes)
         if int(args.q_gradient_rollouts) > 0:
             result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
         atomic_write_text(Path(args.run) / "evaluation.json", json.dumps(result, indent=2) + "\n")
@@ -86,9 +218,10 @@ def demos() -> None:
     """`gac-demos run=<run dir> num_episodes=10 [out=<file>]`: roll the expert out to a file."""
 
     def main(argv: list[str]) -> None:
-        args = _parse_args(argv, ("run",), {"run": None, "num_episodes": 10, "out": None})
+        args = parse_args(argv, ("run",), {"run": None, "num_episodes": 10, "out": None})
+        num_episodes = positive_int(args.num_episodes, "num_episodes")
         out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
-        path = load_run(args.run).make_demonstrations(int(args.num_episodes), out)
+        path = load_run(args.run).make_demonstrations(num_episodes, out)
         print(f"wrote {path}")
 
     _run_command(main)
@@ -98,12 +231,12 @@ def transfer() -> None:
     """`gac-transfer run=<run dir> env=<env config> num_steps=N`: re-optimise a learned reward."""
 
     def main(argv: list[str]) -> None:
-        args = _parse_args(argv, ("run", "env"), {"run": None, "env": None, "num_steps": None})
-        workspace = load_run(args.run)
+        args = parse_args(argv, ("run", "env"), {"run": None, "env": None, "num_steps": None})
         env_path = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
         if not env_path.is_file():
             options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
-            raise SystemExit(f"unknown env {args.env!r}; options: {', '.join(options)}")
+            raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
+        workspace = load_run(args.run)
         result = workspace.transfer(OmegaConf.load(env_path), args.num_steps)
         print(json.dumps(result, indent=2))
 
@@ -112,12 +245,15 @@ def transfer() -> None:
 
 def report() -> None:
     """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown table (mean ± std over
-    seeds) of the final `metric` (default: eval/reward_mse or eval/episode_reward by family)."""
+    seeds) of the final `metric` (default: eval/reward_mse or eval/episode_reward by family),
+    with a `.json` twin; a metric no run reports exits 2 with `error: ...`, writing nothing."""
     from gac.report import write_report
 
-    argv = sys.argv[1:]
-    if not argv:
-        raise SystemExit("usage: gac-report <sweep dir> [out=<file.md>] [metric=<key>]")
-    args = _parse_args(argv[1:], (), {"out": None, "metric": None})
-    path = write_report(Path(argv[0]), Path(args.out) if args.out else None, args.metric)
-    print(path.read_text())
+    def main(argv: list[str]) -> None:
+        if not argv or "=" in argv[0]:
+            raise UserError("usage: gac-report <sweep dir> [out=<file.md>] [metric=<key>]")
+        args = parse_args(argv[1:], (), {"out": None, "metric": None})
+        path = write_report(Path(argv[0]), Path(args.out) if args.out else None, args.metric)
+        print(path.read_text())
+
+    _run_command(main)

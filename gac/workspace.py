@@ -3,12 +3,28 @@
 Each environment family (tabular MDPs, Keane-Wolpin, DeepMind Control) has one Workspace subclass;
 the env config names it in `workspace:` so adding a family never edits this file. Only this module,
 its subclasses and `gac.cli` know Hydra/OmegaConf; algorithms take plain typed arguments.
+
+The base class owns everything about a run directory, once for all families:
+  - `prepare()`: if `checkpoints/latest.pt` exists, compare its recorded config with the
+    requested one (only the `RESUMABLE_KEYS` may differ; else `ConfigMismatchError` naming the
+    keys) and load it; nothing in the directory is written before this check passes;
+  - `config.yaml` (the resolved config), written after the check; orphaned `.tmp` files of a
+    killed checkpoint write removed; `resuming <dir> from step N of M` printed;
+  - `save(name)`: atomic checkpoints `{**state_dict(), "step", "config"}`, after the divergence
+    guard has checked the state (a non-finite state never overwrites a good checkpoint);
+  - `log(metrics, step)`: the guard on every record, then the logger;
+  - `train()`: the template around the family's `train_loop()`; `metrics.json` gets
+    `status: finished`, or on divergence `status: diverged` with the step and the quantity.
+Subclasses supply `state_dict()` / `load_state_dict()` (their own state, with `self.step`
+restored by the base) and `train_loop()`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import random
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -17,12 +33,53 @@ import torch
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from gac.checkpoint import LATEST
+from gac.checkpoint import FINAL, LATEST, atomic_write_text, load_checkpoint, save_checkpoint
+from gac.errors import ConfigMismatchError, DivergenceError, UserError
+from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 
+RESOLVED_CONFIG = "config.yaml"
+# Config keys that may differ between a checkpoint and the run that resumes it: a larger
+# budget extends the run; the rest change how it is shown, how fast it runs or how often it is
+# checkpointed, not its numbers.
+RESUMABLE_KEYS = (
+    "num_steps",
+    "progress",
+    "num_threads",
+    "logger",
+    "env.checkpoint_every_steps",
+    "rl.checkpoint_every_steps",
+)
 
-class NotAvailableError(RuntimeError):
+
+class NotAvailableError(UserError):
     """A command asked for something this environment family does not provide (yet)."""
+
+
+def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(tree, Mapping) and tree:
+        out: dict[str, Any] = {}
+        for key, value in tree.items():
+            out.update(_flatten(value, f"{prefix}.{key}" if prefix else str(key)))
+        return out
+    return {prefix: tree}
+
+
+def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
+    """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` aside."""
+    a, b = _flatten(saved), _flatten(requested)
+    allowed = tuple(RESUMABLE_KEYS)
+    return sorted(
+        key
+        for key in set(a) | set(b)
+        if a.get(key, "<absent>") != b.get(key, "<absent>")
+        and not any(key == k or key.startswith(k + ".") for k in allowed)
+    )
+
+
+def wandb_run_id(run_dir: Path) -> str:
+    """A stable wandb run id for a run directory, so a resumed run continues the same run."""
+    return hashlib.sha1(str(Path(run_dir).resolve()).encode()).hexdigest()[:16]
 
 
 def seed_everything(seed: int) -> np.random.Generator:
@@ -34,47 +91,166 @@ def seed_everything(seed: int) -> np.random.Generator:
 
 
 class Workspace(ABC):
-    """One run: owns the run directory, the logger and the checkpoints.
+    """One run: owns the run directory, the logger, the checkpoints and the divergence guard.
 
-    Subclasses build their environment and algorithm from `cfg` in `__init__` and implement
-    `train`; `evaluate`, `make_demonstrations` and `transfer` are optional capabilities.
+    Subclasses build their environment and algorithm from `cfg` in `__init__` (writing nothing)
+    and implement `state_dict`, `load_state_dict` and `train_loop`; `evaluate`,
+    `make_demonstrations` and `transfer` are optional capabilities.
     """
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
-        self.run_dir.mkdir(parents=True, exist_ok=True)
         self.checkpoint_dir = self.run_dir / "checkpoints"
         self.rng = seed_everything(int(cfg.seed))
         self.device = torch.device(cfg.get("device", "cpu"))
         if cfg.get("num_threads"):  # small networks on a shared CPU lose much to oversubscription
             torch.set_num_threads(int(cfg.num_threads))
+        self.step = 0
+        self.resumed_from: int | None = None  # the checkpoint's step when `prepare` resumed
+        self.logger: MetricsLogger | None = None
+        self._prepared = False
 
     @property
     def latest_checkpoint(self) -> Path:
         return self.checkpoint_dir / LATEST
 
+    @property
+    def resolved_config(self) -> dict[str, Any]:
+        return OmegaConf.to_container(self.cfg, resolve=True)
+
+    # ----- the family's part ------------------------------------------------------------------
+    @abstractmethod
+    def state_dict(self) -> dict[str, Any]:
+        """The family's state for a checkpoint (the base adds `step` and `config`)."""
+
+    @abstractmethod
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore `state_dict()` (the base has already set `self.step`)."""
+
+    @abstractmethod
+    def train_loop(self) -> dict[str, Any]:
+        """Train from `self.step` to `cfg.num_steps`, logging with `self.log` and saving with
+        `self.save`; write `final.pt`; return the final metrics."""
+
+    # ----- the run directory ------------------------------------------------------------------
+    def prepare(self) -> None:
+        """Check and load `latest.pt` if present, then write `config.yaml`; idempotent.
+
+        Raises ConfigMismatchError (nothing written) when the checkpoint's config differs from
+        the requested one outside `RESUMABLE_KEYS`, or when num_steps is below its step.
+        """
+        if self._prepared:
+            return
+        state = None
+        if self.latest_checkpoint.is_file():
+            state = load_checkpoint(self.latest_checkpoint, self.device)
+            self.check_resumable(state)
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(self.run_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(self.cfg, resolve=True))
+        for orphan in self.checkpoint_dir.glob(".*.tmp"):  # a checkpoint write killed midway
+            orphan.unlink()
+        if state is not None:
+            self.step = int(state["step"])
+            self.load_state_dict(state)
+            self.resumed_from = self.step
+            print(f"resuming {self.run_dir} from step {self.step} of {int(self.cfg.num_steps)}")
+        self._prepared = True
+
+    def check_resumable(self, state: Mapping[str, Any]) -> None:
+        """Refuse a checkpoint of another config (see `prepare`)."""
+        saved = state.get("config")
+        if saved is None and (self.run_dir / RESOLVED_CONFIG).is_file():
+            saved = OmegaConf.to_container(OmegaConf.load(self.run_dir / RESOLVED_CONFIG))
+        if saved is None:
+            raise ConfigMismatchError(
+                f"{self.latest_checkpoint} records no config: cannot check it belongs to this "
+                "run; use another hydra.run.dir"
+            )
+        diff = config_differences(saved, self.resolved_config)
+        if diff:
+            shown = ", ".join(
+                f"{k} ({_flatten(saved).get(k, '<absent>')!r} -> "
+                f"{_flatten(self.resolved_config).get(k, '<absent>')!r})"
+                for k in diff[:8]
+            )
+            more = f" and {len(diff) - 8} more" if len(diff) > 8 else ""
+            raise ConfigMismatchError(
+                f"{self.run_dir} holds a run of another config: {shown}{more}; only "
+                f"{', '.join(RESUMABLE_KEYS)} may change on resume (use another hydra.run.dir)"
+            )
+        if int(self.cfg.num_steps) < int(state["step"]):
+            raise ConfigMismatchError(
+                f"num_steps={int(self.cfg.num_steps)} is below the step of {self.latest_checkpoint}"
+                f" ({int(state['step'])}); a resumed run can only be extended"
+            )
+
+    def save(self, name: str = LATEST) -> Path:
+        """Checkpoint `checkpoints/<name>` atomically after the divergence guard's check."""
+        state = self.state_dict()
+        check_state(state, self.step)
+        path = self.checkpoint_dir / name
+        save_checkpoint(path, {**state, "step": self.step, "config": self.resolved_config})
+        return path
+
+    def log(self, metrics: Mapping[str, Any], step: int) -> None:
+        """Log one record after the divergence guard's check of its values."""
+        check_metrics(metrics, step)
+        assert self.logger is not None, "log() is for use inside train_loop()"
+        self.logger.log(dict(metrics), step)
+
+    def train(self) -> dict[str, Any]:
+        """Prepare (check / resume), run `train_loop`, write `metrics.json` with the status."""
+        self.prepare()
+        self.logger = self.make_logger()
+        # a resumed run drops records after its checkpoint; a fresh one those of a killed attempt
+        self.logger.truncate_after(-1 if self.resumed_from is None else self.resumed_from)
+        try:
+            final = self.train_loop()
+        except DivergenceError as exc:
+            self.logger.summary(
+                {
+                    "status": "diverged",
+                    "diverged_step": exc.step,
+                    "diverged_quantity": exc.quantity,
+                    "step": exc.step,
+                }
+            )
+            self.logger.close()
+            raise
+        except BaseException:
+            self.logger.close()
+            raise
+        final = {"status": "finished", **final}
+        self.logger.summary(final)
+        self.logger.close()
+        return final
+
     def make_logger(self) -> MetricsLogger:
         """The run's metrics logger, as configured by the `logger` group."""
         log_cfg = self.cfg.logger
+        use_wandb = bool(log_cfg.get("wandb", False))
         wandb_kwargs = None
-        if log_cfg.get("wandb", False):
+        if use_wandb:
             wandb_kwargs = {
                 "project": log_cfg.get("project", "gac"),
                 "mode": log_cfg.get("mode", "offline"),
                 "name": self.run_dir.name,
-                "config": OmegaConf.to_container(self.cfg, resolve=True),
+                "id": wandb_run_id(self.run_dir),  # a resumed run continues the same wandb run
+                "resume": "allow",
+                "config": self.resolved_config,
             }
         return MetricsLogger(
             self.run_dir,
-            use_wandb=bool(log_cfg.get("wandb", False)),
+            use_wandb=use_wandb,
             wandb_kwargs=wandb_kwargs,
             console=bool(log_cfg.get("console", False)),
         )
 
-    @abstractmethod
-    def train(self) -> dict[str, Any]:
-        """Run the configured job; returns the final metrics (also written to metrics.json)."""
+    def save_final(self) -> None:
+        """`final.pt` and `latest.pt` (the same state) at the end of a run."""
+        self.save(FINAL)
+        self.save(LATEST)
 
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
         """Evaluate the run's learned policy; families without one raise `NotAvailableError`."""

@@ -9,6 +9,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig
 
+import gac  # noqa: F401  (registers the config resolvers, as gac-train does)
+
 REPO = Path(__file__).resolve().parent.parent
 CONF_DIR = str(REPO / "conf")
 BIN = REPO / ".venv" / "bin"

@@ -52,7 +52,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   reward_sigmoid: true
   reward_lr: ${rl.gac.reward_lr}  # eta_r: Adam on the Eq. 7 direction (paper preset: the authors' 1e-5)
   reward_update_every_steps: ${rl.gac.reward_update_every_steps}  # N_theta (paper preset: the authors' 20)
-  reward_update_until_step: ${rl.gac.reward_update_until_step}  # freeze r_theta after this env step (null: never)
+  reward_update_until_step: ${steps_of:${num_steps},${rl.gac.reward_update_until}}  # freeze r_theta after this env step (null: never)
   reward_lr_decay: ${rl.gac.reward_lr_decay}  # constant | linear (to 0 at reward_update_until_step)
   warmup_updates: ${rl.gac.warmup_updates}    # first updates train only g_psi (the authors': 100)
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)

@@ -33,5 +33,5 @@ gac:
   target_update_every: 1      # alpha_g mixing every k Eq. 4 steps (the authors': 2)
   initial_batch_size: 64      # learner x0~ ~ P_0, a0~ ~ pi per reward step (the authors': 1024)
   warmup_updates: 0           # g_psi-only updates before the first reward / SAC step (the authors': 100)
-  reward_update_until_step: null  # freeze r_theta after this env step (the authors': 2e6 of 8e6)
-  reward_lr_decay: constant   # constant | linear: reward lr falls to 0 at reward_update_until_step
+  reward_update_until: null   # freeze r_theta after this many env steps, or this fraction of num_steps if <= 1 (the authors': 2e6 of 8e6)
+  reward_lr_decay: constant   # constant | linear: reward lr falls to 0 at reward_update_until

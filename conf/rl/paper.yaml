@@ -31,5 +31,5 @@ gac:
   target_update_every: 2      # irl_grad_tau 0.005 every 2 g-steps
   initial_batch_size: 1024    # learner (x0, a ~ pi) samples per reward step
   warmup_updates: 100         # g from step 5001, reward and SAC from 5100
-  reward_update_until_step: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)
+  reward_update_until: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)
   reward_lr_decay: constant

@@ -52,6 +52,7 @@ class Agent(ABC):
 
     def observe_reset(self, obs: np.ndarray) -> None:
         """Called with the first observation of every training episode (a draw of P_0)."""
+        return None
 
     def learned_reward(self) -> nn.Module | None:
         """The learned reward network `(obs, action) -> [B]`, or None for fixed-reward agents."""

@@ -159,7 +159,9 @@ class LearnedRewardImitation(Agent):
         if reward_lr_decay == "linear" and reward_update_until_step is None:
             raise ValueError("reward_lr_decay=linear needs reward_update_until_step")
         if reward_update_until_step is not None and reward_update_until_step < 1:
-            raise ValueError(f"reward_update_until_step must be >= 1; got {reward_update_until_step}")
+            raise ValueError(
+                f"reward_update_until_step must be >= 1; got {reward_update_until_step}"
+            )
         if warmup_updates < 0:
             raise ValueError(f"warmup_updates must be >= 0; got {warmup_updates}")
         self.reward_lr = float(reward_lr)

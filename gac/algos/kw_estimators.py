@@ -155,11 +155,13 @@ class GCLObjective:
 
 
 class AdamState(NamedTuple):
-    """Adam moments over the scaled coordinates u, and the step counter."""
+    """Adam moments over the scaled coordinates u, the step counter, and the iterate u itself
+    (so a resumed run continues from the exact u, not from u recomputed from theta)."""
 
     m: np.ndarray
     v: np.ndarray
     step: int
+    u: np.ndarray | None = None
 
 
 def adam_update(
@@ -211,9 +213,12 @@ def ascend(
 
     if optimizer == "adam":
         state = adam_state or AdamState(np.zeros_like(u), np.zeros_like(u), 0)
+        if state.u is not None:
+            u = np.array(state.u, dtype=np.float64)
         for i in range(state.step, num_steps):
             step, grad_u = evaluate(u)
             u, state = adam_update(u, grad_u, state, lr)
+            state = state._replace(u=u.copy())
             metrics = {
                 **step.metrics,
                 "train/objective": step.value,

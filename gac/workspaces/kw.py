@@ -13,6 +13,7 @@ samples and RNG, the learned Q-gradient networks), so it continues as an uninter
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +30,7 @@ from gac.algos.kw_estimators import (
 )
 from gac.algos.kw_learned import LearnedGACObjective
 from gac.algos.msm import MSM
-from gac.checkpoint import FINAL, atomic_write_text, load_checkpoint, save_checkpoint
+from gac.checkpoint import FINAL, atomic_write_text
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
@@ -40,6 +41,25 @@ from gac.workspace import NotAvailableError, Workspace
 THETA_FILE = "theta.json"
 DEMOS_FILE = "demos.npz"
 ALGOS = ("gac", "gcl", "mle", "msm")
+
+
+def mark_last(items: Iterable[Any], last_step: int | None) -> Iterator[tuple[Any, bool]]:
+    """Pairs (item, is_last) of (step, ...) items. With `last_step` (Adam: its budget, known in
+    advance) the last is the item of that step, so nothing runs ahead of a checkpoint; without
+    (L-BFGS, MSM: they may stop early) by looking one item ahead."""
+    if last_step is not None:
+        for item in items:
+            yield item, int(item[0]) >= last_step
+        return
+    iterator = iter(items)
+    previous = next(iterator, _END)
+    while previous is not _END:
+        current = next(iterator, _END)
+        yield previous, current is _END
+        previous = current
+
+
+_END = object()
 
 
 def model_from_cfg(env: DictConfig) -> KWModel:
@@ -95,6 +115,7 @@ class KWWorkspace(Workspace):
         self.problem = KWProblem(
             self.model, self.demos, PathRewards(self.model, self.demos), theta_init, scale
         )
+        self.theta, self.adam, self.objective_state = theta_init, None, None
 
     def _evaluate(self, theta: np.ndarray) -> dict[str, float]:
         p = self.problem
@@ -180,17 +201,25 @@ class KWWorkspace(Workspace):
             adam,
         )
 
-    def train(self) -> dict[str, Any]:
-        logger = self.make_logger()
+    # ----- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        objective = getattr(self, "objective", None)
+        return {
+            "theta": np.asarray(self.theta),
+            "adam": self.adam._asdict() if self.adam is not None else None,
+            "objective": objective.state_dict() if hasattr(objective, "state_dict") else None,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.theta = np.asarray(state["theta"])
+        self.adam = AdamState(**state["adam"]) if state.get("adam") else None
+        self.objective_state = state.get("objective")
+
+    # ----- the loop -------------------------------------------------------------------------
+    def train_loop(self) -> dict[str, Any]:
         num_steps = int(self.cfg.num_steps)
         eval_every = int(self.cfg.env.get("eval_every", 10))
-        theta, adam, start, objective_state = self.problem.theta_init, None, 0, None
-        if self.latest_checkpoint.is_file():
-            state = load_checkpoint(self.latest_checkpoint)
-            theta, start = np.asarray(state["theta"]), int(state["step"])
-            adam = AdamState(**state["adam"]) if state.get("adam") else None
-            objective_state = state.get("objective")
-            logger.truncate_after(start)
+        start = self.step
         save_demos(self.run_dir / DEMOS_FILE, self.demos)
         init_metrics = {
             k.replace("eval/", "eval/init_"): v
@@ -200,39 +229,34 @@ class KWWorkspace(Workspace):
         init_metrics["eval/true_log_likelihood"] = self._evaluate(self.theta_true)[
             "eval/log_likelihood"
         ]
-        logger.log(init_metrics, step=0)
+        if self.resumed_from is None:
+            self.log(init_metrics, step=0)
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
-        resumed_adam = adam is not None
+        resumed_adam = self.adam is not None
         remaining = num_steps if resumed_adam or start == 0 else max(num_steps - start, 1)
-        last_step = start
-        iterator = self._iterate(remaining, theta if start else None, adam, objective_state)
-        for local_step, theta_k, metrics, adam_k in iterator:
-            step = local_step if adam_k is not None else start + local_step
-            theta, adam, last_step = theta_k, adam_k, step
-            if step % eval_every == 0:
-                metrics = {**metrics, **self._evaluate(theta)}
-                self._save(self.latest_checkpoint, theta, step, adam)
-            logger.log(metrics, step=step)
-        final = {**init_metrics, **self._evaluate(theta), "train/steps": last_step}
-        self._save(self.checkpoint_dir / FINAL, theta, last_step, adam)
-        self._write_theta(theta)
-        logger.log(final, step=last_step)
-        logger.summary(final)
-        logger.close()
-        return final
-
-    def _save(self, path: Path, theta: np.ndarray, step: int, adam: AdamState | None) -> None:
-        objective = getattr(self, "objective", None)
-        save_checkpoint(
-            path,
-            {
-                "theta": np.asarray(theta),
-                "step": int(step),
-                "adam": adam._asdict() if adam is not None else None,
-                "objective": objective.state_dict() if hasattr(objective, "state_dict") else None,
-                "config": OmegaConf.to_container(self.cfg, resolve=True),
-            },
+        iterator = self._iterate(
+            remaining, self.theta if start else None, self.adam, self.objective_state
         )
+        final_eval: dict[str, float] | None = None
+        last_adam_step = num_steps if self._uses_adam else None
+        for (local_step, theta_k, metrics, adam_k), is_last in mark_last(iterator, last_adam_step):
+            step = local_step if adam_k is not None else start + local_step
+            self.theta, self.adam, self.step = theta_k, adam_k, step
+            if step % eval_every == 0 or is_last:
+                final_eval = self._evaluate(self.theta)
+                metrics = {**metrics, **final_eval}
+            self.log(metrics, step=step)  # the final step once, with its evaluation
+            if step % eval_every == 0:
+                self.save()
+        if final_eval is None:  # no step was run (a finished run resumed)
+            final_eval = self._evaluate(self.theta)
+        self.save(FINAL)
+        self._write_theta(self.theta)
+        return {**init_metrics, **final_eval, "train/steps": self.step}
+
+    @property
+    def _uses_adam(self) -> bool:
+        return self.algo_name != "msm" and str(self.algo_cfg.optimizer) == "adam"
 
     def _write_theta(self, theta: np.ndarray) -> None:
         names = self.model.params.names

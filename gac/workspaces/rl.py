@@ -27,10 +27,11 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from gac.checkpoint import FINAL, CheckpointError, load_checkpoint, save_checkpoint
+from gac.checkpoint import FINAL, CheckpointError, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
+from gac.guard import check_metrics
 from gac.workspace import NotAvailableError, Workspace
 
 # Seed offsets keep training, evaluation and demonstration episodes apart.
@@ -56,7 +57,6 @@ class DMCWorkspace(Workspace):
             capacity,
             obs_dtype=np.uint8 if cfg.env.get("from_pixels", False) else np.float32,
         )
-        self.step = 0
         self.episode = 0
         self.last_eval: dict[str, float] = {}  # the latest eval/* metrics (kept in checkpoints)
         self.update_start_step = int(cfg.rl.seed_steps)
@@ -110,20 +110,17 @@ class DMCWorkspace(Workspace):
     def state_dict(self) -> dict[str, Any]:
         """Everything a resumed run needs; the replay only when `rl.save_replay`."""
         state = {
-            "step": self.step,
             "episode": self.episode,
             "last_eval": dict(self.last_eval),
             "agent": self.agent.state_dict(),
             "rng": self.rng.bit_generator.state,
             "env_random": random_state(self.env).get_state(),
-            "config": OmegaConf.to_container(self.cfg, resolve=True),
         }
         if self.cfg.rl.get("save_replay", True):
             state["replay"] = self.replay.state_dict()
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.step = int(state["step"])
         self.episode = int(state["episode"])
         self.last_eval = dict(state.get("last_eval", {}))
         self.agent.load_state_dict(state["agent"])
@@ -145,13 +142,9 @@ class DMCWorkspace(Workspace):
         raise CheckpointError(f"no checkpoint in {self.checkpoint_dir} (train the run first)")
 
     # ----- the loop -------------------------------------------------------------------------
-    def train(self) -> dict[str, Any]:
-        """Run to `cfg.num_steps` agent steps (resuming from `latest.pt`); returns final metrics."""
+    def train_loop(self) -> dict[str, Any]:
+        """Run to `cfg.num_steps` agent steps (from `self.step`); returns final metrics."""
         rl, num_steps = self.cfg.rl, int(self.cfg.num_steps)
-        logger = self.make_logger()
-        if self.latest_checkpoint.is_file():
-            self.load_state_dict(load_checkpoint(self.latest_checkpoint, self.device))
-            logger.truncate_after(self.step)
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
         update_metrics: dict[str, float] = {}
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
@@ -165,6 +158,7 @@ class DMCWorkspace(Workspace):
                 action = self.rng.uniform(-1.0, 1.0, size=self.action_dim).astype(np.float32)
             else:
                 action = self.agent.act(obs, eval_mode=False)
+                check_metrics({"action": action}, self.step)  # NaN weights show here first
                 batch = self.replay.sample(int(rl.batch_size), self.rng, self.device)
                 update_metrics = self.agent.update(batch, self.step)
             time_step = self.env.step(action)
@@ -178,7 +172,7 @@ class DMCWorkspace(Workspace):
 
             if self.step % int(rl.log_every_steps) == 0:
                 elapsed = time.perf_counter() - start_time
-                logger.log(
+                self.log(
                     {
                         **update_metrics,
                         "train/steps_per_second": (self.step - start_step) / max(elapsed, 1e-9),
@@ -187,10 +181,10 @@ class DMCWorkspace(Workspace):
                 )
             if self.step % int(rl.eval_every_steps) == 0:
                 self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
-                logger.log(self.last_eval, self.step)
+                self.log(self.last_eval, self.step)
             if time_step.last():
                 self.episode += 1
-                logger.log(
+                self.log(
                     {
                         "train/episode_reward": episode_reward,
                         "train/episode_length": episode_length,
@@ -200,7 +194,7 @@ class DMCWorkspace(Workspace):
                 )
                 bar.set_postfix(ret=f"{episode_reward:.1f}")
                 if self.step >= next_checkpoint:
-                    save_checkpoint(self.latest_checkpoint, self.state_dict())
+                    self.save()
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
                 time_step = self.env.reset()
                 self.agent.observe_reset(time_step.observation)
@@ -209,15 +203,10 @@ class DMCWorkspace(Workspace):
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:
             self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
-            logger.log(self.last_eval, self.step)
-        state = self.state_dict()
-        save_checkpoint(self.checkpoint_dir / FINAL, state)
-        save_checkpoint(self.latest_checkpoint, state)
+            self.log(self.last_eval, self.step)
+        self.save_final()
         self.agent.save_reward(self.run_dir / "reward.pt")  # learned rewards, for gac-transfer
-        final = {"step": self.step, "episode": self.episode, **self.last_eval}
-        logger.summary(final)
-        logger.close()
-        return final
+        return {"step": self.step, "episode": self.episode, **self.last_eval}
 
     def rollout(self, env, num_episodes: int, sample: bool = False) -> list[dict[str, Any]]:
         """Episodes of the agent in `env` (deterministic actions, or sampled from pi when

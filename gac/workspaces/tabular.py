@@ -15,8 +15,8 @@ from omegaconf import DictConfig
 from tqdm import tqdm
 
 from gac import tabular as gt
-from gac.checkpoint import FINAL, load_checkpoint, save_checkpoint
 from gac.envs.gridworld import make_gridworld
+from gac.guard import check_metrics
 from gac.tabular.irl import irl_step, make_optimizer
 from gac.workspace import NotAvailableError, Workspace
 
@@ -60,6 +60,8 @@ class TabularWorkspace(Workspace):
             self.demos = gt.sample_demonstrations(
                 mdp, self.true_policy, env.num_demos, self.rng, length=env.demo_length
             )
+        self.theta = np.zeros(reward.dim)
+        self.opt = make_optimizer(self.algo_cfg.optimizer, float(self.algo_cfg.lr))
 
     def _metrics(self, theta: np.ndarray) -> dict[str, float]:
         mdp, reward, demos = self.world.mdp, self.world.reward, self.demos
@@ -86,32 +88,40 @@ class TabularWorkspace(Workspace):
             ),
         }
 
-    def train(self) -> dict[str, Any]:
+    # ----- checkpoints ----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "theta": self.theta,
+            "optimizer": self.opt.state_dict(),
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.theta = np.asarray(state["theta"], dtype=np.float64)
+        self.opt.load_state_dict(state["optimizer"])
+        self.rng.bit_generator.state = state["rng"]
+
+    # ----- the loop -------------------------------------------------------------------------
+    def train_loop(self) -> dict[str, Any]:
         mdp, reward = self.world.mdp, self.world.reward
         cfg, env = self.cfg, self.cfg.env
         num_steps = int(cfg.num_steps)
-        opt = make_optimizer(self.algo_cfg.optimizer, float(self.algo_cfg.lr))
-        theta, start = np.zeros(reward.dim), 0
-        logger = self.make_logger()
-        if self.latest_checkpoint.exists():
-            state = load_checkpoint(self.latest_checkpoint)
-            theta, start = state["theta"], int(state["step"])
-            opt.load_state_dict(state["optimizer"])
-            self.rng.bit_generator.state = state["rng"]
-            logger.truncate_after(start)
-        bar = tqdm(range(start, num_steps), desc="exact MaxEnt IRL", disable=not cfg.progress)
+        bar = tqdm(range(self.step, num_steps), desc="exact MaxEnt IRL", disable=not cfg.progress)
         for step in bar:
-            grad, metrics = irl_step(mdp, reward, theta, self.demos, self.form, self.algo_cfg.l2)
-            theta = opt.step(theta, grad)
-            done = step + 1
-            if done % env.log_every_steps == 0 or done == num_steps:
-                logger.log({**metrics, **self._metrics(theta)}, step=done)
-            if done % env.checkpoint_every_steps == 0 or done == num_steps:
-                self._save(self.latest_checkpoint, theta, opt, done)
+            grad, metrics = irl_step(
+                mdp, reward, self.theta, self.demos, self.form, self.algo_cfg.l2
+            )
+            self.theta = self.opt.step(self.theta, grad)
+            self.step = step + 1
+            if self.step % env.log_every_steps == 0 or self.step == num_steps:
+                self.log({**metrics, **self._metrics(self.theta)}, step=self.step)
+            if self.step % env.checkpoint_every_steps == 0 or self.step == num_steps:
+                self.save()
             bar.set_postfix(
                 loglik=f"{metrics.get('train/log_likelihood', float('nan')):.4f}", refresh=False
             )
-        self._save(self.checkpoint_dir / FINAL, theta, opt, num_steps)
+        self.save_final()
+        theta = self.theta
         np.savez(self.run_dir / "reward.npz", theta=theta, theta_true=self.world.theta_true)
 
         final = {"step": num_steps, **self._metrics(theta), **self._counterfactual_metrics(theta)}
@@ -122,20 +132,8 @@ class TabularWorkspace(Workspace):
         final["eval/theta_error"] = float(
             np.linalg.norm(_centered(theta) - _centered(self.world.theta_true))
         )
-        logger.summary(final)
-        logger.close()
+        check_metrics(final, num_steps)
         return final
-
-    def _save(self, path: Path, theta: np.ndarray, opt, step: int) -> None:
-        save_checkpoint(
-            path,
-            {
-                "theta": theta,
-                "optimizer": opt.state_dict(),
-                "step": step,
-                "rng": self.rng.bit_generator.state,
-            },
-        )
 
 
 def _centered(theta: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from gac.checkpoint import load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
-from gac.workspaces.rl import DMCWorkspace
+from gac.workspaces.rl import EVAL_SEED_OFFSET, DMCWorkspace
 from tests.conftest import compose_train
 
 BIN = Path(sys.executable).parent
@@ -43,6 +43,20 @@ SMOKE = [
 ]
 
 
+def _eval_returns_by_hand(ws: DMCWorkspace, step: int, num_episodes: int) -> list[float]:
+    """The returns `run_eval(num_episodes, step)` should log, recomputed with a plain loop:
+    deterministic actions in a fresh env seeded like the evaluation at `step`."""
+    env = ws.make_env(int(ws.cfg.seed) + EVAL_SEED_OFFSET + step)
+    returns = []
+    for _ in range(num_episodes):
+        time_step, total = env.reset(), 0.0
+        while not time_step.last():
+            time_step = env.step(ws.agent.act(time_step.observation, eval_mode=True))
+            total += float(time_step.reward)
+        returns.append(total)
+    return returns
+
+
 def _records(run_dir: Path) -> list[dict]:
     """metrics.jsonl without wall-clock keys."""
     return [
@@ -62,7 +76,7 @@ def test_every_env_config_composes_with_sac(name: str) -> None:
         assert (cfg.env.action_repeat, cfg.env.frame_stack, cfg.env.image_size) == (2, 3, 84)
     paper = compose_train([f"env={name}", "algo=sac", "rl=paper"])
     assert (paper.algo.dmc.hidden_dim, paper.rl.batch_size, paper.algo.dmc.lr) == (1024, 1024, 1e-4)
-    assert (paper.rl.seed_steps, paper.algo.dmc.init_temperature) == (5000, 0.1)
+    assert (paper.rl.seed_steps, paper.algo.dmc.init_temperature) == (5000, 0.01)  # the authors'
 
 
 def test_sac_solves_the_mock_task(tmp_path: Path) -> None:
@@ -213,11 +227,17 @@ def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
         ["env=cartpole_swingup", "algo=sac", "experiment=smoke", "num_steps=1000"]
         + ["progress=false", "rl.eval_every_steps=1000", "rl.num_eval_episodes=1"]
     )
-    metrics = make_workspace(cfg, tmp_path).train()
+    ws = make_workspace(cfg, tmp_path)
+    metrics = ws.train()
     assert metrics["episode"] == 1 and metrics["step"] == 1000
     episode = next(r for r in _records(tmp_path) if "train/episode_reward" in r)
     assert episode["train/episode_length"] == 1000
-    assert 0.0 <= metrics["eval/episode_reward"] <= 1000.0
+    # the logged evaluation is the return of the trained policy, recomputed independently
+    (by_hand,) = _eval_returns_by_hand(ws, 1000, 1)
+    assert metrics["eval/episode_reward"] == pytest.approx(by_hand, rel=1e-9, abs=1e-9)
+    logged = [r for r in _records(tmp_path) if "eval/episode_reward" in r]
+    assert [r["step"] for r in logged] == [1000]
+    assert logged[0]["eval/episode_reward"] == metrics["eval/episode_reward"]
 
 
 def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
@@ -228,6 +248,7 @@ def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
         check=True,
         env=env,
         capture_output=True,
+        timeout=300,
     )
     assert (run_dir / "config.yaml").is_file() and (run_dir / "metrics.csv").is_file()
     out = subprocess.run(
@@ -236,6 +257,7 @@ def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
         env=env,
         capture_output=True,
         text=True,
+        timeout=300,
     )
     result = json.loads((run_dir / "evaluation.json").read_text())
     assert result["num_episodes"] == 2 and '"eval/episode_reward"' in out.stdout
@@ -244,6 +266,7 @@ def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
         check=True,
         env=env,
         capture_output=True,
+        timeout=300,
     )
     assert load_demonstrations(run_dir / "demos.pt", env_name="mock_reach").num_episodes == 2
 
@@ -259,7 +282,9 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
     ws = make_workspace(cfg, tmp_path)
     assert ws.replay.obs_dtype == np.uint8 and ws.obs_shape == (9, 84, 84)
     metrics = ws.train()
-    assert metrics["episode"] == 1 and 0.0 <= metrics["eval/episode_reward"] <= 1000.0
+    assert metrics["episode"] == 1
+    (by_hand,) = _eval_returns_by_hand(ws, 500, 1)
+    assert metrics["eval/episode_reward"] == pytest.approx(by_hand, rel=1e-9, abs=1e-9)
     assert load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]["obs"].dtype == np.uint8
     demos = load_demonstrations(ws.make_demonstrations(1, tmp_path / "demos.pt"))
     assert demos.obs.shape == (500, 9, 84, 84) and demos.obs.dtype == torch.uint8

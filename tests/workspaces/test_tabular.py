@@ -39,7 +39,7 @@ def test_same_seed_same_metrics_and_resume_continues(tmp_path):
     # a run stopped at step 30 then restarted in the same dir ends where the fresh one does
     run(tmp_path / "resumed", ["progress=false", "num_steps=30", "env.checkpoint_every_steps=10"])
     resumed = run(tmp_path / "resumed", ["progress=false", "num_steps=60"])
-    assert resumed == pytest.approx(fresh, rel=1e-12)
+    assert resumed == fresh  # bit-identical
     steps = [r["step"] for r in read_metrics(tmp_path / "resumed" / "metrics.jsonl")]
     assert steps == sorted(set(steps))  # no duplicated records
 

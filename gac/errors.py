@@ -1,0 +1,24 @@
+"""Errors that mean "the user asked for something wrong", and divergence.
+
+The `gac-*` commands print a `UserError` as one line, `error: <message>`, and exit with code 2
+(`GAC_DEBUG=1` shows the traceback). A `DivergenceError` ends a run whose loss, parameters or
+metrics became non-finite (exit code 3); anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+
+class UserError(Exception):
+    """A mistake in the request: a bad value, a missing or mismatched file, an unknown option."""
+
+
+class ConfigMismatchError(UserError):
+    """A run directory holds a checkpoint of another config."""
+
+
+class DivergenceError(RuntimeError):
+    """A non-finite loss, parameter or metric at `step`; `quantity` names it."""
+
+    def __init__(self, step: int, quantity: str, value: object) -> None:
+        self.step, self.quantity, self.value = int(step), quantity, value
+        super().__init__(f"run diverged at step {step}: {quantity} = {value}")

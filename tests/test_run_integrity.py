@@ -1,0 +1,240 @@
+"""Run integrity: a run directory belongs to one config, run directories never collide,
+divergence stops a run without touching its last good checkpoint, user errors are one line,
+KW resumes bit-identically, orphaned .tmp files go, wandb resumes the same run."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from gac.checkpoint import load_checkpoint
+from gac.errors import ConfigMismatchError, DivergenceError
+from gac.guard import first_non_finite
+from gac.logging import read_metrics
+from gac.workspace import config_differences, make_workspace, wandb_run_id
+from tests.conftest import REPO, compose_train
+from tests.workspaces.test_rl import SMOKE
+
+GRID = ["progress=false", "num_steps=20", "env.log_every_steps=10", "env.checkpoint_every_steps=10"]
+KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
+
+
+def _snapshot(run_dir: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(run_dir)): p.read_bytes()
+        for p in sorted(run_dir.rglob("*"))
+        if p.is_file()
+    }
+
+
+def _cli(console_script, name: str, args: list[str], cwd: Path = REPO, env=None):
+    return subprocess.run(
+        [console_script(name), *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env
+    )
+
+
+def _one_error_line(out: subprocess.CompletedProcess, code: int = 2) -> str:
+    assert out.returncode == code, out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+    return lines[0]
+
+
+# ----- 1. one config per run directory ------------------------------------------------------
+def test_config_differences_ignores_only_the_resumable_keys() -> None:
+    saved = {
+        "seed": 0,
+        "num_steps": 10,
+        "progress": True,
+        "logger": {"wandb": False},
+        "a": {"b": 1},
+    }
+    same = {"seed": 0, "num_steps": 99, "progress": False, "logger": {"wandb": True}, "a": {"b": 1}}
+    assert config_differences(saved, same) == []
+    other = {**same, "seed": 1, "a": {"b": 2, "c": 3}}
+    assert config_differences(saved, other) == ["a.b", "a.c", "seed"]
+
+
+def test_resume_with_another_config_is_refused_and_nothing_is_written(tmp_path, capsys) -> None:
+    run = tmp_path / "run"
+    make_workspace(compose_train(GRID), run).train()
+    before = _snapshot(run)
+    for change in (["seed=3"], ["algo.tabular.lr=0.5"], ["algo=mle"]):
+        with pytest.raises(ConfigMismatchError, match=change[0].split("=")[0].split(".")[-1]):
+            make_workspace(compose_train(GRID + change), run).train()
+        assert _snapshot(run) == before  # config.yaml, metrics, checkpoints untouched
+    with pytest.raises(ConfigMismatchError, match="can only be extended"):
+        make_workspace(compose_train(GRID[:1] + ["num_steps=10"] + GRID[2:]), run).train()
+    # a legitimate resume (a larger budget) says so and continues
+    capsys.readouterr()
+    final = make_workspace(compose_train(GRID[:1] + ["num_steps=30"] + GRID[2:]), run).train()
+    assert f"resuming {run} from step 20 of 30" in capsys.readouterr().out
+    assert final["step"] == 30 and final["status"] == "finished"
+    assert load_checkpoint(run / "checkpoints" / "latest.pt")["config"]["num_steps"] == 30
+
+
+def test_cli_refuses_a_run_dir_of_another_config_in_one_line(tmp_path, console_script) -> None:
+    run = tmp_path / "run"
+    ok = _cli(console_script, "gac-train", [*GRID, f"hydra.run.dir={run}"])
+    assert ok.returncode == 0, ok.stderr
+
+    def snapshot() -> dict[str, bytes]:  # Hydra's job log (cli.log) only ever appends
+        return {k: v for k, v in _snapshot(run).items() if k != "cli.log"}
+
+    before = snapshot()
+    out = _cli(console_script, "gac-train", [*GRID, "seed=3", f"hydra.run.dir={run}"])
+    line = _one_error_line(out)
+    assert "seed (0 -> 3)" in line and "another config" in line
+    assert snapshot() == before  # .hydra/ and config.yaml untouched as well
+    # gac-evaluate still works on that run (its config.yaml was not overwritten)
+    assert "seed: 0" in (run / "config.yaml").read_text()
+
+
+# ----- 2. unique run directories ------------------------------------------------------------
+def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path, console_script):
+    procs = [
+        subprocess.Popen(
+            [console_script("gac-train"), "progress=false", "num_steps=5"],
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for _ in range(2)
+    ]
+    for p in procs:
+        assert p.wait(timeout=300) == 0, p.stderr.read()
+    runs = sorted((tmp_path / "outputs" / "gridworld" / "gac").iterdir())
+    assert len(runs) == 2
+    for run in runs:
+        assert [r["step"] for r in read_metrics(run / "metrics.jsonl")] == [5]
+        # <date>_<time>_<6 hex>: readable and unique
+        assert len(run.name.split("_")) == 3 and len(run.name.split("_")[-1]) == 6
+
+
+# ----- 3. divergence ------------------------------------------------------------------------
+def test_first_non_finite_finds_the_path() -> None:
+    state = {"agent": {"w": torch.ones(3), "opt": [np.ones(2), np.array([1.0, np.nan])]}}
+    assert first_non_finite(state) == ("agent.opt[1]", "nan")
+    assert first_non_finite({"replay": np.array([np.inf]), "x": 1.0}) is None  # data not scanned
+    assert first_non_finite({"loss": float("-inf")}) == ("loss", float("-inf"))
+
+
+def test_tabular_divergence_stops_the_run_and_says_where(tmp_path, console_script) -> None:
+    run = tmp_path / "run"
+    out = _cli(
+        console_script,
+        "gac-train",
+        ["algo.tabular.lr=1e300", "num_steps=30", "progress=false", f"hydra.run.dir={run}"],
+    )
+    line = _one_error_line(out, code=3)
+    assert "diverged at step 10" in line and "eval/reward_mse" in line
+    final = json.loads((run / "metrics.json").read_text())
+    assert final["status"] == "diverged" and final["diverged_step"] == 10
+    assert not (run / "checkpoints" / "latest.pt").exists()  # nothing non-finite saved
+
+
+def test_kw_divergence_stops_the_run(tmp_path) -> None:
+    ws = make_workspace(compose_train([*KW, "num_steps=30", "algo.kw.lr=1e6"]), tmp_path)
+    with pytest.raises(DivergenceError) as exc:
+        ws.train()
+    assert json.loads((tmp_path / "metrics.json").read_text())["status"] == "diverged"
+    assert exc.value.step <= 30
+
+
+def test_dmc_divergence_keeps_the_last_good_checkpoint(tmp_path) -> None:
+    ws = make_workspace(compose_train(SMOKE), tmp_path)
+    update = ws.agent.update
+
+    def poison_after_checkpoint(batch, step):
+        if step == 230:  # after the checkpoint at step 200: the actor's weights become NaN
+            with torch.no_grad():
+                next(ws.agent.actor.parameters()).fill_(float("nan"))
+        return update(batch, step)
+
+    ws.agent.update = poison_after_checkpoint
+    with pytest.raises(DivergenceError) as exc:
+        ws.train()
+    assert exc.value.step > 200
+    latest = load_checkpoint(tmp_path / "checkpoints" / "latest.pt")
+    assert latest["step"] == 200 and first_non_finite(latest) is None
+    assert not (tmp_path / "checkpoints" / "final.pt").exists()
+    final = json.loads((tmp_path / "metrics.json").read_text())
+    assert final["status"] == "diverged" and final["diverged_step"] == exc.value.step
+    assert all(v is not None for r in read_metrics(tmp_path / "metrics.jsonl") for v in r.values())
+
+
+# ----- 5. one-line user errors --------------------------------------------------------------
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["num_steps=-5"], "num_steps must be a positive integer; got -5"),
+        (["num_steps=abc"], "num_steps must be a positive integer; got 'abc'"),
+        (["env=mock_reach", "algo=sac", "demos=x.pt"], "demos= is not used by algo=sac"),
+        (["env=mock_reach", "algo=dac", "demos=/no/such.pt"], "/no/such.pt"),
+        (["env=mock_reach", "algo=dac"], "needs demonstrations"),
+        (["env=kw_edu", "env.table=/no/table.csv"], "parameter table not found"),
+    ],
+)
+def test_gac_train_user_errors_are_one_line(tmp_path, console_script, args, message) -> None:
+    out = _cli(
+        console_script, "gac-train", [*args, "progress=false", f"hydra.run.dir={tmp_path / 'r'}"]
+    )
+    assert message in _one_error_line(out)
+    assert not (tmp_path / "r" / "config.yaml").exists()
+
+
+def test_gac_debug_shows_the_traceback(tmp_path, console_script) -> None:
+    import os
+
+    env = {**os.environ, "GAC_DEBUG": "1"}
+    out = _cli(console_script, "gac-train", ["num_steps=-5", f"hydra.run.dir={tmp_path}"], env=env)
+    assert out.returncode != 0 and "Traceback" in out.stderr
+
+
+@pytest.mark.parametrize(
+    "command, args",
+    [("gac-evaluate", []), ("gac-demos", ["out=x.pt"]), ("gac-transfer", ["env=gridworld"])],
+)
+def test_run_commands_refuse_unknown_arguments(tmp_path, console_script, command, args) -> None:
+    out = _cli(console_script, command, [f"run={tmp_path}", *args, "num_episods=3"])
+    assert "unknown argument(s) num_episods" in _one_error_line(out)
+    out = _cli(console_script, command, [f"run={tmp_path}", *args])
+    assert "not a gac run directory" in _one_error_line(out)
+
+
+# ----- 7. one resume path: KW bit-identical, .tmp cleanup, wandb id --------------------------
+def test_kw_resume_is_bit_identical_with_no_duplicated_records(tmp_path) -> None:
+    full = make_workspace(compose_train([*KW, "num_steps=6"]), tmp_path / "full").train()
+    part = tmp_path / "part"
+    make_workspace(compose_train([*KW, "num_steps=4"]), part).train()
+    resumed = make_workspace(compose_train([*KW, "num_steps=6"]), part).train()
+    assert resumed == full  # bit-identical, not approx
+    steps = [r["step"] for r in read_metrics(part / "metrics.jsonl")]
+    assert steps == [0, 1, 2, 3, 4, 5, 6]
+    assert steps == [r["step"] for r in read_metrics(tmp_path / "full" / "metrics.jsonl")]
+
+
+def test_orphaned_tmp_files_are_removed_on_start(tmp_path) -> None:
+    orphan = tmp_path / "checkpoints" / ".latest.pt.abc123.tmp"
+    orphan.parent.mkdir(parents=True)
+    orphan.write_bytes(b"half a checkpoint")
+    make_workspace(compose_train(GRID), tmp_path).train()
+    assert not orphan.exists() and (tmp_path / "checkpoints" / "latest.pt").exists()
+
+
+def test_wandb_resume_continues_the_same_run(tmp_path) -> None:
+    assert wandb_run_id(tmp_path) == wandb_run_id(tmp_path / ".")
+    assert wandb_run_id(tmp_path / "a") != wandb_run_id(tmp_path / "b")
+    ws = make_workspace(compose_train([*GRID, "logger=wandb"]), tmp_path)
+    ws.train()
+    ws2 = make_workspace(
+        compose_train([*GRID[:1], "num_steps=30", *GRID[2:], "logger=wandb"]), tmp_path
+    )
+    ws2.train()
+    runs = sorted((tmp_path / "wandb").glob("offline-run-*"))
+    assert runs and all(r.name.endswith(wandb_run_id(tmp_path)) for r in runs)
