@@ -34,6 +34,7 @@ USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 # same types are bugs and keep their traceback.
 SETUP_ERRORS = (UserError, CheckpointError, ValueError, TypeError, FileNotFoundError, KeyError)
 
+
 def fail(message: str, code: int = USER_ERROR_EXIT) -> None:
     """Print `error: <message>` to stderr and exit with `code`."""
     print(f"error: {message}", file=sys.stderr)

@@ -20,7 +20,9 @@ def steps_of(total: int | float, spec: int | float | None) -> int | None:
         return None
     spec = float(spec)
     if spec <= 0:
-        raise ValueError(f"a step spec must be positive (a fraction in (0, 1] or steps); got {spec}")
+        raise ValueError(
+            f"a step spec must be positive (a fraction in (0, 1] or steps); got {spec}"
+        )
     return int(round(spec * float(total))) if spec <= 1 else int(spec)
 
 
