@@ -1,9 +1,10 @@
 # gac-train: one entry point for every environment family and algorithm.
 #   gac-train env=<name> algo=<name> score=<exact|learned> [seed=..] [num_steps=..]
 defaults:
+  - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning);
+                          # DMC env configs override it to learned (before env, so they can)
   - env: gridworld        # environment (and its family's Workspace)
   - algo: gac             # IRL / imitation / RL algorithm
-  - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning)
   - rl: cpu               # SAC preset for DMC families: cpu | paper
   - logger: jsonl         # jsonl (plain files only) | wandb (also wandb, offline by default)
   - _self_

@@ -20,6 +20,7 @@ from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import InstantiationException
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
@@ -55,6 +56,10 @@ def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
         if _debug():
             raise
         fail(str(exc), DIVERGED_EXIT)
+    except InstantiationException as exc:  # Hydra's wrapper around an algorithm's own error
+        if _debug() or not isinstance(exc.__cause__, expected):
+            raise
+        fail(str(exc.__cause__))
     except expected as exc:
         if _debug():
             raise
@@ -216,11 +221,20 @@ def evaluate() -> None:
 
 
 def demos() -> None:
-    """`gac-demos run=<run dir> num_episodes=10 [out=<file>]`: roll the expert out to a file."""
+    """`gac-demos run=<run dir> num_episodes=10 [out=<file>]`: roll the expert out to a file;
+    `ship=true` writes the SAC run's actor, 10 episodes and expert.json into gac/experts/<env>/
+    (the files imitation runs use when given no demos=)."""
 
     def main(argv: list[str]) -> None:
-        args = parse_args(argv, ("run",), {"run": None, "num_episodes": 10, "out": None})
+        args = parse_args(
+            argv, ("run",), {"run": None, "num_episodes": 10, "out": None, "ship": False}
+        )
         num_episodes = positive_int(args.num_episodes, "num_episodes")
+        if args.ship:
+            from gac.experts import ship_expert
+
+            print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
+            return
         out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
         path = load_run(args.run).make_demonstrations(num_episodes, out)
         print(f"wrote {path}")

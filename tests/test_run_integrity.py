@@ -176,7 +176,8 @@ def test_dmc_divergence_keeps_the_last_good_checkpoint(tmp_path) -> None:
         (["num_steps=abc"], "num_steps must be a positive integer; got 'abc'"),
         (["env=mock_reach", "algo=sac", "demos=x.pt"], "demos= is not used by algo=sac"),
         (["env=mock_reach", "algo=dac", "demos=/no/such.pt"], "/no/such.pt"),
-        (["env=mock_reach", "algo=dac"], "needs demonstrations"),
+        (["env=mock_reach", "algo=dac"], "needs demonstrations and env 'mock_reach' ships none"),
+        (["env=mock_reach", "algo=gac", "score=exact"], "needs score=learned"),
         (["env=kw_edu", "env.table=/no/table.csv"], "parameter table not found"),
     ],
 )

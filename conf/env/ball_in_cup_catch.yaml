@@ -1,4 +1,6 @@
 # DeepMind Control ball_in_cup catch, from states (Table 2 of the paper).
+defaults:
+  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
 name: ball_in_cup_catch
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

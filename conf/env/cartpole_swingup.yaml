@@ -1,4 +1,6 @@
 # DeepMind Control cartpole swingup, from states (Table 2 of the paper).
+defaults:
+  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
 name: cartpole_swingup
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

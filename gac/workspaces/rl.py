@@ -31,6 +31,8 @@ from gac.checkpoint import FINAL, CheckpointError, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
+from gac.errors import UserError
+from gac.experts import shipped_demonstrations
 from gac.guard import check_metrics
 from gac.workspace import NotAvailableError, Workspace
 
@@ -93,10 +95,14 @@ class DMCWorkspace(Workspace):
         """The `demos=<file>` demonstrations, checked against this env; `num_demos=<k>` keeps k."""
         path = self.cfg.get("demos")
         if not path:
-            raise ValueError(
-                f"algo {self.cfg.algo.name!r} needs demonstrations: pass demos=<file> "
-                "(make one with `gac-demos run=<expert run dir>`)"
-            )
+            path = shipped_demonstrations(str(self.cfg.env.name))
+            if path is None:
+                raise UserError(
+                    f"algo {self.cfg.algo.name!r} needs demonstrations and env "
+                    f"{self.cfg.env.name!r} ships none: pass demos=<file> (make one with "
+                    "`gac-demos run=<expert run dir>`)"
+                )
+            print(f"demos: using the shipped demonstrations {path}")
         num_demos = self.cfg.get("num_demos")
         return load_demonstrations(
             path,

@@ -15,6 +15,7 @@ from hydra.errors import InstantiationException
 
 from gac.algos.imitation import REWARD_FILE, export_reward, load_reward_file
 from gac.checkpoint import load_checkpoint
+from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import NotAvailableError, make_workspace
 from tests.conftest import compose_train
@@ -89,7 +90,7 @@ def test_gac_with_exact_scores_on_dmc_fails_clearly(demos_path: Path, tmp_path) 
 
 def test_imitation_without_demonstrations_fails_clearly(tmp_path) -> None:
     cfg = compose_train(["env=mock_reach", "algo=dac", "experiment=smoke"])
-    with pytest.raises(ValueError, match="needs demonstrations: pass demos="):
+    with pytest.raises(UserError, match="ships none: pass demos="):
         make_workspace(cfg, tmp_path)
 
 

@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 
 from gac.checkpoint import load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations
+from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
 from gac.workspaces.rl import EVAL_SEED_OFFSET, DMCWorkspace
@@ -218,7 +219,7 @@ def test_agents_that_ask_receive_demonstrations(tmp_path: Path) -> None:
     assert isinstance(ws.agent["demonstrations"], Demonstrations)
     assert ws.agent["demonstrations"].num_episodes == 2
     del cfg["demos"]
-    with pytest.raises(ValueError, match="needs demonstrations: pass demos="):
+    with pytest.raises(UserError, match="ships none: pass demos="):
         DMCWorkspace(cfg, tmp_path / "imitator2")
 
 

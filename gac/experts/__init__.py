@@ -1,0 +1,114 @@
+"""Shipped experts: a trained SAC actor and 10 demonstration episodes per DMC task.
+
+`gac/experts/<env>/` holds, for cartpole_swingup, ball_in_cup_catch and walker_walk:
+
+| file | what |
+| --- | --- |
+| `actor.pt` | the expert's SAC actor (`{"format": "gac.expert_actor", "kwargs", "state_dict"}`) |
+| `demos_10.pt` | 10 deterministic episodes of it, a `gac.data.demos` file (schema version 1) |
+| `expert.json` | where it came from (run, algo, steps, seed, its final evaluation) and the demos' returns |
+
+Imitation runs given no `demos=` use the env's shipped demonstrations (and say so). The files
+are written from a trained run by `gac-demos run=<expert run> ship=true`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from gac.errors import UserError
+
+EXPERTS_DIR = Path(__file__).resolve().parent
+ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
+ACTOR_FORMAT = "gac.expert_actor"
+
+
+def shipped_envs() -> list[str]:
+    """Env names that have shipped expert files."""
+    return sorted(p.name for p in EXPERTS_DIR.iterdir() if (p / INFO_FILE).is_file())
+
+
+def shipped_demonstrations(env_name: str) -> Path | None:
+    """The env's shipped demonstrations file, or None."""
+    path = EXPERTS_DIR / env_name / DEMOS_FILE
+    return path if path.is_file() else None
+
+
+def expert_info(env_name: str) -> dict[str, Any]:
+    """The env's `expert.json` (UserError listing the shipped envs if there is none)."""
+    path = EXPERTS_DIR / env_name / INFO_FILE
+    if not path.is_file():
+        raise UserError(f"no shipped expert for {env_name!r}; shipped: {', '.join(shipped_envs())}")
+    return json.loads(path.read_text())
+
+
+class ExpertPolicy:
+    """A shipped SAC actor acting deterministically: a = tanh(mu(x))."""
+
+    def __init__(self, actor: torch.nn.Module) -> None:
+        self.actor = actor.eval()
+
+    def act(self, obs: np.ndarray, eval_mode: bool = True) -> np.ndarray:
+        with torch.no_grad():
+            mu, _ = self.actor(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))
+        return torch.tanh(mu)[0].numpy()
+
+
+def load_expert_policy(env_name: str) -> ExpertPolicy:
+    """The env's shipped expert actor."""
+    from gac.algos.sac import Actor
+
+    expert_info(env_name)  # a clear error if there is none
+    state = load_checkpoint(EXPERTS_DIR / env_name / ACTOR_FILE)
+    if state.get("format") != ACTOR_FORMAT:
+        raise UserError(f"{EXPERTS_DIR / env_name / ACTOR_FILE} is not a {ACTOR_FORMAT} file")
+    actor = Actor(**state["kwargs"])
+    actor.load_state_dict(state["state_dict"])
+    return ExpertPolicy(actor)
+
+
+def ship_expert(workspace: Any, num_episodes: int = 10) -> Path:
+    """Write `gac/experts/<env>/` from a trained SAC run's Workspace (states only)."""
+    cfg = workspace.cfg
+    if str(cfg.algo.name) != "sac" or cfg.env.get("from_pixels", False):
+        raise UserError("ship=true takes a SAC run on a state-based DMC env")
+    from gac.data.demos import load_demonstrations
+
+    out = EXPERTS_DIR / str(cfg.env.name)
+    step = workspace.load_policy()
+    actor = workspace.agent.actor
+    kwargs = {
+        "feature_dim": int(workspace.obs_shape[0]),
+        "action_dim": int(workspace.action_dim),
+        "hidden_dim": int(cfg.algo.dmc.hidden_dim),
+        "hidden_depth": int(cfg.algo.dmc.hidden_depth),
+        "log_std_bounds": tuple(float(v) for v in cfg.algo.dmc.log_std_bounds),
+    }
+    state_dict = {k: v.detach().cpu().clone() for k, v in actor.state_dict().items()}
+    save_checkpoint(
+        out / ACTOR_FILE, {"format": ACTOR_FORMAT, "kwargs": kwargs, "state_dict": state_dict}
+    )
+    demos_path = workspace.make_demonstrations(num_episodes, out / DEMOS_FILE)
+    returns = [float(r) for r in load_demonstrations(demos_path).episode_returns]
+    final_path = Path(workspace.run_dir) / "metrics.json"
+    final = json.loads(final_path.read_text()) if final_path.is_file() else {}
+    info = {
+        "env": str(cfg.env.name),
+        "algo": "sac",
+        "rl": str(cfg.rl.name),
+        "seed": int(cfg.seed),
+        "train_steps": step,
+        "eval_return": final.get("eval/episode_reward"),
+        "demo_returns": returns,
+        "mean_demo_return": float(np.mean(returns)),
+        "command": f"gac-train env={cfg.env.name} algo=sac rl={cfg.rl.name} seed={cfg.seed} "
+        f"num_steps={step}",
+    }
+    atomic_write_text(out / INFO_FILE, json.dumps(info, indent=2) + "\n")
+    return out
