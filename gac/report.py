@@ -19,7 +19,9 @@ families) and `eval/episode_reward` for RL runs; a `metric=` that no run reports
 demonstrations they learned from, as the paper's Table 2 reports the expert beside the algorithms.
 
 Beside `report.md` (or `out`) goes `report.json` (`<out stem>.json`):
-`{"sweep", "metric": {env: key}, "results": {env: {algo: [final value per counted run]}},
+`{"sweep", "protocol": {shared settings, seeds, num_steps and eval cadence per env}, "metric":
+{env: key}, "results": {env: {algo: [final value per counted run]}}, "results_last3": {the same
+runs' means of their last three evaluations, null with fewer},
 "runs": {env: {algo: {"finished", "diverged", "incomplete", "missing_metric"}}}, "excluded":
 [{"run", "env", "algo", "status", ...}], "expert": {env: mean demo return}}` (`expert` only when
 there is one). The four counts partition a cell's runs: `finished` counts the finished runs with
@@ -108,6 +110,49 @@ class Summary:
     curves: dict[tuple[str, str], list[Curve]] = field(default_factory=lambda: defaultdict(list))
     metric_names: dict[str, str] = field(default_factory=dict)
     excluded: list[dict[str, Any]] = field(default_factory=list)
+    last3: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
+    protocol: dict[str, Any] = field(default_factory=dict)
+
+
+# Settings a results file records as its protocol (values shared by all runs, else the list of
+# distinct values); `protocol` is an experiment config's own section (experiment=table2_cpu).
+PROTOCOL_KEYS = (
+    "protocol",
+    "rl.name",
+    "num_demos",
+    "rl.num_eval_episodes",
+    "rl.num_final_eval_episodes",
+    "rl.seed_steps",
+    "rl.batch_size",
+    "rl.hidden_dim",
+    "rl.gac",
+)
+
+
+def protocol_of(runs: list[Run]) -> dict[str, Any]:
+    """The settings behind a report: `PROTOCOL_KEYS` (shared value, or distinct values),
+    the seeds, and the budget and evaluation cadence per env."""
+    values: dict[str, list[Any]] = defaultdict(list)
+    for run in runs:
+        for key in PROTOCOL_KEYS:
+            value = OmegaConf.select(run.cfg, key, default=None)
+            if isinstance(value, DictConfig):
+                value = OmegaConf.to_container(value, resolve=True)
+            if value is not None and value not in values[key]:
+                values[key].append(value)
+    doc: dict[str, Any] = {k: v[0] if len(v) == 1 else v for k, v in values.items()}
+    doc["seeds"] = sorted({int(run.cfg.get("seed", 0)) for run in runs})
+    doc["num_steps"] = {run.env: OmegaConf.select(run.cfg, "num_steps") for run in runs}
+    doc["eval_every_steps"] = {
+        run.env: OmegaConf.select(run.cfg, "rl.eval_every_steps", default=None) for run in runs
+    }
+    return doc
+
+
+def last_evaluations_mean(run: Run, key: str, count: int = 3) -> float | None:
+    """Mean of the run's last `count` logged values of `key` (None if it has fewer)."""
+    values = [r[key] for r in run.records if r.get(key) is not None]
+    return float(np.mean(values[-count:])) if len(values) >= count else None
 
 
 def find_runs(sweep_dir: Path) -> list[Path]:
@@ -236,6 +281,7 @@ def _add_run(summary: Summary, run: Run, key: str, sweep_dir: Path) -> None:
     value = run.final.get(key) if run.status == FINISHED else None
     if value is not None:
         cell.add(FINISHED, float(value))
+        summary.last3[(run.env, run.label)].append(last_evaluations_mean(run, key))
     else:
         kind = MISSING_METRIC if run.status == FINISHED else run.status
         cell.add(kind if kind in COUNT_KEYS else INCOMPLETE)
@@ -254,6 +300,7 @@ def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
         summary.metric_names[run.env] = key
         _add_run(summary, run, key, sweep_dir)
     summary.expert = {env: r for env, r in summary.expert.items() if r}
+    summary.protocol = protocol_of(runs)
     return summary
 
 
@@ -286,6 +333,27 @@ def markdown_table(summary: Summary, metric_name: str) -> str:
         if summary.expert:
             expert = summary.expert.get(env)
             cells.append(format_stats(expert) if expert else "-")
+        lines.append(f"| {env} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def last3_markdown(summary: Summary) -> str:
+    """A table of the mean over counted runs of each run's last-three-evaluations mean."""
+    envs = sorted({env for env, _ in summary.last3})
+    algos = sorted({algo for _, algo in summary.last3})
+    if not envs:
+        return ""
+    lines = [
+        "Mean of the last three evaluations (mean ± std over the same runs):",
+        "",
+        "| | " + " | ".join(algos) + " |",
+        "|---" * (len(algos) + 1) + "|",
+    ]
+    for env in envs:
+        cells = []
+        for algo in algos:
+            values = [v for v in summary.last3.get((env, algo), []) if v is not None]
+            cells.append(format_stats(values) if values else "-")
         lines.append(f"| {env} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -336,8 +404,13 @@ def report_json(summary: Summary, sweep_dir: Path) -> dict[str, Any]:
         runs[env][algo] = cell.counts
     doc: dict[str, Any] = {
         "sweep": str(sweep_dir),
+        "protocol": summary.protocol,
         "metric": dict(sorted(summary.metric_names.items())),
         "results": dict(results),
+        "results_last3": {  # per counted run: the mean of its last three evaluations
+            env: {algo: summary.last3.get((env, algo), []) for algo in algos}
+            for env, algos in results.items()
+        },
         "runs": dict(runs),
         "excluded": summary.excluded,
     }
@@ -406,6 +479,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     summary = collect(runs, metric, sweep_dir)
     name = metric or "final metric (mean ± std (seeds))"
     text = f"# Report for {sweep_dir}\n\n{runs_line(summary)}\n\n" + markdown_table(summary, name)
+    if last3 := last3_markdown(summary):
+        text += "\n" + last3
     text += "\n" + exclusions_markdown(summary)
     pngs = plot_curves(summary.curves, summary.metric_names, out.parent) if summary.curves else []
     if pngs:

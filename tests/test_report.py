@@ -154,7 +154,12 @@ def test_report_json_has_the_documented_shape(tmp_path) -> None:
     assert out == tmp_path / "out" / "table.md"
     text = (tmp_path / "out" / "table.json").read_text()
     doc = json.loads(text)
-    assert set(doc) == {"sweep", "metric", "results", "runs", "excluded"}  # no demos: no expert
+    assert set(doc) == {  # no demos: no expert
+        "sweep", "protocol", "metric", "results", "results_last3", "runs", "excluded"
+    }  # fmt: skip
+    assert doc["protocol"]["seeds"] == sorted(doc["protocol"]["seeds"])
+    assert set(doc["results_last3"]["gridworld"]) == {"irl", "maxent"}
+    assert len(doc["results_last3"]["gridworld"]["maxent"]) == 2  # one entry per counted run
     assert doc["sweep"] == str(sweep)
     assert doc["metric"] == {"gridworld": "eval/reward_mse"}
     assert doc["results"] == {"gridworld": {"irl": [], "maxent": [1.0, 3.0]}}

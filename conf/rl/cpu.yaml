@@ -15,6 +15,7 @@ log_std_bounds: [-5.0, 2.0]
 # The RL loop (gac.workspaces.rl.DMCWorkspace), in agent steps.
 eval_every_steps: 10000       # deterministic-policy evaluation -> eval/episode_reward
 num_eval_episodes: 10
+num_final_eval_episodes: 20  # the final evaluation (the reported return): the paper's 20 trajectories
 log_every_steps: 1000         # train/* losses and steps/s
 checkpoint_every_steps: 10000 # checkpoints/latest.pt at the next episode end
 save_replay: true             # store the replay buffer inside latest.pt (exact resume)

@@ -103,6 +103,7 @@ class DMCWorkspace(Workspace):
                     "`gac-demos run=<expert run dir>`)"
                 )
             print(f"demos: using the shipped demonstrations {path}")
+            self.cfg.demos = str(path)  # recorded in config.yaml (and read by gac-report)
         num_demos = self.cfg.get("num_demos")
         return load_demonstrations(
             path,
@@ -186,7 +187,7 @@ class DMCWorkspace(Workspace):
                     self.step,
                 )
             if self.step % int(rl.eval_every_steps) == 0:
-                self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+                self.last_eval = self.run_eval(self.num_eval_episodes(self.step), self.step)
                 self.log(self.last_eval, self.step)
             if time_step.last():
                 self.episode += 1
@@ -208,11 +209,19 @@ class DMCWorkspace(Workspace):
         bar.close()
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:
-            self.last_eval = self.run_eval(int(rl.num_eval_episodes), self.step)
+            self.last_eval = self.run_eval(self.num_eval_episodes(self.step), self.step)
             self.log(self.last_eval, self.step)
         self.save_final()
         self.agent.save_reward(self.run_dir / "reward.pt")  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
+
+    def num_eval_episodes(self, step: int) -> int:
+        """Episodes of the evaluation at `step`: `rl.num_final_eval_episodes` at the last step
+        (the number the final return is reported over), else `rl.num_eval_episodes`."""
+        rl = self.cfg.rl
+        if step >= int(self.cfg.num_steps) and rl.get("num_final_eval_episodes"):
+            return int(rl.num_final_eval_episodes)
+        return int(rl.num_eval_episodes)
 
     def rollout(self, env, num_episodes: int, sample: bool = False) -> list[dict[str, Any]]:
         """Episodes of the agent in `env` (deterministic actions, or sampled from pi when

@@ -140,7 +140,24 @@ def test_q_gradient_check_on_a_trained_gac_run_and_its_error_for_other_algos(
 
 def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
     cfg = compose_train(["experiment=table2_cpu", "env=ball_in_cup_catch", "algo=gac"])
-    assert cfg.num_steps == 8000 and cfg.num_demos == 1 and cfg.score.name == "learned"
-    assert cfg.demos == "outputs/demos/ball_in_cup_catch_10.pt"
-    assert cfg.rl.name == "cpu" and cfg.rl.eval_every_steps == 4000
+    assert cfg.num_steps == 80000 and cfg.num_demos == 1 and cfg.score.name == "learned"
+    assert cfg.demos is None  # the shipped demonstrations
+    assert cfg.rl.name == "cpu" and cfg.rl.eval_every_steps == 8000  # 10 evaluation points
+    assert (cfg.rl.num_eval_episodes, cfg.rl.num_final_eval_episodes) == (10, 20)
     assert cfg.algo.dmc.score_overrides.alpha_g == cfg.rl.gac.alpha_g
+    other = compose_train(["experiment=table2_cpu", "env=finger_spin", "algo=sac"])
+    assert other.num_steps == 100000 and other.rl.eval_every_steps == 10000
+    shorter = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "num_steps=5000"])
+    assert shorter.rl.eval_every_steps == 500
+
+
+def test_table2_cpu_sweeps_the_whole_protocol() -> None:
+    from hydra import compose, initialize_config_dir
+
+    from tests.conftest import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("train", ["experiment=table2_cpu"], return_hydra_config=True)
+    params = cfg.hydra.sweeper.params
+    assert params.env == "cartpole_swingup,ball_in_cup_catch"
+    assert params.algo == "bc,dac,airl,gcl,gac,sac" and params.seed == "0,1,2"
