@@ -161,3 +161,27 @@ def test_table2_cpu_sweeps_the_whole_protocol() -> None:
     params = cfg.hydra.sweeper.params
     assert params.env == "cartpole_swingup,ball_in_cup_catch"
     assert params.algo == "bc,dac,airl,gcl,gac,sac" and params.seed == "0,1,2"
+
+
+def test_table2_paper_is_the_authors_protocol() -> None:
+    from hydra import compose, initialize_config_dir
+
+    from tests.conftest import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose(
+            "train", ["experiment=table2_paper", "env=walker_walk", "algo=gac"],
+            return_hydra_config=True,
+        )  # fmt: skip
+    params = cfg.hydra.sweeper.params
+    assert len(params.env.split(",")) == 9 and params.seed == "range(10)"
+    assert cfg.num_steps == 1_000_000 and cfg.rl.num_final_eval_episodes == 20
+    dmc = cfg.algo.dmc  # every row of the authors' GAC config
+    assert (dmc.sac.hidden_dim, dmc.sac.lr, dmc.sac.init_temperature) == (1024, 1e-4, 0.01)
+    assert (cfg.rl.batch_size, cfg.rl.seed_steps) == (1024, 5000)
+    over = dmc.score_overrides
+    assert (over.hidden_dim, over.batch_size, over.lr_q_gradient) == (1024, 512, 1e-4)
+    assert (over.alpha_g, over.target_update_every) == (0.005, 2)
+    assert (dmc.reward_lr, dmc.reward_update_every_steps) == (1e-5, 20)
+    assert (dmc.initial_batch_size, dmc.warmup_updates) == (1024, 100)
+    assert dmc.reward_update_until_step == 2_000_000
