@@ -13,6 +13,7 @@ and whose actions are float32 in [-1, 1]^A (rescaled to the task's bounds). Epis
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the mujoco import
 
@@ -34,11 +35,24 @@ def make_env(
     action_repeat: int = 1,
     frame_stack: int = 3,
     image_size: int = 84,
+    perturb: Mapping[str, float] | None = None,
 ) -> dm_env.Environment:
-    """Build a seeded DMC env; see the module docstring for observation and action conventions."""
+    """Build a seeded DMC env; see the module docstring for observation and action conventions.
+
+    `perturb`: multiplicative factors on the MuJoCo model, keys `surface_friction`,
+    `joint_friction`, `joint_damping` (`gac.envs.perturb`; the friction-perturbed tasks of
+    Table 3), applied to the physics right after `suite.load`; the model keeps them across
+    resets. None / empty: the nominal task. ValueError for unknown keys, non-positive factors,
+    or a non-empty `perturb` on the mock domain.
+    """
+    from gac.envs.perturb import apply_perturbation, validate_perturbation
+
+    factors = validate_perturbation(perturb)
     if domain == "mock":
         if from_pixels:
             raise ValueError("the mock env has no pixel observations")
+        if factors:
+            raise ValueError("the mock env has no physics to perturb (perturb must be empty)")
         env: dm_env.Environment = ReachEnv(task=task, seed=seed)
     else:
         from dm_control import suite
@@ -46,6 +60,8 @@ def make_env(
         if (domain, task) not in suite.ALL_TASKS:
             raise ValueError(f"unknown dm_control task {domain}_{task}")
         env = suite.load(domain, task, task_kwargs={"random": int(seed)})
+        if factors:
+            apply_perturbation(env.physics, **factors)
     env = wrappers.ActionRepeat(env, action_repeat)
     env = wrappers.ActionRescale(env)
     env = wrappers.ActionCheck(env)
