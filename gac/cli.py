@@ -242,20 +242,65 @@ def demos() -> None:
     _run_command(main)
 
 
+def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
+    """The `gac-train` overrides of a transfer run (see `transfer`)."""
+    from gac.algos.transfer import source_config
+
+    source = Path(args.run).resolve()
+    src = source_config(source)
+    if src["env"].get("family") != "dmc":
+        raise UserError(f"transfer source {source} is not a DMC run")
+    target = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
+    if not target.is_file():
+        options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
+        raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
+    if OmegaConf.load(target).get("family") != "dmc":
+        raise UserError(f"transfer target {args.env!r} is not a DMC env")
+    if args.mode not in ("reward", "direct"):
+        raise UserError(f"mode must be reward or direct; got {args.mode!r}")
+    algo = "transfer" if args.mode == "reward" else "direct"
+    overrides = [
+        f"env={args.env}",
+        f"algo={algo}",
+        f"algo.source={source}",
+        f"rl={src['rl']['name']}",
+    ]
+    overrides.append(f"seed={args.seed if args.seed is not None else src['seed']}")
+    if args.mode == "direct":  # one episode of acting, then the final evaluation
+        overrides.append("num_steps=1000")
+    else:
+        overrides.append(f"num_steps={args.num_steps or src['num_steps']}")
+    if not any(o.startswith("hydra.run.dir=") for o in extra):
+        overrides.append(
+            f"hydra.run.dir=outputs/transfer/{args.env}/{src['algo']['name']}"
+            "/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}"
+        )
+    return overrides + extra
+
+
 def transfer() -> None:
-    """`gac-transfer run=<run dir> env=<env config> num_steps=N`: re-optimise a learned reward."""
+    """`gac-transfer run=<source run> env=<target env> [num_steps=N] [seed=k] [mode=reward|direct]
+    [gac-train overrides]`: a new run in `outputs/transfer/<target>/<source algo>/<time>_<id>`
+    that trains SAC from scratch on the source run's frozen learned reward in the target env
+    (`algo=transfer`; num_steps defaults to the source's), or with `mode=direct` evaluates the
+    source's policy there without training (`algo=direct`). Its `eval/episode_reward` is the
+    target env's true return; resume, gac-evaluate and gac-report treat it as any run."""
+    own = ("run", "env", "num_steps", "seed", "mode")
+    argv = sys.argv[1:]
+    mine = [a for a in argv if a.split("=", 1)[0] in own]
+    extra = [a for a in argv if a not in mine]
 
-    def main(argv: list[str]) -> None:
-        args = parse_args(argv, ("run", "env"), {"run": None, "env": None, "num_steps": None})
-        env_path = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
-        if not env_path.is_file():
-            options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
-            raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
-        workspace = load_run(args.run)
-        result = workspace.transfer(OmegaConf.load(env_path), args.num_steps)
-        print(json.dumps(result, indent=2))
+    def build() -> list[str]:
+        args = parse_args(
+            mine,
+            ("run", "env"),
+            {"run": None, "env": None, "num_steps": None, "seed": None, "mode": "reward"},
+        )
+        return transfer_overrides(args, extra)
 
-    _run_command(main)
+    overrides = run_reporting_errors(build, setup=True)
+    sys.argv = [sys.argv[0], *overrides]
+    train()
 
 
 def report() -> None:

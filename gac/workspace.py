@@ -264,12 +264,6 @@ class Workspace(ABC):
             f"gac-demos is not available for env family {self.cfg.env.family!r} yet"
         )
 
-    def transfer(self, target_env: DictConfig, num_steps: int) -> dict[str, Any]:
-        """Re-optimise the run's learned reward in another environment."""
-        raise NotAvailableError(
-            f"gac-transfer is not available for env family {self.cfg.env.family!r} yet"
-        )
-
 
 def make_workspace(cfg: DictConfig, run_dir: str | Path) -> Workspace:
     """Build the Workspace named by `cfg.env.workspace` (a dotted class path)."""

@@ -5,7 +5,8 @@ Workspace calls only these methods; optional capabilities have a default here in
 probed with `hasattr`:
 
     act(obs, eval_mode) -> action          required
-    update(batch, step) -> metrics         required (one call per env step after the seed steps)
+    update(batch, step) -> metrics         required (one call per env step after the seed steps;
+                                           never for an agent with `learns = False`)
     state_dict() / load_state_dict(state)  required
     observe_reset(obs)                     every episode start, seed steps included (default: no-op)
     learned_reward() -> nn.Module | None   the learned r_theta(x, a), if any (default: None)
@@ -33,6 +34,7 @@ class Agent(ABC):
     """Base of every agent the DMC Workspace trains (see module doc)."""
 
     name = "agent"
+    learns = True  # False: the Workspace never calls `update` (and takes no random seed steps)
 
     @abstractmethod
     def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:

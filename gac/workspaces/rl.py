@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from hydra.errors import InstantiationException
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
@@ -75,6 +76,7 @@ class DMCWorkspace(Workspace):
             action_repeat=int(e.get("action_repeat", 1)),
             frame_stack=int(e.get("frame_stack", 3)),
             image_size=int(e.get("image_size", 84)),
+            perturb=OmegaConf.to_container(e.perturb, resolve=True) if e.get("perturb") else None,
         )
 
     def make_agent(self) -> Any:
@@ -89,7 +91,12 @@ class DMCWorkspace(Workspace):
         if "demonstrations" in agent_kwargs:
             del agent_kwargs["demonstrations"]
             objects["demonstrations"] = self.load_demonstrations()
-        return instantiate(agent_kwargs, **objects)
+        try:
+            return instantiate(agent_kwargs, **objects)
+        except InstantiationException as exc:  # the algorithm's own message, not Hydra's wrapper
+            if isinstance(exc.__cause__, UserError | ValueError):
+                raise exc.__cause__ from None
+            raise
 
     def load_demonstrations(self) -> Demonstrations:
         """The `demos=<file>` demonstrations, checked against this env; `num_demos=<k>` keeps k."""
@@ -155,19 +162,23 @@ class DMCWorkspace(Workspace):
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
         update_metrics: dict[str, float] = {}
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
-        time_step = self.env.reset()
-        self.agent.observe_reset(time_step.observation)
-        episode_reward, episode_length = 0.0, 0
+        time_step = None  # episodes start at the top of the loop, so a run that stops at an
+        episode_reward, episode_length = 0.0, 0  # episode end and one extended from there agree
         start_time, start_step = time.perf_counter(), self.step
         while self.step < num_steps:
+            if time_step is None or time_step.last():
+                time_step = self.env.reset()
+                self.agent.observe_reset(time_step.observation)
+                episode_reward, episode_length = 0.0, 0
             obs = time_step.observation
-            if self.step < self.update_start_step:
+            if self.agent.learns and self.step < self.update_start_step:
                 action = self.rng.uniform(-1.0, 1.0, size=self.action_dim).astype(np.float32)
             else:
                 action = self.agent.act(obs, eval_mode=False)
                 check_metrics({"action": action}, self.step)  # NaN weights show here first
-                batch = self.replay.sample(int(rl.batch_size), self.rng, self.device)
-                update_metrics = self.agent.update(batch, self.step)
+                if self.agent.learns:
+                    batch = self.replay.sample(int(rl.batch_size), self.rng, self.device)
+                    update_metrics = self.agent.update(batch, self.step)
             time_step = self.env.step(action)
             self.replay.add(
                 obs, action, time_step.reward, time_step.observation, time_step.discount
@@ -203,9 +214,6 @@ class DMCWorkspace(Workspace):
                 if self.step >= next_checkpoint:
                     self.save()
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
-                time_step = self.env.reset()
-                self.agent.observe_reset(time_step.observation)
-                episode_reward, episode_length = 0.0, 0
         bar.close()
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:

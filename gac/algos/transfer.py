@@ -1,0 +1,186 @@
+"""Reward transfer (Section 5.3, Table 3): re-optimise a learned reward in another environment.
+
+Two agents the DMC Workspace trains like any other, built from a *source run* directory:
+
+- `FrozenRewardSAC` (`algo=transfer`): SAC from scratch on the source run's learned reward
+  (`reward.pt`: GAC's or GCL's r_theta, AIRL's g), which stays frozen; the env's true reward
+  is only evaluated (`eval/episode_reward`), never learned from.
+- `SourcePolicy` (`algo=direct`, the DIRECT baseline): the source run's own policy, acting
+  deterministically in the target env, never updated.
+
+`check_source` refuses what cannot be transferred: a run without a learned reward (bc, dac,
+sac: DAC's logit is a discriminator, not a reward), and observation / action shapes that
+differ from the target env's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from torch import Tensor, nn
+
+from gac.algos.agent import Agent
+from gac.algos.imitation import REWARD_FILE, check_state_observations, load_reward_file, make_sac
+from gac.algos.sac import Actor
+from gac.checkpoint import FINAL, LATEST, load_checkpoint
+from gac.data.batches import TransitionBatch
+from gac.errors import UserError
+
+# Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
+TRANSFERABLE = ("gac", "gcl", "airl")
+
+
+def source_config(source: str | Path) -> dict[str, Any]:
+    """The resolved config of a source run directory (UserError if it is not one)."""
+    path = Path(source) / "config.yaml"
+    if not path.is_file():
+        raise UserError(f"transfer source {source} is not a gac run directory (no config.yaml)")
+    return OmegaConf.to_container(OmegaConf.load(path), resolve=True)
+
+
+def check_shapes(source: Mapping[str, Any], obs_dim: int, action_dim: int, what: str) -> None:
+    """Refuse a source whose observation or action dims differ from the target env's."""
+    src_obs, src_act = int(source["obs_dim"]), int(source["action_dim"])
+    if (src_obs, src_act) != (obs_dim, action_dim):
+        raise UserError(
+            f"{what} has obs dim {src_obs} and action dim {src_act}; the target env has "
+            f"{obs_dim} and {action_dim}"
+        )
+
+
+def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.Module:
+    """The source run's learned reward network, frozen; checks the algorithm and the shapes."""
+    cfg = source_config(source)
+    algo = cfg["algo"]["name"]
+    if algo not in TRANSFERABLE:
+        raise UserError(
+            f"transfer source {source} is a {algo} run, which learns no transferable reward "
+            f"(use a {', '.join(TRANSFERABLE)} run, or algo=direct for its policy)"
+        )
+    path = Path(source) / REWARD_FILE
+    if not path.is_file():
+        raise UserError(f"transfer source {source} has no {REWARD_FILE} (train it to the end)")
+    net = load_reward_file(path)
+    check_shapes(
+        {"obs_dim": net.obs_dim, "action_dim": net.action_dim}, obs_dim, action_dim, str(path)
+    )
+    return net.requires_grad_(False).eval()
+
+
+def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Actor:
+    """The source run's SAC actor (any DMC agent built on SAC, or BC), from final/latest.pt."""
+    cfg = source_config(source)
+    dmc = cfg["algo"].get("dmc", {})
+    sac_cfg = dmc.get("sac", dmc)  # imitation agents nest SAC's arguments under `sac:`
+    for name in (FINAL, LATEST):
+        path = Path(source) / "checkpoints" / name
+        if path.is_file():
+            agent = load_checkpoint(path)["agent"]
+            break
+    else:
+        raise UserError(f"transfer source {source} has no checkpoint")
+    actor_state = agent["sac"]["actor"] if "sac" in agent else agent.get("actor")
+    if actor_state is None:
+        raise UserError(f"transfer source {source} holds no SAC actor")
+    weights = [v for k, v in actor_state.items() if k.endswith("weight")]
+    src_obs, src_act = int(weights[0].shape[1]), int(weights[-1].shape[0]) // 2
+    check_shapes(
+        {"obs_dim": src_obs, "action_dim": src_act}, obs_dim, action_dim, f"the policy of {source}"
+    )
+    actor = Actor(
+        obs_dim,
+        action_dim,
+        int(sac_cfg["hidden_dim"]),
+        int(sac_cfg["hidden_depth"]),
+        tuple(float(v) for v in sac_cfg["log_std_bounds"]),
+    )
+    actor.load_state_dict(actor_state)
+    return actor.requires_grad_(False).eval()
+
+
+class FrozenRewardSAC(Agent):
+    """SAC trained from scratch on a source run's frozen learned reward.
+
+    Args:
+        obs_shape: `(D,)`; action_dim: A; source: the source run directory;
+        sac: SAC's keyword arguments (from the rl preset); device, seed.
+    """
+
+    name = "transfer"
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...] | list[int],
+        action_dim: int,
+        source: str,
+        sac: Mapping[str, Any],
+        device: str | torch.device = "cpu",
+        seed: int = 0,
+    ) -> None:
+        obs_dim = check_state_observations(obs_shape, self.name)
+        self.source = str(source)
+        self.device = torch.device(device)
+        self.reward_net = load_source_reward(source, obs_dim, int(action_dim)).to(self.device)
+        self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
+        self.sac.reward_fn = self.policy_reward
+
+    def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
+        """r_theta(x, a) `[B, 1]` of the frozen source reward."""
+        with torch.no_grad():
+            return self.reward_net(obs, action).unsqueeze(-1)
+
+    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
+        return self.sac.act(obs, eval_mode)
+
+    def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        return self.sac.update(batch, step)
+
+    def learned_reward(self) -> nn.Module:
+        return self.reward_net
+
+    def state_dict(self) -> dict[str, Any]:
+        # the reward is frozen: saved so a checkpoint is self-contained and checkable
+        return {"sac": self.sac.state_dict(), "reward": self.reward_net.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.sac.load_state_dict(state["sac"])
+        self.reward_net.load_state_dict(state["reward"])
+
+
+class SourcePolicy(Agent):
+    """DIRECT: the source run's policy, deterministic, never trained."""
+
+    name = "direct"
+    learns = False
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...] | list[int],
+        action_dim: int,
+        source: str,
+        device: str | torch.device = "cpu",
+        seed: int = 0,
+    ) -> None:
+        obs_dim = check_state_observations(obs_shape, self.name)
+        self.source = str(source)
+        self.device = torch.device(device)
+        self.actor = load_source_actor(source, obs_dim, int(action_dim)).to(self.device)
+
+    def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
+        with torch.no_grad():
+            mu, _ = self.actor(torch.as_tensor(obs, device=self.device).float().unsqueeze(0))
+        return torch.tanh(mu)[0].cpu().numpy()
+
+    def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        return {}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"actor": self.actor.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.actor.load_state_dict(state["actor"])

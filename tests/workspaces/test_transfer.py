@@ -1,0 +1,136 @@
+"""Reward transfer (Table 3) through the real configs on the mock task: SAC on a source run's
+frozen reward, DIRECT, resume, the gac-transfer command and its refusals."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+import torch
+
+from gac.checkpoint import load_checkpoint
+from gac.errors import UserError
+from gac.logging import read_metrics
+from gac.workspace import make_workspace
+from tests.conftest import compose_train
+from tests.workspaces.imitation_demos import save_reach_demonstrations
+from tests.workspaces.test_rl import _eval_returns_by_hand
+
+TRANSFER = ["env=mock_reach", "experiment=smoke", "num_steps=300", "progress=false"]
+
+
+@pytest.fixture(scope="module")
+def sources(tmp_path_factory) -> dict[str, Path]:
+    """Finished smoke runs on mock_reach: gac (a learned reward), dac and sac (none)."""
+    root = tmp_path_factory.mktemp("sources")
+    demos = save_reach_demonstrations(root / "demos.pt", 2)
+    runs = {}
+    for algo in ("gac", "dac", "sac"):
+        extra = [f"demos={demos}", "num_demos=1"] if algo != "sac" else []
+        run = root / algo
+        make_workspace(compose_train([*TRANSFER, f"algo={algo}", *extra]), run).train()
+        runs[algo] = run
+    return runs
+
+
+def _flat(module: torch.nn.Module) -> torch.Tensor:
+    return torch.nn.utils.parameters_to_vector(module.parameters()).detach().clone()
+
+
+def test_sac_trains_on_the_frozen_reward_and_reports_the_true_return(tmp_path, sources) -> None:
+    cfg = compose_train([*TRANSFER, "algo=transfer", f"algo.source={sources['gac']}"])
+    ws = make_workspace(cfg, tmp_path)
+    reward_before = _flat(ws.agent.reward_net)
+    actor_before = _flat(ws.agent.sac.actor)
+    final = ws.train()
+    assert torch.equal(_flat(ws.agent.reward_net), reward_before)  # frozen
+    assert not torch.equal(_flat(ws.agent.sac.actor), actor_before)  # SAC trained
+    source_reward = load_checkpoint(sources["gac"] / "reward.pt")["state_dict"]
+    for k, v in ws.agent.reward_net.state_dict().items():
+        torch.testing.assert_close(v, source_reward[k], rtol=0, atol=0)
+    # the logged return is the env's true reward, recomputed by hand on the same seed
+    returns = _eval_returns_by_hand(ws, 300, ws.num_eval_episodes(300))  # the final: 20
+    assert final["eval/episode_reward"] == pytest.approx(sum(returns) / len(returns))
+    assert "eval/reward_corr_replay" in final  # the frozen reward against the true one
+    # SAC's critic saw the frozen reward, not the env's: its batch reward is r_theta's range
+    assert ws.agent.sac.reward_fn == ws.agent.policy_reward
+
+
+def test_a_resumed_transfer_run_equals_an_uninterrupted_one(tmp_path, sources) -> None:
+    base = [*TRANSFER, "algo=transfer", f"algo.source={sources['gac']}"]
+    full = make_workspace(compose_train(base), tmp_path / "full").train()
+    make_workspace(compose_train([*base, "num_steps=200"]), tmp_path / "part").train()
+    resumed = make_workspace(compose_train(base), tmp_path / "part").train()
+    assert resumed == full
+    steps = [r["step"] for r in read_metrics(tmp_path / "part" / "metrics.jsonl")]
+    assert steps == [r["step"] for r in read_metrics(tmp_path / "full" / "metrics.jsonl")]
+
+
+def test_direct_evaluates_the_source_policy_without_training(tmp_path, sources) -> None:
+    cfg = compose_train(
+        [
+            *TRANSFER,
+            "algo=direct",
+            f"algo.source={sources['gac']}",
+            "num_steps=50",
+            "rl.seed_steps=0",
+        ]
+    )
+    ws = make_workspace(cfg, tmp_path)
+    source_actor = load_checkpoint(sources["gac"] / "checkpoints" / "final.pt")["agent"]["sac"][
+        "actor"
+    ]
+    for k, v in ws.agent.actor.state_dict().items():
+        torch.testing.assert_close(v, source_actor[k], rtol=0, atol=0)
+    final = ws.train()
+    for k, v in ws.agent.actor.state_dict().items():  # never updated
+        torch.testing.assert_close(v, source_actor[k], rtol=0, atol=0)
+    returns = _eval_returns_by_hand(ws, 50, int(cfg.rl.num_final_eval_episodes))
+    assert final["eval/episode_reward"] == pytest.approx(sum(returns) / len(returns))
+
+
+@pytest.mark.parametrize("algo", ["dac", "sac"])
+def test_sources_without_a_transferable_reward_are_refused(tmp_path, sources, algo) -> None:
+    cfg = compose_train([*TRANSFER, "algo=transfer", f"algo.source={sources[algo]}"])
+    with pytest.raises(UserError, match=f"is a {algo} run, which learns no transferable reward"):
+        make_workspace(cfg, tmp_path)
+
+
+def test_gac_transfer_command(tmp_path, sources, console_script) -> None:
+    def gac_transfer(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [console_script("gac-transfer"), *args],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            timeout=300,
+        )
+
+    ok = gac_transfer(
+        f"run={sources['gac']}", "env=mock_reach", "num_steps=200", "experiment=smoke",
+        "progress=false",
+    )  # fmt: skip
+    assert ok.returncode == 0, ok.stderr
+    (run,) = (tmp_path / "outputs" / "transfer" / "mock_reach" / "gac").iterdir()
+    cfg = (run / "config.yaml").read_text()
+    assert f"source: {sources['gac']}" in cfg and "name: transfer" in cfg
+    assert json.loads((run / "metrics.json").read_text())["step"] == 200
+    direct = gac_transfer(
+        f"run={sources['gac']}", "env=mock_reach", "mode=direct", "experiment=smoke"
+    )
+    assert direct.returncode == 0, direct.stderr
+    for args, message in [
+        ([f"run={sources['dac']}", "env=mock_reach"], "learns no transferable reward"),
+        ([f"run={sources['gac']}", "env=cartpole_swingup"], "obs dim 2 and action dim 1"),
+        ([f"run={sources['gac']}", "env=gridworld"], "is not a DMC env"),
+        ([f"run={sources['gac']}", "env=no_such_env"], "unknown env 'no_such_env'"),
+        ([f"run={tmp_path}", "env=mock_reach"], "not a gac run directory"),
+        ([f"run={sources['gac']}", "env=mock_reach", "mode=both"], "mode must be reward or direct"),
+    ]:
+        out = gac_transfer(*args)
+        assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, (
+            args,
+            out.stderr,
+        )
