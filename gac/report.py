@@ -195,9 +195,21 @@ def load_run(run_dir: Path) -> Run:
     )
 
 
+def transfer_source_algo(cfg) -> str | None:
+    """The algorithm of a transfer run's source run (None if unreadable or not a transfer)."""
+    source = OmegaConf.select(cfg, "algo.source", default=None)
+    path = Path(str(source)) / "config.yaml" if source else None
+    if path is None or not path.is_file():
+        return None
+    return str(OmegaConf.load(path).algo.name)
+
+
 def column_label(cfg) -> str:
-    """Column name: the algo, GAC with its score learner (and its non-default reward states)."""
+    """Column name: the algo, GAC with its score learner (and its non-default reward states);
+    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`."""
     algo = cfg.algo.name
+    if algo == "transfer":
+        return f"{transfer_source_algo(cfg) or 'transfer'} reward"
     if algo == "gac" and cfg.get("score") is not None:
         states = OmegaConf.select(cfg, "algo.dmc.reward_states", default="initial")
         extra = "" if states in (None, "initial") else f", Eq. 7 at {states}"

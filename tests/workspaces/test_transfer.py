@@ -134,3 +134,36 @@ def test_gac_transfer_command(tmp_path, sources, console_script) -> None:
             args,
             out.stderr,
         )
+
+
+def test_the_report_labels_transfer_columns_by_their_source(tmp_path, sources) -> None:
+    from gac.report import write_report
+
+    for algo in ("transfer", "direct"):
+        cfg = compose_train(
+            [*TRANSFER, f"algo={algo}", f"algo.source={sources['gac']}", "num_steps=100"]
+        )
+        make_workspace(cfg, tmp_path / "sweep" / algo).train()
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert set(doc["results"]["mock_reach"]) == {"gac reward", "direct"}
+
+
+@pytest.mark.parametrize(
+    "experiment, algo, steps",
+    [
+        ("table3_sources_cpu", "gac", 100000),
+        ("table3_cpu", "transfer", 60000),
+        ("table3_paper", "transfer", 1000000),
+    ],
+)
+def test_table3_protocols_compose(experiment, algo, steps) -> None:
+    env = "walker_walk" if "sources" in experiment else "walker_walk_slippery"
+    extra = ["algo.source=/some/run"] if algo == "transfer" else []
+    cfg = compose_train([f"experiment={experiment}", f"env={env}", f"algo={algo}", *extra])
+    assert cfg.num_steps == steps and cfg.rl.num_final_eval_episodes == 20
+    if "sources" in experiment:
+        assert cfg.num_demos == 10 and cfg.score.name == "learned"
+    else:
+        assert cfg.env.perturb.surface_friction == 0.2
+        assert cfg.rl.name == ("paper" if "paper" in experiment else "cpu")

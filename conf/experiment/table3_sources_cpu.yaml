@@ -1,0 +1,27 @@
+# @package _global_
+# Table 3 at a CPU budget, stage 1: learn the rewards to transfer. GAC, AIRL and GCL on the
+# nominal walker_walk from ten demonstrations of the shipped expert (gac/experts/walker_walk),
+# rl=cpu, 100k agent steps, seed 0:
+#   gac-train -m experiment=table3_sources_cpu hydra.sweep.dir=outputs/table3/sources
+# then stage 2, experiment=table3_cpu, re-optimises each run's reward.pt in the perturbed envs.
+defaults:
+  - override /score: learned
+  - override /rl: cpu
+
+protocol:
+  name: table3_sources_cpu
+  num_demos: 10               # the paper's Table 3: rewards learned from ten demonstrations
+num_steps: 100000
+num_demos: ${protocol.num_demos}
+progress: false
+num_threads: 1
+rl:
+  eval_every_steps: ${steps_of:${num_steps},0.1}
+  num_final_eval_episodes: 20
+
+hydra:
+  sweeper:
+    params:
+      env: walker_walk
+      algo: gac,airl,gcl
+      seed: "0"
