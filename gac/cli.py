@@ -26,6 +26,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.checkpoint import CheckpointError, atomic_write_text
 from gac.errors import DivergenceError, UserError
+from gac.preemption import PREEMPTED_EXIT, Preempted
 from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
@@ -52,6 +53,11 @@ def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
     expected = SETUP_ERRORS if setup else (UserError,)
     try:
         return fn()
+    except Preempted as exc:
+        print(f"preempted: {exc}", file=sys.stderr)
+        if exc.previous_handler is not None:  # e.g. submitit's: requeues the job
+            exc.previous_handler(exc.signum, None)
+        raise SystemExit(PREEMPTED_EXIT) from None
     except DivergenceError as exc:
         if _debug():
             raise
@@ -113,6 +119,18 @@ def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
                 )
 
 
+def share_cores(cfg: DictConfig, hydra_cfg: DictConfig) -> None:
+    """Under a parallel launcher (joblib: several jobs in one machine), give each job
+    cores // n_jobs torch threads unless num_threads is set, so jobs x threads <= cores."""
+    launcher = str(OmegaConf.select(hydra_cfg, "launcher._target_", default=""))
+    if "joblib" not in launcher.lower() or cfg.get("num_threads") is not None:
+        return
+    cores = os.cpu_count() or 1
+    n_jobs = int(OmegaConf.select(hydra_cfg, "launcher.n_jobs", default=-1) or -1)
+    n_jobs = cores if n_jobs < 1 else n_jobs
+    cfg.num_threads = max(1, cores // n_jobs)
+
+
 def write_hydra_files(run_dir: Path, cfg: DictConfig) -> None:
     """Hydra's own record of the run (`.hydra/config.yaml` unresolved, `overrides.yaml`,
     `hydra.yaml`), written by us after the run directory's checks: train.yaml sets
@@ -137,6 +155,7 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
 
     def setup() -> Workspace:
         validate_config(cfg, override_keys(list(hydra_cfg.overrides.task)))
+        share_cores(cfg, hydra_cfg)
         workspace = make_workspace(cfg, run_dir)
         workspace.prepare()  # checks a checkpoint's config before anything is written
         write_hydra_files(run_dir, cfg)
@@ -146,7 +165,7 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
         workspace = run_reporting_errors(setup, setup=True)
         metrics = run_reporting_errors(workspace.train, setup=False)
     except SystemExit as exc:
-        if not multirun:
+        if not multirun or exc.code == PREEMPTED_EXIT:  # a preempted sweep stops as a whole
             raise
         _FAILED_JOBS.append(f"{run_dir} (exit {exc.code})")  # the sweep goes on
         return None

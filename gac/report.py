@@ -23,11 +23,33 @@ Beside `report.md` (or `out`) goes `report.json` (`<out stem>.json`):
 {env: key}, "results": {env: {algo: [final value per counted run]}}, "results_last3": {the same
 runs' means of their last three evaluations, null with fewer},
 "runs": {env: {algo: {"finished", "diverged", "incomplete", "missing_metric"}}}, "excluded":
-[{"run", "env", "algo", "status", ...}], "expert": {env: mean demo return}}` (`expert` only when
-there is one). The four counts partition a cell's runs: `finished` counts the finished runs with
+[{"run", "env", "algo", "status", ...}], "expert": {env: mean demo return}, "iqm": ...,
+"aggregate": ..., "probability_of_improvement": ...}` (`expert` and `aggregate` only when
+there is an expert, `probability_of_improvement` only with a `gac...` column beside another).
+The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories. Curves (one PNG per env)
-are drawn from finished and incomplete runs, each run over the steps it reached.
+are drawn from finished and incomplete runs, each run over the steps it reached: the mean over
+the runs that reached a step, its band a 95% bootstrap interval of that mean.
+
+Robust statistics (`gac.report_stats`, after Agarwal et al., 2021; every interval a 95%
+percentile interval of 2000 bootstrap resamples with seed 0, resampling runs within each env),
+over the same counted runs as mean ± std (runs left out stay counted in the cells):
+
+- `iqm`: `{env: {algo: {"iqm", "ci": [lo, hi], "n"}}}`, the interquartile mean of the cell's
+  results and its interval (`iqm` and `ci` null when `n` is 0); a second Markdown table.
+- `aggregate` (with expert returns): `{"normalization": {"low": 0.0, "high": "expert"},
+  "envs": [normalised envs], "not_normalized": [envs without a positive expert return],
+  "normalized": {env: {algo: [value / expert return per counted run]}}, "iqm": {algo: {"iqm",
+  "ci", "n", "envs": [envs pooled]}}, "profiles": {"taus": [...], "algos": {algo: {"fraction",
+  "lo", "hi"}}}}`: the IQM of the normalised scores pooled over envs (the table's last row) and
+  performance profiles, the fraction of runs with a normalised score above tau (`profiles.png`).
+  Without expert returns the envs' scales differ and the Markdown says there is no aggregate.
+- `probability_of_improvement`: `{gac column: {other column: {"probability", "ci", "envs",
+  "per_env": {env: P}}}}`: P(X > Y), the chance that a counted run of the gac column beats one
+  of the other on the same env (ties 1/2; on a metric whose name has mse, loss, error or regret
+  lower is better), averaged over the `envs` where both have counted runs (null without one);
+  a Markdown table.
 """
 
 from __future__ import annotations
@@ -41,12 +63,19 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gac import report_stats
 from gac.checkpoint import atomic_write_text
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
 
 EXPERT_LABEL = "expert (demos)"
+CI_LEVEL = 0.95  # of every interval: percentile intervals of a bootstrap
+BOOTSTRAP_REPS = 2000
+BOOTSTRAP_SEED = 0
+NORMALIZATION_LOW = 0.0  # normalised score = (value - 0) / (expert return - 0)
+PROFILE_TAUS = 101  # thresholds of the performance profiles
+_LOWER_IS_BETTER = ("mse", "loss", "error", "regret")
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -326,12 +355,16 @@ def format_stats(values: list[float], notes: str = "") -> str:
     return f"{np.mean(values):.4g} ± {std:.2g} ({n})"
 
 
+def cell_notes(cell: Cell) -> str:
+    """How many of the cell's runs were left out, by reason: `1 diverged, 2 incomplete`."""
+    return ", ".join(f"{cell.counts[k]} {w}" for k, w in _COUNT_WORDS.items() if cell.counts[k])
+
+
 def format_cell(cell: Cell | None) -> str:
     """A table cell: the statistics and how many runs were left out, by reason."""
     if cell is None:
         return "-"
-    notes = ", ".join(f"{cell.counts[k]} {w}" for k, w in _COUNT_WORDS.items() if cell.counts[k])
-    return format_stats(cell.values, notes)
+    return format_stats(cell.values, cell_notes(cell))
 
 
 def markdown_table(summary: Summary, metric_name: str) -> str:
@@ -407,8 +440,234 @@ def runs_line(summary: Summary) -> str:
     return f"{sum(totals.values())} runs: {', '.join(parts)}."
 
 
-def report_json(summary: Summary, sweep_dir: Path) -> dict[str, Any]:
-    """The JSON twin of the table (see the module docstring for its shape)."""
+def lower_is_better(metric: str) -> bool:
+    """Whether smaller values of `metric` are better (an MSE, loss, error or regret)."""
+    return any(word in metric.rsplit("/", 1)[-1] for word in _LOWER_IS_BETTER)
+
+
+def interval_doc(interval: report_stats.Interval | None, n: int, key: str = "iqm") -> dict:
+    """`{key: estimate, "ci": [lo, hi], "n": n}`, estimate and ci null without runs."""
+    if interval is None:
+        return {key: None, "ci": None, "n": n}
+    return {key: interval.estimate, "ci": [interval.lo, interval.hi], "n": n}
+
+
+def _bootstrap_iqm(scores: dict[str, list[float]]) -> report_stats.Interval:
+    """IQM of `{env: values}` (pooled) and its stratified-bootstrap interval."""
+    return report_stats.stratified_bootstrap_ci(
+        scores, report_stats.iqm, BOOTSTRAP_REPS, 1 - CI_LEVEL, BOOTSTRAP_SEED
+    )
+
+
+def iqm_doc(summary: Summary) -> dict[str, dict[str, dict[str, Any]]]:
+    """`{env: {algo: {"iqm", "ci", "n"}}}` over each cell's counted runs (null without runs)."""
+    doc: dict[str, dict[str, dict[str, Any]]] = defaultdict(dict)
+    for (env, algo), cell in sorted(summary.cells.items()):
+        interval = _bootstrap_iqm({env: cell.values}) if cell.values else None
+        doc[env][algo] = interval_doc(interval, len(cell.values))
+    return dict(doc)
+
+
+def normalized_scores(summary: Summary) -> dict[str, dict[str, list[float]]]:
+    """`{env: {algo: values / expert return}}` for the envs with a positive expert return."""
+    doc: dict[str, dict[str, list[float]]] = defaultdict(dict)
+    for (env, algo), cell in sorted(summary.cells.items()):
+        expert = float(np.mean(summary.expert[env])) if env in summary.expert else None
+        if expert is not None and expert > NORMALIZATION_LOW:
+            values = report_stats.normalize(cell.values, NORMALIZATION_LOW, expert)
+            doc[env][algo] = [float(v) for v in values]
+    return dict(doc)
+
+
+def profiles_doc(normalized: dict[str, dict[str, list[float]]], algos: list[str]) -> dict:
+    """`{"taus", "algos": {algo: {"fraction", "lo", "hi"}}}`: performance profiles of the
+    normalised scores pooled over envs (algos without runs are left out of `algos`)."""
+    pooled = [v for cells in normalized.values() for values in cells.values() for v in values]
+    if not pooled:
+        return {"taus": [], "algos": {}}
+    taus = np.linspace(min(0.0, min(pooled)), max(1.0, max(pooled)), PROFILE_TAUS)
+    doc: dict[str, Any] = {"taus": taus.tolist(), "algos": {}}
+    for algo in algos:
+        scores = {env: cells[algo] for env, cells in normalized.items() if cells.get(algo)}
+        if scores:
+            profile = report_stats.performance_profile(
+                scores, taus, BOOTSTRAP_REPS, 1 - CI_LEVEL, BOOTSTRAP_SEED
+            )
+            doc["algos"][algo] = {
+                "fraction": profile.fraction.tolist(),
+                "lo": profile.lo.tolist(),
+                "hi": profile.hi.tolist(),
+            }
+    return doc
+
+
+def aggregate_doc(summary: Summary) -> dict[str, Any]:
+    """The normalised scores, their IQM over envs per algo and performance profiles (see the
+    module docstring); an algo's aggregate covers the envs where it has counted runs."""
+    normalized = normalized_scores(summary)
+    envs = sorted({env for env, _ in summary.cells})
+    algos = sorted({algo for _, algo in summary.cells})
+    iqms = {}
+    for algo in algos:
+        scores = {env: cells[algo] for env, cells in normalized.items() if cells.get(algo)}
+        interval = _bootstrap_iqm(scores) if scores else None
+        n = sum(len(v) for v in scores.values())
+        iqms[algo] = {**interval_doc(interval, n), "envs": sorted(scores)}
+    return {
+        "normalization": {"low": NORMALIZATION_LOW, "high": "expert"},
+        "envs": sorted(normalized),
+        "not_normalized": [env for env in envs if env not in normalized],
+        "normalized": normalized,
+        "iqm": iqms,
+        "profiles": profiles_doc(normalized, algos),
+    }
+
+
+def signed_scores(summary: Summary, env: str, algo: str) -> np.ndarray:
+    """The cell's counted values, negated where the env's metric is lower-is-better."""
+    sign = -1.0 if lower_is_better(summary.metric_names[env]) else 1.0
+    return sign * np.array(summary.cells[(env, algo)].values)
+
+
+def improvement_entry(summary: Summary, x_algo: str, y_algo: str) -> dict[str, Any]:
+    """`{"probability", "ci", "envs", "per_env"}`: P(a run of `x_algo` beats one of `y_algo`)
+    over the envs where both have counted runs (null estimate and ci without such an env)."""
+    envs = sorted(
+        env
+        for env, algo in summary.cells
+        if algo == x_algo and summary.cells[(env, x_algo)].values
+        if (env, y_algo) in summary.cells and summary.cells[(env, y_algo)].values
+    )
+    x = {env: signed_scores(summary, env, x_algo) for env in envs}
+    y = {env: signed_scores(summary, env, y_algo) for env in envs}
+    entry: dict[str, Any] = {"probability": None, "ci": None, "envs": envs, "per_env": {}}
+    if envs:
+        interval = report_stats.probability_of_improvement(
+            x, y, BOOTSTRAP_REPS, 1 - CI_LEVEL, BOOTSTRAP_SEED
+        )
+        entry["probability"], entry["ci"] = interval.estimate, [interval.lo, interval.hi]
+        entry["per_env"] = {e: report_stats.mann_whitney_fraction(x[e], y[e]) for e in envs}
+    return entry
+
+
+def improvement_doc(summary: Summary) -> dict[str, dict[str, dict[str, Any]]]:
+    """`{gac column: {other column: improvement_entry}}` for the columns named `gac...`."""
+    algos = sorted({algo for _, algo in summary.cells})
+    return {
+        gac: {other: improvement_entry(summary, gac, other) for other in algos if other != gac}
+        for gac in algos
+        if gac.startswith("gac")
+    }
+
+
+def report_statistics(summary: Summary) -> dict[str, Any]:
+    """The robust statistics of report.json: `iqm`, and `aggregate` with expert returns,
+    `probability_of_improvement` with a gac column beside another column."""
+    doc: dict[str, Any] = {"iqm": iqm_doc(summary)}
+    if summary.expert:
+        doc["aggregate"] = aggregate_doc(summary)
+    improvement = improvement_doc(summary)
+    if any(improvement.values()):
+        doc["probability_of_improvement"] = improvement
+    return doc
+
+
+def format_interval(entry: dict[str, Any], key: str = "iqm", notes: str = "") -> str:
+    """`estimate [lo, hi] (n=N; notes)`, `- (n=0; notes)` without an estimate."""
+    n = f"n={entry['n']}" + (f"; {notes}" if notes else "")
+    if entry[key] is None:
+        return f"- ({n})"
+    lo, hi = entry["ci"]
+    return f"{entry[key]:.4g} [{lo:.4g}, {hi:.4g}] ({n})"
+
+
+def iqm_markdown(summary: Summary, stats: dict[str, Any]) -> str:
+    """The second table: IQM [95% CI] per cell, and the normalised aggregate row over envs."""
+    envs = sorted({e for e, _ in summary.cells})
+    algos = sorted({a for _, a in summary.cells})
+    level = f"{CI_LEVEL:.0%}"
+    lines = [
+        f"Interquartile mean (IQM: mean of the middle 50% of the counted runs' final values) "
+        f"[{level} CI: stratified bootstrap, {BOOTSTRAP_REPS} resamples of the runs within "
+        f"each env, seed {BOOTSTRAP_SEED}]:",
+        "",
+        f"| IQM [{level} CI] | " + " | ".join(algos) + " |",
+        "|---" * (len(algos) + 1) + "|",
+    ]
+    for env in envs:
+        cells = []
+        for algo in algos:
+            cell, entry = summary.cells.get((env, algo)), stats["iqm"][env].get(algo)
+            cells.append(format_interval(entry, notes=cell_notes(cell)) if entry else "-")
+        lines.append(f"| {env} | " + " | ".join(cells) + " |")
+    aggregate = stats.get("aggregate")
+    if aggregate is not None and aggregate["envs"]:
+        cells = []
+        for algo in algos:
+            entry = aggregate["iqm"][algo]
+            cells.append(format_interval(entry, notes=f"{len(entry['envs'])} envs"))
+        lines.append("| all envs (score / expert) | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n" + "\n" + normalization_markdown(aggregate)
+
+
+def normalization_markdown(aggregate: dict[str, Any] | None) -> str:
+    """What the aggregate row normalised, or why there is none."""
+    if aggregate is None:
+        return (
+            "No expert returns: the envs' scores are on different scales and are not "
+            "normalised, so there is no aggregate across envs.\n"
+        )
+    skipped = ", ".join(aggregate["not_normalized"])
+    if not aggregate["envs"]:
+        return f"No env has a positive expert return ({skipped}): no aggregate across envs.\n"
+    text = (
+        "Normalised score: final value / the env's expert (demos) return (0: a zero return, "
+        f"1: the expert); the last row is the IQM of the normalised scores over the "
+        f"{len(aggregate['envs'])} envs with one, pooling each algo's counted runs in the envs "
+        "where it has some; profiles.png shows their performance profiles."
+    )
+    if skipped:
+        text += f" Not in the aggregate (no positive expert return): {skipped}."
+    return text + "\n"
+
+
+def improvement_markdown(stats: dict[str, Any], summary: Summary) -> str:
+    """The table of P(row > column) [95% CI] for the gac columns ("" without one)."""
+    doc = stats.get("probability_of_improvement")
+    if not doc:
+        return ""
+    others = sorted({o for pairs in doc.values() for o in pairs})
+    lower = sorted({m for m in summary.metric_names.values() if lower_is_better(m)})
+    better = f" (lower {', '.join(lower)} is better)" if lower else ""
+    lines = [
+        "Probability of improvement P(row > column): the chance that a counted run of the row "
+        f"beats one of the column on the same env{better}, ties counting 1/2, averaged over "
+        f"the envs where both have runs [{CI_LEVEL:.0%} CI: stratified bootstrap]:",
+        "",
+        "| P(X > Y) | " + " | ".join(others) + " |",
+        "|---" * (len(others) + 1) + "|",
+    ]
+    for gac, pairs in doc.items():
+        cells = []
+        for other in others:
+            entry = pairs.get(other)
+            if entry is None:
+                cells.append("-")
+            elif entry["probability"] is None:
+                cells.append("- (no common env)")
+            else:
+                lo, hi = entry["ci"]
+                envs = len(entry["envs"])
+                cells.append(f"{entry['probability']:.2f} [{lo:.2f}, {hi:.2f}] ({envs} envs)")
+        lines.append(f"| {gac} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def report_json(
+    summary: Summary, sweep_dir: Path, stats: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The JSON twin of the tables (see the module docstring for its shape); `stats` are
+    `report_statistics(summary)`, computed when not given."""
     results: dict[str, dict[str, list[float]]] = defaultdict(dict)
     runs: dict[str, dict[str, dict[str, int]]] = defaultdict(dict)
     for (env, algo), cell in sorted(summary.cells.items()):
@@ -428,36 +687,52 @@ def report_json(summary: Summary, sweep_dir: Path) -> dict[str, Any]:
     }
     if summary.expert:
         doc["expert"] = {env: float(np.mean(r)) for env, r in sorted(summary.expert.items())}
+    doc.update(report_statistics(summary) if stats is None else stats)
     return doc
 
 
-def _mean_std_over_covering_runs(runs: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Grid (union of steps), mean and std over the runs that reached each step."""
+def _mean_ci_over_covering_runs(
+    runs: list[Curve],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Grid (union of steps), and at each step the mean over the runs that reached it with its
+    bootstrap interval (resampling those runs; a point without spread with one run)."""
     grid = np.unique(np.concatenate([s for s, _ in runs]))
     ys = np.stack([np.interp(grid, s, v, left=np.nan, right=np.nan) for s, v in runs])
-    return grid, np.nanmean(ys, 0), np.nanstd(ys, 0)
+    bands = [
+        report_stats.mean_ci(col[~np.isnan(col)], BOOTSTRAP_REPS, 1 - CI_LEVEL, BOOTSTRAP_SEED)
+        for col in ys.T
+    ]
+    mean, lo, hi = np.array(bands).T
+    return grid, mean, lo, hi
 
 
-def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> list[Path]:
-    """One PNG per environment: mean ± std over seeds of its metric (`metric_names[env]`)
-    against steps, each curve labelled with its number of runs."""
+def _pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> list[Path]:
+    """One PNG per environment: the mean over runs of its metric (`metric_names[env]`) against
+    steps with a 95% bootstrap interval of that mean as band, each curve labelled with its
+    number of runs."""
+    plt = _pyplot()
     paths = []
     for env in sorted({e for e, _ in curves}):
         fig, ax = plt.subplots(figsize=(5, 3.5))
         for (e, algo), runs in sorted(curves.items()):
             if e != env:
                 continue
-            grid, mean, std = _mean_std_over_covering_runs(runs)
+            grid, mean, lo, hi = _mean_ci_over_covering_runs(runs)
             ax.plot(grid, mean, label=f"{algo} (n={len(runs)})")
-            ax.fill_between(grid, mean - std, mean + std, alpha=0.2)
+            ax.fill_between(grid, lo, hi, alpha=0.2)
         ax.set_xlabel("step")
-        ax.set_ylabel(metric_names.get(env, "metric"))
-        ax.set_title(env)
+        ax.set_ylabel(f"{metric_names.get(env, 'metric')} (mean over runs)")
+        ax.set_title(f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean", fontsize=9)
         ax.legend(fontsize=8)
         fig.tight_layout()
         path = out_dir / f"curves_{env}.png"
@@ -465,6 +740,27 @@ def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> li
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def plot_profiles(profiles: dict[str, Any], out_dir: Path) -> Path | None:
+    """`profiles.png`: one line per algo, the fraction of its runs with a normalised score
+    above tau, with its stratified-bootstrap band (None without profiles)."""
+    if not profiles["algos"]:
+        return None
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for algo, profile in profiles["algos"].items():
+        ax.plot(profiles["taus"], profile["fraction"], label=algo)
+        ax.fill_between(profiles["taus"], profile["lo"], profile["hi"], alpha=0.2)
+    ax.set_xlabel("normalised score tau (final value / expert return)")
+    ax.set_ylabel("fraction of runs with score > tau")
+    ax.set_title(f"Performance profiles (band: {CI_LEVEL:.0%} stratified bootstrap CI)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out_dir / "profiles.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def json_path_for(out: Path) -> Path:
@@ -491,12 +787,20 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     summary = collect(runs, metric, sweep_dir)
     name = metric or "final metric (mean ± std (seeds))"
     text = f"# Report for {sweep_dir}\n\n{runs_line(summary)}\n\n" + markdown_table(summary, name)
+    stats = report_statistics(summary)
+    text += "\n" + iqm_markdown(summary, stats)
+    if improvement := improvement_markdown(stats, summary):
+        text += "\n" + improvement
     if last3 := last3_markdown(summary):
         text += "\n" + last3
     text += "\n" + exclusions_markdown(summary)
     pngs = plot_curves(summary.curves, summary.metric_names, out.parent) if summary.curves else []
+    if "aggregate" in stats:
+        profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent)
+        pngs += [profiles] if profiles else []
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
-    atomic_write_text(json_out, json.dumps(report_json(summary, sweep_dir), indent=2) + "\n")
+    doc = report_json(summary, sweep_dir, stats)
+    atomic_write_text(json_out, json.dumps(doc, indent=2) + "\n")
     atomic_write_text(out, text)
     return out

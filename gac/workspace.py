@@ -14,7 +14,9 @@ The base class owns everything about a run directory, once for all families:
     guard has checked the state (a non-finite state never overwrites a good checkpoint);
   - `log(metrics, step)`: the guard on every record, then the logger;
   - `train()`: the template around the family's `train_loop()`; `metrics.json` gets
-    `status: finished`, or on divergence `status: diverged` with the step and the quantity.
+    `status: finished`, or on divergence `status: diverged` with the step and the quantity;
+  - `preemption_point()`: on SIGTERM / SIGUSR1 (gac.preemption) the loop checkpoints at its
+    next such point and stops (`status: preempted`); a rerun or requeued job resumes.
 Subclasses supply `state_dict()` / `load_state_dict()` (their own state, with `self.step`
 restored by the base) and `train_loop()`.
 """
@@ -37,6 +39,7 @@ from gac.checkpoint import FINAL, LATEST, atomic_write_text, load_checkpoint, sa
 from gac.errors import ConfigMismatchError, DivergenceError, UserError
 from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
+from gac.preemption import Preempted, PreemptionGuard
 
 RESOLVED_CONFIG = "config.yaml"
 # Config keys that may differ between a checkpoint and the run that resumes it: a larger
@@ -109,6 +112,7 @@ class Workspace(ABC):
         self.step = 0
         self.resumed_from: int | None = None  # the checkpoint's step when `prepare` resumed
         self.logger: MetricsLogger | None = None
+        self.guard = PreemptionGuard()
         self._prepared = False
 
     @property
@@ -199,6 +203,14 @@ class Workspace(ABC):
         assert self.logger is not None, "log() is for use inside train_loop()"
         self.logger.log(dict(metrics), step)
 
+    def preemption_point(self) -> None:
+        """Where a family's loop may stop: on a pending SIGTERM / SIGUSR1, checkpoint and raise
+        `Preempted` (called at every point the loop could checkpoint)."""
+        signum = self.guard.requested
+        if signum is not None:
+            self.save()
+            raise Preempted(self.step, signum, self.guard.previous_handler(signum))
+
     def train(self) -> dict[str, Any]:
         """Prepare (check / resume), run `train_loop`, write `metrics.json` with the status."""
         self.prepare()
@@ -206,7 +218,12 @@ class Workspace(ABC):
         # a resumed run drops records after its checkpoint; a fresh one those of a killed attempt
         self.logger.truncate_after(-1 if self.resumed_from is None else self.resumed_from)
         try:
-            final = self.train_loop()
+            with self.guard:
+                final = self.train_loop()
+        except Preempted as exc:
+            self.logger.summary({"status": "preempted", "step": exc.step})
+            self.logger.close()
+            raise
         except DivergenceError as exc:
             self.logger.summary(
                 {

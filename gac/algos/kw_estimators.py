@@ -2,11 +2,16 @@
 
 All three maximise a demonstration log-likelihood by gradient ascent over theta (63,) with one
 shared loop (`ascend`); they differ only in the gradient they hand it:
-- `gac` (score=exact): Theorem 2 / Eq. 7 with exact Q-gradients, the gradient of the discounted
-  log-likelihood (1/N) sum_i sum_k delta^k log pi_k(a_ik | s_ik):
-      (1 / sigma) [ (1/N) sum_i sum_k delta^k dr(s_ik, a_ik) - (1/N) sum_i Gbar_0(s_i0) ];
+- `gac` (score=exact): Theorem 2, the gradient of the discounted log-likelihood
+  (1/N) sum_i sum_k delta^k log pi_k(a_ik | s_ik), by one of two equal routes (`form`):
+  "q_gradient" (Eq. 7, exact Q-gradients from the fused backward pass)
+      (1 / sigma) [ (1/N) sum_i sum_k delta^k dr(s_ik, a_ik) - (1/N) sum_i Gbar_0(s_i0) ],
+  "occupancy" (Eq. 8, `gac.envs.kw.occupancy`): the learner term as
+      sum_k delta^k E_{d_k, pi_k}[dr] from the demos' empirical (type, initial state)
+      distribution: one backward solve, one scalar forward pass, one contraction per period;
 - `mle`: the nested-fixed-point oracle, the plain log-likelihood with the exact Bellman scores
-      (1/N) sum_i sum_k (1 / sigma) (G_k(s_ik, a_ik) - Gbar_k(s_ik));
+      (1/N) sum_i sum_k (1 / sigma) (G_k(s_ik, a_ik) - Gbar_k(s_ik)),
+  also by both routes: "occupancy" uses the signed forward measure of `gac.envs.kw.occupancy`;
 - `gcl`: the sample-based Monte Carlo estimate of Eq. 8: learner trajectories drawn from the
   soft-optimal policy of an earlier theta_q, reweighted by self-normalised importance weights
   w_j ~ exp((R_theta(tau_j) - R_theta_q(tau_j)) / sigma), R = sum_k delta^k r.
@@ -23,6 +28,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from gac.envs.kw.metrics import log_likelihood
+from gac.envs.kw.occupancy import log_likelihood_gradient
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, backward_pass, solve
@@ -49,8 +55,38 @@ class Step(NamedTuple):
 Objective = Callable[[np.ndarray], Step]
 
 
-def gac_exact_objective(problem: KWProblem) -> Objective:
-    """Eq. 7 with exact Q-gradients: gradient of the per-agent discounted log-likelihood."""
+FORMS = ("q_gradient", "occupancy")
+
+
+def _check_form(form: str) -> None:
+    if form not in FORMS:
+        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+
+
+def occupancy_objective(problem: KWProblem, discounted: bool) -> Objective:
+    """The (discounted or plain) per-agent log-likelihood and its exact gradient by the occupancy
+    route: one backward solve without Q-gradients, then `log_likelihood_gradient`."""
+    model, demos = problem.model, problem.demos
+    discount = model.delta if discounted else 1.0
+    key = "train/discounted_log_likelihood" if discounted else "train/log_likelihood"
+
+    def objective(theta: np.ndarray) -> Step:
+        res = backward_pass(model, theta, keep_policy=True, gradient=False)
+        grad = log_likelihood_gradient(
+            model, theta, res.log_policy, demos, problem.paths, discounted
+        )
+        value = log_likelihood(res, demos, discount=discount)
+        return Step(value, grad, {key: value})
+
+    return objective
+
+
+def gac_exact_objective(problem: KWProblem, form: str = "q_gradient") -> Objective:
+    """Theorem 2: gradient of the per-agent discounted log-likelihood, by Eq. 7 with exact
+    Q-gradients (`form="q_gradient"`) or by Eq. 8's occupancy route (`form="occupancy"`)."""
+    _check_form(form)
+    if form == "occupancy":
+        return occupancy_objective(problem, discounted=True)
     model, demos = problem.model, problem.demos
     n, t = demos.state.shape
     disc = np.tile(discount_weights(t, model.delta), (n, 1)) / n
@@ -67,8 +103,12 @@ def gac_exact_objective(problem: KWProblem) -> Objective:
     return objective
 
 
-def mle_objective(problem: KWProblem) -> Objective:
-    """The exact maximum-likelihood gradient: (1/N) sum of Bellman scores along the demos."""
+def mle_objective(problem: KWProblem, form: str = "q_gradient") -> Objective:
+    """The exact maximum-likelihood gradient: (1/N) sum of Bellman scores along the demos
+    (`form="q_gradient"`), or the same by the signed-occupancy route (`form="occupancy"`)."""
+    _check_form(form)
+    if form == "occupancy":
+        return occupancy_objective(problem, discounted=False)
     model, demos = problem.model, problem.demos
     query = demos.query()
 

@@ -248,6 +248,8 @@ class KWWorkspace(Workspace):
             self.log(metrics, step=step)  # the final step once, with its evaluation
             if step % eval_every == 0:
                 self.save()
+            if self._uses_adam:  # L-BFGS / MSM restart from theta anyway: no point to stop at
+                self.preemption_point()
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
         self.save(FINAL)

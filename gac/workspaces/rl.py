@@ -214,6 +214,7 @@ class DMCWorkspace(Workspace):
                 if self.step >= next_checkpoint:
                     self.save()
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
+                self.preemption_point()
         bar.close()
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:

@@ -117,6 +117,7 @@ class TabularWorkspace(Workspace):
                 self.log({**metrics, **self._metrics(self.theta)}, step=self.step)
             if self.step % env.checkpoint_every_steps == 0 or self.step == num_steps:
                 self.save()
+            self.preemption_point()
             bar.set_postfix(
                 loglik=f"{metrics.get('train/log_likelihood', float('nan')):.4f}", refresh=False
             )

@@ -1,0 +1,174 @@
+"""The occupancy (adjoint) route to exact likelihood gradients for Keane-Wolpin (Theorem 2, Eq. 8).
+
+Every Q-gradient functional the estimators need is a signed sum of values Gbar_k(s) = E_pi[sum_{j>=k}
+delta^(j-k) dr(s_j, a_j) | s_k = s] at a few (period, type, state) points. By linearity such a sum
+equals one contraction of the reward Jacobian with a forward measure m:
+    sum_{k, s} c_k(s) Gbar_k(s) = sum_k sum_{tau, s, a} m_k(tau, s) pi_k(a|s) dr_k(s, a),
+    m_0 = c_0,   m_{k+1} = c_{k+1} + delta * push_k(m_k),
+    push_k(m)(s') = sum_{(s, a): child(s, a) = s'} m(s) pi_k(a|s)        (deterministic transitions).
+One backward soft solve (the policy), one scalar forward pass and one contraction per period give
+the whole 63-dim gradient: no (S, 63) Q-gradient arrays are ever formed.
+- Eq. 7 = Eq. 8 (GAC's discounted log-likelihood): c_0 = the demos' empirical (type, initial state)
+  distribution, c_k = 0 after, so m_k = delta^k d_k (the discounted state occupancy).
+- The plain log-likelihood (exact MLE): sum_k log pi_k(a_k|s_k) has gradient (1/sigma) sum_k
+  [dr(s_k, a_k) + delta Gbar_{k+1}(s_{k+1}) - Gbar_k(s_k)], since the demos' next state is
+  child(s_k, a_k); so c_0 = -(empirical period-0 distribution) and c_k = (delta - 1) x (empirical
+  period-k distribution) for k >= 1 (a signed measure), plus the undiscounted expert sum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from gac.envs.kw.params import NUM_ACTIONS
+from gac.envs.kw.paths import PathRewards, discount_weights
+from gac.envs.kw.simulate import Demos
+from gac.envs.kw.solve import KWModel
+
+Sources = dict[int, np.ndarray]  # period k -> (n_types, S_k) source measure c_k
+
+
+def occupancy_flows(
+    model: KWModel, log_policy: list[np.ndarray], sources: Sources
+) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield (k, m_k(tau, s) pi_k(a|s)) as (n_types, S_k, A) float64 for k = 0..T-1, with
+    m_0 = c_0 and m_{k+1} = c_{k+1} + delta push_k(m_k) (see the module doc). Periods before the
+    first source are skipped; only periods k and k + 1 are held."""
+    if not sources:
+        return
+    if min(sources) < 0 or max(sources) >= model.horizon:
+        raise ValueError(
+            f"source periods must lie in 0..{model.horizon - 1}, got {sorted(sources)}"
+        )
+    periods = model.space.periods
+    m = None
+    for k in range(min(sources), model.horizon):
+        src = sources.get(k)
+        if src is not None:
+            src = np.asarray(src, dtype=np.float64)
+            if src.shape != (model.num_types, len(periods[k].states)):
+                raise ValueError(
+                    f"source at period {k} must have shape "
+                    f"({model.num_types}, {len(periods[k].states)}), got {src.shape}"
+                )
+            m = src if m is None else m + src
+        flow = np.exp(log_policy[k].astype(np.float64, copy=False))  # 0 where inadmissible
+        flow *= m[:, :, None]
+        yield k, flow
+        if k + 1 < model.horizon:
+            m = model.delta * push_forward(model, k, flow)
+
+
+def push_forward(model: KWModel, period: int, flow: np.ndarray) -> np.ndarray:
+    """Next-period state measure sum_{(s, a) -> s'} flow(tau, s, a), (n_types, S_{k+1}); one
+    bincount over all types (children offset by type)."""
+    per = model.space.periods[period]
+    n_next = len(model.space.periods[period + 1].states)
+    n_types = flow.shape[0]
+    idx = per.child.astype(np.int64)[None, :, :] + (np.arange(n_types) * n_next)[:, None, None]
+    out = np.bincount(idx.ravel(), weights=flow.ravel(), minlength=n_types * n_next)
+    return out.reshape(n_types, n_next)
+
+
+def discounted_occupancy(
+    model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray
+) -> list[np.ndarray]:
+    """delta^k d_k(tau, s) from `initial` (n_types, S_0), list over k of (n_types, S_k); period k
+    sums to delta^k * initial.sum()."""
+    return [flow.sum(axis=2) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
+
+
+def _type_factors(theta: np.ndarray, type_idx: np.ndarray, transform) -> np.ndarray:
+    """Per-type value of a type dummy's coefficient, (n_types,): transform(theta_i), or
+    transform(0) where the type has no dummy (the reference type)."""
+    vals = np.where(type_idx >= 0, theta[np.maximum(type_idx, 0)], 0.0)
+    return transform(vals)
+
+
+def expected_reward_gradient(
+    model: KWModel, theta: np.ndarray, period: int, weights: np.ndarray
+) -> np.ndarray:
+    """sum_{tau, s, a} weights(tau, s, a) dr_tau(s, a) / dtheta at one period, (d,) float64;
+    weights (n_types, S_k, A). Types share the covariates, so the weights are first summed over
+    types (wages scaled by each type's exp(beta_type)); then one matrix-vector product per
+    covariate block: O(d * S_k) flops and no (d, S_k) temporaries."""
+    theta = np.asarray(theta, dtype=np.float64)
+    rw = model.reward
+    design = model.design(period)
+    base = rw.base_terms(theta, design)
+    out = np.zeros(model.num_params)
+    for a in range(NUM_ACTIONS):
+        w = weights[:, :, a]  # (n_types, S)
+        out[rw.nonpec_idx[a]] += design.nonpec_z[a] @ w.sum(axis=0)
+        _add_type_terms(out, rw.nonpec_type[a], w.sum(axis=1))
+        if base.wage[a] is None:
+            continue
+        shift = _type_factors(theta, rw.wage_type[a], np.exp)  # (n_types,)
+        per_type = w @ base.wage[a].astype(np.float64, copy=False)  # sum_s w * base wage
+        out[rw.wage_idx[a]] += design.wage_x[a] @ ((shift @ w) * base.wage[a])
+        _add_type_terms(out, rw.wage_type[a], shift * per_type)
+    return out
+
+
+def _add_type_terms(out: np.ndarray, type_idx: np.ndarray, totals: np.ndarray) -> None:
+    """out[type_idx[tau]] += totals[tau] for the types that have a dummy."""
+    has = type_idx >= 0
+    np.add.at(out, type_idx[has], totals[has])
+
+
+def learner_reward_gradient(
+    model: KWModel, theta: np.ndarray, log_policy: list[np.ndarray], sources: Sources
+) -> np.ndarray:
+    """sum_k sum c_k(s) Gbar_k(s) = sum_k E_{m_k, pi_k}[dr], (d,): the forward pass and the
+    contraction, period by period."""
+    out = np.zeros(model.num_params)
+    for k, flow in occupancy_flows(model, log_policy, sources):
+        out += expected_reward_gradient(model, theta, k, flow)
+    return out
+
+
+def empirical_distribution(model: KWModel, demos: Demos, period: int) -> np.ndarray:
+    """Share of the demonstrated agents at each (type, state) of `period`, (n_types, S_k)."""
+    out = np.zeros((model.num_types, len(model.space.periods[period].states)))
+    np.add.at(out, (demos.type_id, demos.state[:, period]), 1.0 / demos.num_agents)
+    return out
+
+
+def likelihood_sources(model: KWModel, demos: Demos, discounted: bool) -> Sources:
+    """Signed sources c_k of the learner term (see the module doc): discounted (Eq. 7/8):
+    {0: -P0_hat}; plain likelihood: {0: -P0_hat, k: (delta - 1) d_hat_k}."""
+    _check_horizon(model, demos)
+    sources = {0: -empirical_distribution(model, demos, 0)}
+    if not discounted:
+        for k in range(1, model.horizon):
+            sources[k] = (model.delta - 1.0) * empirical_distribution(model, demos, k)
+    return sources
+
+
+def _check_horizon(model: KWModel, demos: Demos) -> None:
+    if demos.state.shape[1] != model.horizon:
+        raise ValueError(
+            f"demonstrations have {demos.state.shape[1]} periods, the model {model.horizon}"
+        )
+
+
+def log_likelihood_gradient(
+    model: KWModel,
+    theta: np.ndarray,
+    log_policy: list[np.ndarray],
+    demos: Demos,
+    paths: PathRewards,
+    discounted: bool,
+) -> np.ndarray:
+    """Exact gradient of the per-agent log-likelihood (1/N) sum_i sum_k w_k log pi_k(a_ik|s_ik),
+    w_k = delta^k (`discounted`, Eq. 8) or 1 (plain likelihood), from the soft-optimal
+    `log_policy` of theta by the occupancy route, (d,)."""
+    n, t = demos.state.shape
+    w = discount_weights(t, model.delta) if discounted else np.ones(t)
+    expert = paths.gradient(theta, np.tile(w, (n, 1)) / n)
+    learner = learner_reward_gradient(
+        model, theta, log_policy, likelihood_sources(model, demos, discounted)
+    )
+    return (expert + learner) / model.sigma
