@@ -227,6 +227,7 @@ def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
     cfg = compose_train(
         ["env=cartpole_swingup", "algo=sac", "experiment=smoke", "num_steps=1000"]
         + ["progress=false", "rl.eval_every_steps=1000", "rl.num_eval_episodes=1"]
+        + ["rl.num_final_eval_episodes=1"]
     )
     ws = make_workspace(cfg, tmp_path)
     metrics = ws.train()
@@ -278,7 +279,7 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
     cfg = compose_train(
         ["env=cartpole_swingup_pixels", "algo=sac", "experiment=smoke", "num_steps=500"]
         + ["progress=false", "rl.seed_steps=450", "rl.batch_size=8"]
-        + ["rl.eval_every_steps=500", "rl.num_eval_episodes=1"]
+        + ["rl.eval_every_steps=500", "rl.num_eval_episodes=1", "rl.num_final_eval_episodes=1"]
     )
     ws = make_workspace(cfg, tmp_path)
     assert ws.replay.obs_dtype == np.uint8 and ws.obs_shape == (9, 84, 84)
