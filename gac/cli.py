@@ -323,7 +323,7 @@ def transfer() -> None:
 
 
 def report() -> None:
-    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown table (mean ± std over
+    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown tables (mean ± std, IQM with stratified-bootstrap CIs, probability of improvement) over
     seeds) of the final `metric` (default: eval/reward_mse or eval/episode_reward by family),
     with a `.json` twin; a metric no run reports exits 2 with `error: ...`, writing nothing."""
     from gac.report import write_report

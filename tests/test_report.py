@@ -154,8 +154,8 @@ def test_report_json_has_the_documented_shape(tmp_path) -> None:
     assert out == tmp_path / "out" / "table.md"
     text = (tmp_path / "out" / "table.json").read_text()
     doc = json.loads(text)
-    assert set(doc) == {  # no demos: no expert
-        "sweep", "protocol", "metric", "results", "results_last3", "runs", "excluded"
+    assert set(doc) == {  # no demos: no expert, no aggregate; no gac column: no improvement
+        "sweep", "protocol", "metric", "results", "results_last3", "runs", "excluded", "iqm"
     }  # fmt: skip
     assert doc["protocol"]["seeds"] == sorted(doc["protocol"]["seeds"])
     assert set(doc["results_last3"]["gridworld"]) == {"irl", "maxent"}
