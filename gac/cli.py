@@ -323,9 +323,10 @@ def transfer() -> None:
 
 
 def report() -> None:
-    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown tables (mean ± std, IQM with stratified-bootstrap CIs, probability of improvement) over
-    seeds) of the final `metric` (default: eval/reward_mse or eval/episode_reward by family),
-    with a `.json` twin; a metric no run reports exits 2 with `error: ...`, writing nothing."""
+    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown tables of the final
+    `metric` over seeds (default: eval/reward_mse or eval/episode_reward by family): mean ± std,
+    IQM with stratified-bootstrap 95% intervals, probability of improvement; a `.json` twin and
+    PNG curves; a metric no run reports exits 2 with `error: ...`, writing nothing."""
     from gac.report import write_report
 
     def main(argv: list[str]) -> None:
