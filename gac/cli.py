@@ -220,19 +220,34 @@ def _run_command(main: Callable[[list[str]], None]) -> None:
 
 
 def evaluate() -> None:
-    """`gac-evaluate run=<run dir> num_episodes=20 [q_gradient_rollouts=0]`: mean and std of
-    the true return; for a GAC run with `q_gradient_rollouts=k > 0` also its learned Eq. 7
-    direction against Monte Carlo on k sampled episodes (`q_gradient_check`)."""
+    """`gac-evaluate run=<run dir> num_episodes=20 [q_gradient_rollouts=0] [video=true
+    video_episodes=1 video_frames=N]`: mean and std of the true return; for a GAC run with
+    `q_gradient_rollouts=k > 0` also its learned Eq. 7 direction against Monte Carlo on k
+    sampled episodes (`q_gradient_check`); `video=true` (DMC) writes an MP4 and a GIF of
+    evaluation episodes, named by their return."""
 
     def main(argv: list[str]) -> None:
-        args = parse_args(
-            argv, ("run",), {"run": None, "num_episodes": 20, "q_gradient_rollouts": 0}
-        )
+        defaults = {"run": None, "num_episodes": 20, "q_gradient_rollouts": 0}
+        defaults.update({"video": False, "video_episodes": 1, "video_frames": None})
+        args = parse_args(argv, ("run",), defaults)
         num_episodes = positive_int(args.num_episodes, "num_episodes")
         ws = load_run(args.run)
         result = ws.evaluate(num_episodes)
         if int(args.q_gradient_rollouts) > 0:
             result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
+        if args.video:
+            if not hasattr(ws, "record_video"):
+                raise UserError(
+                    f"video=true is for DMC runs; {args.run} is a {ws.cfg.env.family} run"
+                )
+            frames = (
+                None
+                if args.video_frames is None
+                else positive_int(args.video_frames, "video_frames")
+            )
+            result["video"] = ws.record_video(
+                positive_int(args.video_episodes, "video_episodes"), frames
+            )
         atomic_write_text(Path(args.run) / "evaluation.json", json.dumps(result, indent=2) + "\n")
         print(json.dumps(result, indent=2))
 

@@ -301,6 +301,21 @@ class DMCWorkspace(Workspace):
             "returns": returns,
         }
 
+    def record_video(self, num_episodes: int = 1, max_frames: int | None = None) -> dict[str, Any]:
+        """MP4 + GIF of deterministic evaluation episodes of the trained policy, named by their
+        mean return (`video_return<R>.mp4`); see gac.video."""
+        from gac.video import record_episodes, write_video
+
+        step = self.load_policy()
+        env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)
+        frames, returns = record_episodes(
+            env, lambda obs: self.agent.act(obs, eval_mode=True), num_episodes, max_frames
+        )
+        mean = float(np.mean(returns))
+        mp4, gif = write_video(frames, self.run_dir / f"video_return{mean:.0f}.mp4")
+        return {"checkpoint_step": step, "returns": returns, "frames": len(frames),
+                "mp4": str(mp4), "gif": str(gif)}  # fmt: skip
+
     def check_q_gradients(self, num_rollouts: int) -> dict[str, Any]:
         """A trained GAC run's learned Eq. 7 direction against Monte Carlo (see
         `gac.algos.gac.GAC.check_q_gradients`) on `num_rollouts` sampled learner episodes."""

@@ -20,7 +20,7 @@ from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
 from gac.workspaces.rl import EVAL_SEED_OFFSET, DMCWorkspace
-from tests.conftest import compose_train
+from tests.conftest import REPO, compose_train
 
 BIN = Path(sys.executable).parent
 TABLE2 = [
@@ -290,3 +290,27 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
     assert load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]["obs"].dtype == np.uint8
     demos = load_demonstrations(ws.make_demonstrations(1, tmp_path / "demos.pt"))
     assert demos.obs.shape == (500, 9, 84, 84) and demos.obs.dtype == torch.uint8
+
+
+def test_evaluation_video_has_the_frames_and_size_asked_for(tmp_path: Path, console_script) -> None:
+    import imageio.v2 as imageio
+    from PIL import Image
+
+    cfg = compose_train(
+        ["env=cartpole_swingup", "algo=sac", "experiment=smoke", "num_steps=20", "rl.seed_steps=20"]
+        + ["rl.eval_every_steps=20", "rl.num_eval_episodes=1", "rl.num_final_eval_episodes=1"]
+    )
+    make_workspace(cfg, tmp_path).train()
+    out = subprocess.run(
+        [console_script("gac-evaluate"), f"run={tmp_path}", "num_episodes=1", "video=true",
+         "video_frames=24"],
+        capture_output=True, text=True, cwd=REPO, timeout=300,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    video = json.loads((tmp_path / "evaluation.json").read_text())["video"]
+    mp4, gif = Path(video["mp4"]), Path(video["gif"])
+    assert mp4.name == f"video_return{np.mean(video['returns']):.0f}.mp4" and video["frames"] == 24
+    frames = imageio.mimread(mp4)
+    assert len(frames) == 24 and frames[0].shape == (240, 240, 3)
+    with Image.open(gif) as im:
+        assert im.n_frames == 6 and im.size == (120, 120)
