@@ -25,6 +25,15 @@ class TransitionBatch(NamedTuple):
     next_action: torch.Tensor | None = None  # [B, A] float32, or None
 
 
+def _to_device(array: np.ndarray, device: torch.device) -> torch.Tensor:
+    """A host array on `device`; to CUDA through pinned memory, asynchronously, in its own
+    dtype (uint8 pixels cross the bus at a quarter of float32's bytes)."""
+    if device.type != "cuda":
+        return torch.as_tensor(array, device=device)
+    host = torch.from_numpy(np.ascontiguousarray(array)).pin_memory()
+    return host.to(device, non_blocking=True)
+
+
 def to_batch(arrays: dict[str, np.ndarray], device: torch.device | str = "cpu") -> TransitionBatch:
     """Turn numpy arrays keyed by `TransitionBatch` field names into a batch on `device`.
 
@@ -38,7 +47,7 @@ def to_batch(arrays: dict[str, np.ndarray], device: torch.device | str = "cpu") 
                 raise ValueError(f"batch is missing field {name!r}")
             fields[name] = None
             continue
-        tensor = torch.as_tensor(np.asarray(value), device=device).float()
+        tensor = _to_device(np.asarray(value), torch.device(device)).float()
         if name in ("reward", "discount") and tensor.dim() == 1:
             tensor = tensor.unsqueeze(-1)
         fields[name] = tensor

@@ -1,0 +1,44 @@
+"""device=cuda for every learned component (marked gpu: run with `pytest -m gpu` on a machine
+with CUDA; skipped elsewhere). The same updates as on the CPU, on CUDA tensors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from gac.workspace import make_workspace
+from tests.conftest import compose_train
+from tests.workspaces.imitation_demos import save_reach_demonstrations
+
+pytestmark = [
+    pytest.mark.gpu,
+    pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device"),
+]
+
+
+def test_replay_batches_arrive_on_the_device() -> None:
+    from gac.data.replay import ReplayBuffer
+
+    replay = ReplayBuffer((3, 8, 8), 2, 100, obs_dtype=np.uint8)
+    for _ in range(10):
+        replay.add(
+            np.zeros((3, 8, 8), np.uint8),
+            np.zeros(2, np.float32),
+            1.0,
+            np.ones((3, 8, 8), np.uint8),
+            1.0,
+        )
+    batch = replay.sample(4, np.random.default_rng(0), "cuda")
+    assert batch.obs.is_cuda and batch.obs.dtype == torch.float32 and batch.reward.is_cuda
+
+
+@pytest.mark.parametrize("algo", ["sac", "bc", "dac", "airl", "gcl", "gac"])
+def test_every_dmc_algorithm_trains_on_cuda(tmp_path, algo) -> None:
+    demos = save_reach_demonstrations(tmp_path / "demos.pt", 2)
+    extra = [] if algo == "sac" else [f"demos={demos}", "num_demos=1"]
+    cfg = compose_train(
+        ["env=mock_reach", f"algo={algo}", "experiment=smoke", "device=cuda", *extra]
+    )
+    final = make_workspace(cfg, tmp_path / "run").train()
+    assert final["status"] == "finished" and np.isfinite(final["eval/episode_reward"])
