@@ -6,7 +6,8 @@ tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   optimizer: adam         # adam | sgd
   l2: 0.0                 # optional ridge penalty on theta
   form: q_gradient        # q_gradient (Eq. 7) | occupancy (Eq. 8): the same gradient, two routes
-kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Eq. 7 with exact Q-gradients
+kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Theorem 2, exact gradients
+  form: occupancy         # occupancy (Eq. 8, one forward pass; default, faster) | q_gradient (Eq. 7 with exact Q-gradients)
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam         # adam | lbfgs
   l2: 0.0                 # ridge on u (a prior toward theta_init)

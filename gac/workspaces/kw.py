@@ -31,6 +31,7 @@ from gac.algos.kw_estimators import (
 from gac.algos.kw_learned import LearnedGACObjective
 from gac.algos.msm import MSM
 from gac.checkpoint import FINAL, atomic_write_text
+from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
@@ -179,11 +180,11 @@ class KWWorkspace(Workspace):
             if score == "learned":
                 objective = self._learned_objective()
             elif score == "exact":
-                objective = gac_exact_objective(p)
+                objective = gac_exact_objective(p, form=str(a.get("form", "occupancy")))
             else:
                 raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
         elif self.algo_name == "mle":
-            objective = mle_objective(p)
+            objective = mle_objective(p, form=str(a.get("form", "occupancy")))
         else:
             objective = GCLObjective(p, int(a.num_samples), int(a.resample_every), self.algo_rng)
         self.objective = objective
@@ -261,6 +262,9 @@ class KWWorkspace(Workspace):
         return self.algo_name != "msm" and str(self.algo_cfg.optimizer) == "adam"
 
     def _write_theta(self, theta: np.ndarray) -> None:
+        """theta.json: the estimate beside the truth and the start; for `mle` with
+        `algo.kw.std_errors` also BHHH and sandwich standard errors (gac.envs.kw.inference),
+        per parameter and for the reported reward contrasts."""
         names = self.model.params.names
         record = {
             "names": list(names),
@@ -268,6 +272,14 @@ class KWWorkspace(Workspace):
             "theta_true": self.theta_true.tolist(),
             "theta_init": self.problem.theta_init.tolist(),
         }
+        if self.algo_name == "mle" and bool(self.algo_cfg.get("std_errors", False)):
+            try:
+                se = std_errors(self.model, np.asarray(theta), self.demos, scale=self.problem.scale)
+            except ValueError as exc:  # unidentified parameters: say so, keep the estimate
+                record["std_errors"] = f"not computed: {exc}"
+            else:
+                keys = ("std_err_bhhh", "std_err_sandwich", "contrasts", "num_agents")
+                record.update({k: se[k] for k in keys})
         atomic_write_text(self.run_dir / THETA_FILE, json.dumps(record, indent=1) + "\n")
 
     def evaluate(self, num_episodes: int) -> dict[str, Any]:

@@ -1,11 +1,12 @@
 """The occupancy (adjoint) route to exact likelihood gradients for Keane-Wolpin (Theorem 2, Eq. 8).
 
-Every Q-gradient functional the estimators need is a signed sum of values Gbar_k(s) = E_pi[sum_{j>=k}
-delta^(j-k) dr(s_j, a_j) | s_k = s] at a few (period, type, state) points. By linearity such a sum
+Every Q-gradient functional the estimators need is a signed sum of values
+Gbar_k(s) = E_pi[sum_{j>=k} delta^(j-k) dr(s_j, a_j) | s_k = s] at a few (period, type, state)
+points. By linearity such a sum
 equals one contraction of the reward Jacobian with a forward measure m:
     sum_{k, s} c_k(s) Gbar_k(s) = sum_k sum_{tau, s, a} m_k(tau, s) pi_k(a|s) dr_k(s, a),
     m_0 = c_0,   m_{k+1} = c_{k+1} + delta * push_k(m_k),
-    push_k(m)(s') = sum_{(s, a): child(s, a) = s'} m(s) pi_k(a|s)        (deterministic transitions).
+    push_k(m)(s') = sum_{(s, a): child(s, a) = s'} m(s) pi_k(a|s)   (deterministic transitions).
 One backward soft solve (the policy), one scalar forward pass and one contraction per period give
 the whole 63-dim gradient: no (S, 63) Q-gradient arrays are ever formed.
 - Eq. 7 = Eq. 8 (GAC's discounted log-likelihood): c_0 = the demos' empirical (type, initial state)
@@ -33,7 +34,8 @@ Sources = dict[int, np.ndarray]  # period k -> (n_types, S_k) source measure c_k
 def occupancy_flows(
     model: KWModel, log_policy: list[np.ndarray], sources: Sources
 ) -> Iterator[tuple[int, np.ndarray]]:
-    """Yield (k, m_k(tau, s) pi_k(a|s)) as (n_types, S_k, A) float64 for k = 0..T-1, with
+    """Yield (k, flow_k) for k = 0..T-1 with flow_k(tau, a, s) = m_k(tau, s) pi_k(a|s), held
+    action-major (n_types, A, S_k) float64 so every reduction runs over contiguous rows;
     m_0 = c_0 and m_{k+1} = c_{k+1} + delta push_k(m_k) (see the module doc). Periods before the
     first source are skipped; only periods k and k + 1 are held."""
     if not sources:
@@ -54,20 +56,22 @@ def occupancy_flows(
                     f"({model.num_types}, {len(periods[k].states)}), got {src.shape}"
                 )
             m = src if m is None else m + src
-        flow = np.exp(log_policy[k].astype(np.float64, copy=False))  # 0 where inadmissible
-        flow *= m[:, :, None]
+        lp = log_policy[k]
+        flow = np.empty((lp.shape[0], lp.shape[2], lp.shape[1]))
+        np.exp(lp.transpose(0, 2, 1), out=flow)  # pi_k(a|s); 0 where inadmissible
+        flow *= m[:, None, :]
         yield k, flow
         if k + 1 < model.horizon:
             m = model.delta * push_forward(model, k, flow)
 
 
 def push_forward(model: KWModel, period: int, flow: np.ndarray) -> np.ndarray:
-    """Next-period state measure sum_{(s, a) -> s'} flow(tau, s, a), (n_types, S_{k+1}); one
+    """Next-period state measure sum_{(s, a) -> s'} flow(tau, a, s), (n_types, S_{k+1}); one
     bincount over all types (children offset by type)."""
-    per = model.space.periods[period]
+    child = model.space.periods[period].child.T  # (A, S_k); 0 where inadmissible (flow 0 there)
     n_next = len(model.space.periods[period + 1].states)
     n_types = flow.shape[0]
-    idx = per.child.astype(np.int64)[None, :, :] + (np.arange(n_types) * n_next)[:, None, None]
+    idx = child[None, :, :] + (np.arange(n_types, dtype=np.int64) * n_next)[:, None, None]
     out = np.bincount(idx.ravel(), weights=flow.ravel(), minlength=n_types * n_next)
     return out.reshape(n_types, n_next)
 
@@ -77,38 +81,41 @@ def discounted_occupancy(
 ) -> list[np.ndarray]:
     """delta^k d_k(tau, s) from `initial` (n_types, S_0), list over k of (n_types, S_k); period k
     sums to delta^k * initial.sum()."""
-    return [flow.sum(axis=2) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
+    return [flow.sum(axis=1) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
 
 
-def _type_factors(theta: np.ndarray, type_idx: np.ndarray, transform) -> np.ndarray:
-    """Per-type value of a type dummy's coefficient, (n_types,): transform(theta_i), or
-    transform(0) where the type has no dummy (the reference type)."""
-    vals = np.where(type_idx >= 0, theta[np.maximum(type_idx, 0)], 0.0)
-    return transform(vals)
+def _type_coefficients(theta: np.ndarray, type_idx: list[np.ndarray]) -> np.ndarray:
+    """(n_types, A): each type's dummy coefficient per action, 0 for the reference type and for
+    actions without one (`type_idx[a]` is KWReward's per-type theta index, -1: none)."""
+    idx = np.stack(type_idx, axis=1)
+    return np.where(idx >= 0, theta[np.maximum(idx, 0)], 0.0)
 
 
 def expected_reward_gradient(
     model: KWModel, theta: np.ndarray, period: int, weights: np.ndarray
 ) -> np.ndarray:
-    """sum_{tau, s, a} weights(tau, s, a) dr_tau(s, a) / dtheta at one period, (d,) float64;
-    weights (n_types, S_k, A). Types share the covariates, so the weights are first summed over
-    types (wages scaled by each type's exp(beta_type)); then one matrix-vector product per
-    covariate block: O(d * S_k) flops and no (d, S_k) temporaries."""
+    """sum_{tau, a, s} weights(tau, a, s) dr_tau(s, a) / dtheta at one period, (d,) float64;
+    weights action-major (n_types, A, S_k) as `occupancy_flows` yields them. Types share the
+    covariates, so the weights are first summed over types (a wage weight scaled by the type's
+    exp(beta_type)); then one matrix-vector product per covariate block: O(d * S_k) flops and no
+    (d, S_k) temporaries."""
     theta = np.asarray(theta, dtype=np.float64)
     rw = model.reward
     design = model.design(period)
     base = rw.base_terms(theta, design)
+    wage_shift = np.exp(_type_coefficients(theta, rw.wage_type))  # (n_types, A)
+    type_totals = weights.sum(axis=2)  # (n_types, A)
+    nonpec_w = weights.sum(axis=0)  # (A, S)
     out = np.zeros(model.num_params)
     for a in range(NUM_ACTIONS):
-        w = weights[:, :, a]  # (n_types, S)
-        out[rw.nonpec_idx[a]] += design.nonpec_z[a] @ w.sum(axis=0)
-        _add_type_terms(out, rw.nonpec_type[a], w.sum(axis=1))
+        out[rw.nonpec_idx[a]] += design.nonpec_z[a] @ nonpec_w[a]
+        _add_type_terms(out, rw.nonpec_type[a], type_totals[:, a])
         if base.wage[a] is None:
             continue
-        shift = _type_factors(theta, rw.wage_type[a], np.exp)  # (n_types,)
-        per_type = w @ base.wage[a].astype(np.float64, copy=False)  # sum_s w * base wage
-        out[rw.wage_idx[a]] += design.wage_x[a] @ ((shift @ w) * base.wage[a])
-        _add_type_terms(out, rw.wage_type[a], shift * per_type)
+        wage = base.wage[a].astype(np.float64, copy=False)
+        per_type = weights[:, a, :] @ wage  # (n_types,) sum_s w * base wage
+        out[rw.wage_idx[a]] += design.wage_x[a] @ ((wage_shift[:, a] @ weights[:, a, :]) * wage)
+        _add_type_terms(out, rw.wage_type[a], wage_shift[:, a] * per_type)
     return out
 
 
