@@ -177,7 +177,7 @@ def test_dmc_divergence_keeps_the_last_good_checkpoint(tmp_path) -> None:
         (["env=mock_reach", "algo=sac", "demos=x.pt"], "demos= is not used by algo=sac"),
         (["env=mock_reach", "algo=dac", "demos=/no/such.pt"], "/no/such.pt"),
         (["env=mock_reach", "algo=dac"], "needs demonstrations and env 'mock_reach' ships none"),
-        (["env=mock_reach", "algo=gac", "score=exact"], "needs score=learned"),
+        (["env=cartpole_swingup", "algo=gac", "score=exact"], "needs score=learned"),
         (["env=kw_edu", "env.table=/no/table.csv"], "parameter table not found"),
     ],
 )
@@ -197,14 +197,18 @@ def test_gac_debug_shows_the_traceback(tmp_path, console_script) -> None:
     assert out.returncode != 0 and "Traceback" in out.stderr
 
 
-@pytest.mark.parametrize(
-    "command, args",
-    [("gac-evaluate", []), ("gac-demos", ["out=x.pt"]), ("gac-transfer", ["env=gridworld"])],
-)
+@pytest.mark.parametrize("command, args", [("gac-evaluate", []), ("gac-demos", ["out=x.pt"])])
 def test_run_commands_refuse_unknown_arguments(tmp_path, console_script, command, args) -> None:
     out = _cli(console_script, command, [f"run={tmp_path}", *args, "num_episods=3"])
     assert "unknown argument(s) num_episods" in _one_error_line(out)
     out = _cli(console_script, command, [f"run={tmp_path}", *args])
+    assert "not a gac run directory" in _one_error_line(out)
+
+
+def test_gac_transfer_passes_other_arguments_to_gac_train(tmp_path, console_script) -> None:
+    """gac-transfer's own keys are run, env, num_steps, seed, mode; the rest are gac-train
+    overrides, which Hydra checks (after the source: tests/workspaces/test_transfer.py)."""
+    out = _cli(console_script, "gac-transfer", [f"run={tmp_path}", "env=mock_reach", "x=1"])
     assert "not a gac run directory" in _one_error_line(out)
 
 
