@@ -1,14 +1,28 @@
-"""Keane-Wolpin speed and memory: enumeration, exact solve and an exact 63-dim score pass.
+"""Keane-Wolpin speed and memory: enumeration, the exact solve, and the exact 63-dim gradient of the
+discounted log-likelihood (GAC, Theorem 2) by its two routes.
 
-`python -m bench.bench_kw [--horizon 50]` (or `make bench`) runs each part in a fresh subprocess
-(so its peak RSS is its own) and writes bench/results/kw.json and kw.md. Goal for the full model
-(T = 50, 59.3M states): solve < 10 s, score pass < 60 s on 2 cores, < 8 GB.
+`python -m bench.bench_kw [--horizon 50] [--dtype float64]` (or `make bench`; several horizons:
+`--horizon 10 20`) runs each part in a fresh subprocess (so its peak RSS is its own) and writes
+bench/results/kw.json and kw.md. Parts:
+  - enumerate: the reachable state space;
+  - solve: soft backward induction keeping log pi_k for every period (what the occupancy route
+    and the likelihood need);
+  - q_gradient: `gac_exact_objective(form="q_gradient")`, one call: the fused backward pass with
+    exact Q-gradients (Eq. 7) + the demos' reward-gradient sum + the likelihood;
+  - occupancy: `gac_exact_objective(form="occupancy")`, one call: the solve, one forward
+    occupancy pass and one Jacobian contraction per period (Eq. 8) + the same demo terms.
+The demonstrations (100 agents) walk uniformly over admissible actions from P_0 (valid paths
+without an extra solve; the cost does not depend on which paths). CPU and wall seconds, the
+process's peak RSS and its RSS when the timed call starts; the two gradients' relative max-abs
+difference; ns per state and the linear extrapolation to the full model (59,306,140 states).
+Goal for T = 50: the occupancy route under 15 s wall and >= 4x faster than the Q-gradient pass.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -16,70 +30,192 @@ import time
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "results"
+PARTS = ("enumerate", "solve", "q_gradient", "occupancy")
+FULL_STATES = 59_306_140  # T = 50, four types
+NUM_DEMOS = 100
 
 
 def _peak_gb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # Linux: kilobytes
 
 
-def run_part(part: str, horizon: int) -> dict:
-    """Time one part in this process: enumerate | solve | score (float32, nothing but t+1 kept)."""
+def _rss_gb() -> float:
+    """Current resident set size (Linux /proc)."""
+    with open("/proc/self/statm") as f:
+        pages = int(f.read().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 1e9
+
+
+def random_demos(model, num_agents: int, seed: int = 0):
+    """Agents drawn from P_0 who pick uniformly among admissible actions, as `Demos`."""
     import numpy as np
 
-    from gac.envs.kw.params import load_params
+    from gac.envs.kw.simulate import Demos, initial_distribution
+
+    rng = np.random.default_rng(seed)
+    init = initial_distribution(model)
+    flat = rng.choice(init.size, size=num_agents, p=init.ravel() / init.sum())
+    type_id, s = np.divmod(flat, init.shape[1])
+    state = np.zeros((num_agents, model.horizon), dtype=np.int64)
+    action = np.zeros_like(state)
+    for k, per in enumerate(model.space.periods):
+        state[:, k] = s
+        ok = per.admissible[s]
+        a = (rng.random(ok.shape) * ok).argmax(axis=1)  # uniform over admissible actions
+        action[:, k] = a
+        s = per.child[s, a]
+    return Demos(type_id=type_id, state=state, action=action)
+
+
+def _timed(fn) -> tuple[object, float, float]:
+    t0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - t0, time.process_time() - c0
+
+
+def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
+    """Time one part in this process (see the module doc); designs are not cached (as at T = 50)."""
+    import numpy as np
+
+    from gac.algos.kw_estimators import KWProblem, gac_exact_objective
+    from gac.envs.kw.params import load_params, parameter_scale
+    from gac.envs.kw.paths import PathRewards
     from gac.envs.kw.solve import KWModel, backward_pass
     from gac.envs.kw.states import KWStateSpace
 
     params = load_params()
-    t0 = time.perf_counter()
-    space = KWStateSpace(horizon, params.school_start, params.max_school)
-    enum_s = time.perf_counter() - t0
-    out = {"part": part, "horizon": horizon, "states": space.num_states(), "enumerate_s": enum_s}
+    space, enum_s, enum_cpu = _timed(
+        lambda: KWStateSpace(horizon, params.school_start, params.max_school)
+    )
+    out = {"part": part, "horizon": horizon, "dtype": dtype, "states": space.num_states()}
+    out.update(enumerate_s=enum_s, enumerate_cpu_s=enum_cpu)
     if part != "enumerate":
-        model = KWModel(space, params, 2.5, dtype=np.float32, cache_designs=False)
-        t0, c0 = time.perf_counter(), time.process_time()
-        res = backward_pass(model, params.theta, keep_policy=False, gradient=part == "score")
-        out[f"{part}_s"] = time.perf_counter() - t0
-        out[f"{part}_cpu_s"] = time.process_time() - c0  # wall time inflates on a shared machine
-        out["v0_mean"] = float(res.v0.mean())
-        if res.gbar0 is not None:
-            out["gbar0_norm"] = float(np.linalg.norm(res.gbar0))
+        model = KWModel(space, params, 2.5, dtype=np.dtype(dtype).type, cache_designs=False)
+        theta = params.theta
+        if part == "solve":
+
+            def call(th):
+                return backward_pass(model, th, keep_policy=True)
+
+        else:
+            demos = random_demos(model, NUM_DEMOS)
+            problem = KWProblem(
+                model, demos, PathRewards(model, demos), theta, parameter_scale(params.names)
+            )
+            call = gac_exact_objective(problem, form=part)
+        out["rss_before_gb"] = _rss_gb()
+        res, wall, cpu = _timed(lambda: call(theta))
+        out.update({f"{part}_s": wall, f"{part}_cpu_s": cpu})
+        if part == "solve":
+            out["v0_mean"] = float(res.v0.mean())
+        else:
+            out["grad"] = [float(g) for g in res.grad]
+            out["value"] = res.value
     out["peak_rss_gb"] = _peak_gb()
     return out
 
 
-def main(horizon: int = 50) -> list[dict]:
-    """Run enumerate / solve / score in subprocesses and write the results files."""
-    rows = []
-    for part in ("enumerate", "solve", "score"):
-        proc = subprocess.run(
-            [sys.executable, "-m", "bench.bench_kw", "--part", part, "--horizon", str(horizon)],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
-        print(rows[-1])
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "kw.json").write_text(json.dumps(rows, indent=2) + "\n")
-    lines = ["| part | T | states | wall s | CPU s | peak RSS (GB) |", "|---|---|---|---|---|---|"]
+def _subprocess_part(part: str, horizon: int, dtype: str) -> dict:
+    proc = subprocess.run(
+        [sys.executable, "-m", "bench.bench_kw", "--part", part, "--horizon", str(horizon),
+         "--dtype", dtype],
+        capture_output=True,
+        text=True,
+        check=True,
+    )  # fmt: skip
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def agreement(rows: list[dict]) -> float:
+    """Relative max-abs difference of the occupancy gradient from the Q-gradient one."""
+    import numpy as np
+
+    g = {r["part"]: np.array(r["grad"]) for r in rows if "grad" in r}
+    return float(np.abs(g["occupancy"] - g["q_gradient"]).max() / np.abs(g["q_gradient"]).max())
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Speed-ups of the occupancy route over the Q-gradient pass and the T = 50 extrapolation."""
+    by = {r["part"]: r for r in rows}
+    q, o = by["q_gradient"], by["occupancy"]
+    n = o["states"]
+    return {
+        "horizon": o["horizon"],
+        "states": n,
+        "speedup_wall": q["q_gradient_s"] / o["occupancy_s"],
+        "speedup_cpu": q["q_gradient_cpu_s"] / o["occupancy_cpu_s"],
+        "grad_rel_maxabs_diff": agreement(rows),
+        "ns_per_state_cpu": {p: by[p][f"{p}_cpu_s"] / n * 1e9 for p in PARTS[1:]},
+        "extrapolated_T50_cpu_s": {p: by[p][f"{p}_cpu_s"] / n * FULL_STATES for p in PARTS[1:]},
+    }
+
+
+def _markdown(rows: list[dict], summaries: list[dict]) -> str:
+    lines = [
+        "| part | T | dtype | states | wall s | CPU s | ns/state (CPU) | peak RSS (GB) | "
+        "RSS at start (GB) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        secs = r.get(f"{r['part']}_s", r["enumerate_s"])
-        cpu = r.get(f"{r['part']}_cpu_s", float("nan"))
+        p = r["part"]
+        wall, cpu = r.get(f"{p}_s", r["enumerate_s"]), r.get(f"{p}_cpu_s", r["enumerate_cpu_s"])
         lines.append(
-            f"| {r['part']} | {r['horizon']} | {r['states']:,} | {secs:.1f} | {cpu:.1f} | "
-            f"{r['peak_rss_gb']:.2f} |"
+            f"| {p} | {r['horizon']} | {r['dtype']} | {r['states']:,} | {wall:.2f} | {cpu:.2f} | "
+            f"{cpu / r['states'] * 1e9:.0f} | {r['peak_rss_gb']:.2f} | "
+            f"{r.get('rss_before_gb', float('nan')):.2f} |"
         )
-    (RESULTS / "kw.md").write_text("\n".join(lines) + "\n")
+    lines += [
+        "",
+        "| T | occupancy speed-up vs Q-gradient (wall / CPU) | gradient rel. max-abs diff | "
+        "T = 50 linear extrapolation, CPU s: solve / q_gradient / occupancy |",
+        "|---|---|---|---|",
+    ]
+    for s in summaries:
+        ex = s["extrapolated_T50_cpu_s"]
+        lines.append(
+            f"| {s['horizon']} | {s['speedup_wall']:.1f}x / {s['speedup_cpu']:.1f}x | "
+            f"{s['grad_rel_maxabs_diff']:.1e} | {ex['solve']:.1f} / {ex['q_gradient']:.1f} / "
+            f"{ex['occupancy']:.1f} |"
+        )
+    lines += [
+        "",
+        f"q_gradient / occupancy: one call of `gac_exact_objective(form=...)` (value and 63-dim "
+        f"gradient of the discounted log-likelihood, {NUM_DEMOS} demos); designs not cached; each "
+        "part in its own process. Extrapolation = CPU ns/state x 59,306,140: at small T the "
+        "per-period Python overhead dominates (T = 10 overstates the occupancy route), while the "
+        "Q-gradient pass's ns/state grows with the period size (its (S_k, 63) arrays leave the "
+        "cache), so the largest measured T is the better predictor and its speed-up probably a lower bound.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def main(horizon: int | list[int] = 50, dtype: str = "float64") -> list[dict]:
+    """Run every part at each horizon in subprocesses and write the results files."""
+    horizons = [horizon] if isinstance(horizon, int) else list(horizon)
+    rows, summaries = [], []
+    for t in horizons:
+        part_rows = [_subprocess_part(p, t, dtype) for p in PARTS]
+        summaries.append(summarize(part_rows))
+        for r in part_rows:
+            r.pop("grad", None)
+            print(r)
+        print(summaries[-1])
+        rows += part_rows
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "kw.json").write_text(
+        json.dumps({"parts": rows, "summary": summaries}, indent=2) + "\n"
+    )
+    (RESULTS / "kw.md").write_text(_markdown(rows, summaries))
     return rows
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
-    parser.add_argument("--part", choices=["enumerate", "solve", "score"])
-    parser.add_argument("--horizon", type=int, default=50)
+    parser.add_argument("--part", choices=PARTS)
+    parser.add_argument("--horizon", type=int, nargs="+", default=[50])
+    parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     args = parser.parse_args()
     if args.part:
-        print(json.dumps(run_part(args.part, args.horizon)))
+        print(json.dumps(run_part(args.part, args.horizon[0], args.dtype)))
     else:
-        main(args.horizon)
+        main(args.horizon, args.dtype)
