@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import hydra
+import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.types import RunMode
@@ -352,3 +353,46 @@ def report() -> None:
         print(path.read_text())
 
     _run_command(main)
+
+
+# ----- gac-counterfactual -------------------------------------------------------------------
+@hydra.main(config_path=CONF_DIR, config_name="counterfactual", version_base="1.3")
+def _counterfactual(cfg: DictConfig) -> None:
+    run_reporting_errors(lambda: run_counterfactual(cfg), setup=True)
+
+
+def run_counterfactual(cfg: DictConfig) -> None:
+    """Eq. 9 predictions from `cfg.theta` (true, or a KW run's theta.json) against re-solves."""
+    from gac.envs.kw.counterfactual import run
+    from gac.workspaces.kw import model_from_cfg, true_theta
+
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    model = model_from_cfg(cfg.env)
+    if cfg.theta is True or str(cfg.theta).lower() == "true":
+        theta = true_theta(model, cfg.env)
+    else:
+        path = Path(str(cfg.theta)) / "theta.json"
+        if not path.is_file():
+            raise UserError(f"theta={cfg.theta}: no theta.json there (use theta=true)")
+        theta = np.array(json.loads(path.read_text())["theta_hat"])
+        if len(theta) != model.num_params:
+            raise UserError(f"{path}: {len(theta)} parameters, the model has {model.num_params}")
+    atomic_write_text(out_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
+    truth = true_theta(model, cfg.env)
+    out = run(model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth)
+    for res in out["results"]:
+        for r in res["subsidies"]:
+            print(
+                f"{res['scenario']:>8} {r['amount']:>7.0f}: schooling "
+                f"{r['predicted']['schooling']:.3f} pred vs {r['resolved']['schooling']:.3f} "
+                f"true; military {r['predicted']['military']:.3f} vs "
+                f"{r['resolved']['military']:.3f}; max share err {r['share_max_abs_error']:.4f}"
+            )
+    print(f"wrote {out_dir}")
+
+
+def counterfactual() -> None:
+    """`gac-counterfactual [overrides]`: first-order (Eq. 9) vs re-solved KW subsidy
+    counterfactuals (conf/counterfactual.yaml; docs/kw.md)."""
+    _counterfactual()

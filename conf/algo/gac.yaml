@@ -6,12 +6,13 @@ tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   optimizer: adam         # adam | sgd
   l2: 0.0                 # optional ridge penalty on theta
   form: q_gradient        # q_gradient (Eq. 7) | occupancy (Eq. 8): the same gradient, two routes
-kw:                       # Keane-Wolpin (gac.algos.kw_estimators): Theorem 2, exact gradients
+kw:                       # Keane-Wolpin (gac.algos.kw.estimators): Theorem 2, exact gradients
+  _target_: gac.algos.kw.build.gac   # the estimator's builder (gac/algos/kw/build.py)
   form: occupancy         # occupancy (Eq. 8, one forward pass; default, faster) | q_gradient (Eq. 7 with exact Q-gradients)
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam         # adam | lbfgs
   l2: 0.0                 # ridge on u (a prior toward theta_init)
-  learned:                # score=learned (gac.algos.kw_learned): g_E, g_L learned by Eq. 4;
+  learned:                # score=learned (gac.algos.kw.learned): g_E, g_L learned by Eq. 4;
                           # network sizes, lr, alpha_g, batch_size come from the score group
     num_score_steps: 60   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step (Table 1:
                           # 60 beats 20 on both envs, docs/kw.md)

@@ -1,7 +1,8 @@
 # Guided Cost Learning (Finn et al., 2016): the Monte Carlo estimate of Eq. 8 with importance
 # weights over learner samples. Each environment family reads its own section.
 name: gcl
-kw:                       # Keane-Wolpin (gac.algos.kw_estimators.GCLObjective)
+kw:                       # Keane-Wolpin (gac.algos.kw.estimators.GCLObjective)
+  _target_: gac.algos.kw.build.gcl   # the estimator's builder (gac/algos/kw/build.py)
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam
   l2: 0.0

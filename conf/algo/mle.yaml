@@ -1,6 +1,7 @@
 # Exact maximum likelihood (nested fixed point with the exact score gradient): Table 1's oracle.
 name: mle
-kw:                       # Keane-Wolpin (gac.algos.kw_estimators.mle_objective)
+kw:                       # Keane-Wolpin (gac.algos.kw.estimators.mle_objective)
+  _target_: gac.algos.kw.build.mle   # the estimator's builder (gac/algos/kw/build.py)
   form: occupancy         # occupancy (one forward pass of a signed measure; default, faster) | q_gradient (exact Bellman scores)
   std_errors: true        # BHHH and sandwich standard errors in theta.json (Hessian by 2 x 63 gradient passes)
   lr: 0.05                # Adam step size (only with optimizer: adam)

@@ -1,7 +1,8 @@
-# Method of Simulated Moments, the econometric baseline (gac.algos.msm): exact expected moments,
+# Method of Simulated Moments, the econometric baseline (gac.algos.kw.msm): exact expected moments,
 # diagonal inverse-bootstrap-variance weights, derivative-free optimizer.
 name: msm
 kw:
+  _target_: gac.algos.kw.build.msm   # the estimator's builder (gac/algos/kw/build.py)
   optimizer: powell       # powell | nelder-mead
   evals_per_step: 10      # criterion evaluations = num_steps * evals_per_step
   age_bands: [3, 6]       # period cut points of the lag->choice transition moments

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gac.optim import adam_ascent_step
 from gac.tabular.demonstrations import (
     Demonstrations,
     along_demonstrations,
@@ -164,12 +165,10 @@ class Adam:
     def step(self, theta: np.ndarray, grad: np.ndarray) -> np.ndarray:
         if self.m is None:
             self.m, self.v = np.zeros_like(theta), np.zeros_like(theta)
-        self.t += 1
-        self.m = self.beta1 * self.m + (1 - self.beta1) * grad
-        self.v = self.beta2 * self.v + (1 - self.beta2) * grad**2
-        m_hat = self.m / (1 - self.beta1**self.t)
-        v_hat = self.v / (1 - self.beta2**self.t)
-        return theta + self.lr * m_hat / (np.sqrt(v_hat) + self.eps)
+        theta, self.m, self.v, self.t = adam_ascent_step(
+            theta, grad, self.m, self.v, self.t, self.lr, self.beta1, self.beta2, self.eps
+        )
+        return theta
 
     def state_dict(self) -> dict:
         return {"m": self.m, "v": self.v, "t": self.t}

@@ -5,7 +5,7 @@ demonstrations from the env's true theta, runs the estimator from theta_init for
 steps (gradient steps, L-BFGS iterations, or MSM function evaluations) and writes
 `eval/reward_mse`, `eval/param_mse`, `eval/log_likelihood` to metrics.json and the estimate to
 theta.json. `algo=gac score=learned` learns the Q-gradients by score-learning
-(gac.algos.kw_learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds
+(gac.algos.kw.learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds
 checkpoints/latest.pt resumes from its theta, Adam state and the estimator's own state (GCL's
 samples and RNG, the learned Q-gradient networks), so it continues as an uninterrupted run would.
 """
@@ -18,18 +18,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hydra.utils import get_method
 from omegaconf import DictConfig, OmegaConf
 
-from gac.algos.kw_estimators import (
-    AdamState,
-    GCLObjective,
-    KWProblem,
-    ascend,
-    gac_exact_objective,
-    mle_objective,
-)
-from gac.algos.kw_learned import LearnedGACObjective
-from gac.algos.msm import MSM
+from gac.algos.kw.build import EstimatorContext
+from gac.algos.kw.estimators import AdamState, KWProblem
 from gac.checkpoint import FINAL, atomic_write_text
 from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
@@ -41,7 +34,6 @@ from gac.workspace import NotAvailableError, Workspace
 
 THETA_FILE = "theta.json"
 DEMOS_FILE = "demos.npz"
-ALGOS = ("gac", "gcl", "mle", "msm")
 
 
 def mark_last(items: Iterable[Any], last_step: int | None) -> Iterator[tuple[Any, bool]]:
@@ -97,8 +89,6 @@ class KWWorkspace(Workspace):
         super().__init__(cfg, run_dir)
         env = cfg.env
         self.algo_name = str(cfg.algo.name)
-        if self.algo_name not in ALGOS:
-            raise ValueError(f"algo {self.algo_name!r} has no kw estimator; options: {ALGOS}")
         if "kw" not in cfg.algo:
             raise ValueError(f"conf/algo/{self.algo_name}.yaml has no `kw:` section")
         self.algo_cfg = cfg.algo.kw
@@ -116,105 +106,39 @@ class KWWorkspace(Workspace):
         self.problem = KWProblem(
             self.model, self.demos, PathRewards(self.model, self.demos), theta_init, scale
         )
-        self.theta, self.adam, self.objective_state = theta_init, None, None
+        self.theta, self.adam = theta_init, None
+        self.estimator = self.make_estimator()
 
     def _evaluate(self, theta: np.ndarray) -> dict[str, float]:
         p = self.problem
         return evaluate_estimate(self.model, self.demos, p.paths, self.theta_true, theta)
 
-    def _learned_objective(self) -> LearnedGACObjective:
-        """Eq. 7 with Q-gradients learned by Eq. 4: network settings from `cfg.score`, the
-        schedule from `algo.kw.learned` (whose `hidden_dim` / `alpha_g`, when set, override the
-        score group's)."""
-        s, learned = self.cfg.score, self.algo_cfg.get("learned") or {}
-        hidden, alpha_g = learned.get("hidden_dim"), learned.get("alpha_g")
-        score_kwargs = {
-            "hidden_dim": int(s.hidden_dim if hidden is None else hidden),
-            "hidden_depth": int(s.hidden_depth),
-            "lr_q_gradient": float(s.lr_q_gradient),
-            "alpha_g": float(s.alpha_g if alpha_g is None else alpha_g),
-            "num_indicators": int(s.get("num_indicators", 0)),
-            "device": str(self.cfg.device),
-        }
-        return LearnedGACObjective(
-            self.problem,
-            self.algo_rng,
-            score_kwargs,
-            num_score_steps=int(learned.get("num_score_steps", 60)),
-            batch_size=int(s.batch_size),
-            num_rollouts=int(learned.get("num_rollouts", 1000)),
-            resample_every=int(learned.get("resample_every", 1)),
-            warmup_steps=int(learned.get("warmup_steps", 0)),
+    def make_estimator(self) -> Any:
+        """The estimator named by `algo.kw._target_` (a builder in gac.algos.kw.build)."""
+        settings = OmegaConf.to_container(self.algo_cfg, resolve=True)
+        target = settings.pop("_target_", None)
+        if not target:
+            raise ValueError(f"conf/algo/{self.algo_name}.yaml's `kw:` section names no _target_")
+        context = EstimatorContext(
+            rng=self.algo_rng,
+            score=OmegaConf.to_container(self.cfg.score, resolve=True),
             seed=int(self.cfg.seed),
-            compare_exact=bool(learned.get("compare_exact", False)),
-            use_target=bool(learned.get("use_target", False)),
+            device=str(self.cfg.device),
         )
-
-    def _iterate(
-        self,
-        num_steps: int,
-        theta_start: np.ndarray | None,
-        adam: AdamState | None,
-        objective_state: dict[str, Any] | None = None,
-    ):
-        """The configured estimator as an iterator of (step, theta, metrics, adam_state); sets
-        `self.objective` (whose `state_dict`, if any, the checkpoints carry)."""
-        a, p = self.algo_cfg, self.problem
-        if self.algo_name == "msm":
-            msm = MSM(
-                p,
-                self.algo_rng,
-                tuple(a.age_bands),
-                int(a.num_boot),
-                float(a.var_floor),
-                float(a.get("l2", 0.0)),
-            )
-            bound = a.get("bound", 50.0)
-            bound = None if bound is None else float(bound)
-            max_evals = num_steps * int(a.get("evals_per_step", 1))
-            for i, theta, m in msm.fit(max_evals, str(a.optimizer), theta_start, bound):
-                yield i, theta, m, None
-            return
-        if self.algo_name == "gac":
-            score = str(self.cfg.score.name)
-            if score == "learned":
-                objective = self._learned_objective()
-            elif score == "exact":
-                objective = gac_exact_objective(p, form=str(a.get("form", "occupancy")))
-            else:
-                raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
-        elif self.algo_name == "mle":
-            objective = mle_objective(p, form=str(a.get("form", "occupancy")))
-        else:
-            objective = GCLObjective(p, int(a.num_samples), int(a.resample_every), self.algo_rng)
-        self.objective = objective
-        if objective_state is not None and hasattr(objective, "load_state_dict"):
-            objective.load_state_dict(objective_state)
-        yield from ascend(
-            objective,
-            p.theta_init,
-            p.scale,
-            num_steps,
-            float(a.get("lr", 0.0)),
-            str(a.optimizer),
-            float(a.l2),
-            theta_start,
-            adam,
-        )
+        return get_method(target)(self.problem, settings, context)
 
     # ----- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        objective = getattr(self, "objective", None)
         return {
             "theta": np.asarray(self.theta),
             "adam": self.adam._asdict() if self.adam is not None else None,
-            "objective": objective.state_dict() if hasattr(objective, "state_dict") else None,
+            "objective": self.estimator.state_dict(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.theta = np.asarray(state["theta"])
         self.adam = AdamState(**state["adam"]) if state.get("adam") else None
-        self.objective_state = state.get("objective")
+        self.estimator.load_state_dict(state.get("objective"))
 
     # ----- the loop -------------------------------------------------------------------------
     def train_loop(self) -> dict[str, Any]:
@@ -235,11 +159,9 @@ class KWWorkspace(Workspace):
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
         resumed_adam = self.adam is not None
         remaining = num_steps if resumed_adam or start == 0 else max(num_steps - start, 1)
-        iterator = self._iterate(
-            remaining, self.theta if start else None, self.adam, self.objective_state
-        )
+        iterator = self.estimator.iterate(remaining, self.theta if start else None, self.adam)
         final_eval: dict[str, float] | None = None
-        last_adam_step = num_steps if self._uses_adam else None
+        last_adam_step = num_steps if self.estimator.uses_adam else None
         for (local_step, theta_k, metrics, adam_k), is_last in mark_last(iterator, last_adam_step):
             step = local_step if adam_k is not None else start + local_step
             self.theta, self.adam, self.step = theta_k, adam_k, step
@@ -249,17 +171,13 @@ class KWWorkspace(Workspace):
             self.log(metrics, step=step)  # the final step once, with its evaluation
             if step % eval_every == 0:
                 self.save()
-            if self._uses_adam:  # L-BFGS / MSM restart from theta anyway: no point to stop at
+            if self.estimator.uses_adam:  # L-BFGS / MSM restart from theta: no point to stop at
                 self.preemption_point()
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
         self.save(FINAL)
         self._write_theta(self.theta)
         return {**init_metrics, **final_eval, "train/steps": self.step}
-
-    @property
-    def _uses_adam(self) -> bool:
-        return self.algo_name != "msm" and str(self.algo_cfg.optimizer) == "adam"
 
     def _write_theta(self, theta: np.ndarray) -> None:
         """theta.json: the estimate beside the truth and the start; for `mle` with

@@ -10,7 +10,7 @@ admissible actions (a softmax of Eq. 9's right-hand side). The truth re-solves t
 Outcomes from the exact forward occupancy: share of each action by age, mean years of schooling
 at the end of the horizon, mean years of military service, high-school and college shares.
 
-Run: `python -m gac.envs.kw.counterfactual [env.horizon=..] [theta=<run dir>|true]`.
+Run: `gac-counterfactual [env.horizon=..] [theta=<run dir>|true]` (its entry point is in gac.cli).
 """
 
 from __future__ import annotations
@@ -215,54 +215,3 @@ def run(
     plot_figure1(results, [float(a) for a in amounts], out_dir / "figure1.png")
     plot_breakdown(results, out_dir / "breakdown.png")
     return {"results": results, "out_dir": str(out_dir)}
-
-
-def main() -> None:
-    """`gac-counterfactual` / `python -m gac.envs.kw.counterfactual`: Hydra entry point."""
-    import hydra
-
-    from gac.cli import CONF_DIR
-
-    @hydra.main(config_path=CONF_DIR, config_name="counterfactual", version_base="1.3")
-    def _main(cfg) -> None:
-        from hydra.core.hydra_config import HydraConfig
-        from omegaconf import OmegaConf
-
-        from gac.checkpoint import atomic_write_text
-        from gac.workspaces.kw import model_from_cfg, true_theta
-
-        out_dir = Path(HydraConfig.get().runtime.output_dir)
-        atomic_write_text(out_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-        model = model_from_cfg(cfg.env)
-        if cfg.theta is True or str(cfg.theta).lower() == "true":
-            theta = true_theta(model, cfg.env)
-        else:
-            path = Path(str(cfg.theta)) / "theta.json"
-            if not path.is_file():
-                raise SystemExit(f"theta={cfg.theta}: no theta.json there (use theta=true)")
-            record = json.loads(path.read_text())
-            theta = np.array(record["theta_hat"])
-            if len(theta) != model.num_params:
-                raise SystemExit(
-                    f"{path}: {len(theta)} parameters, the model has {model.num_params}"
-                )
-        # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
-        truth = true_theta(model, cfg.env)
-        out = run(
-            model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth
-        )
-        for res in out["results"]:
-            for r in res["subsidies"]:
-                print(
-                    f"{res['scenario']:>8} {r['amount']:>7.0f}: schooling "
-                    f"{r['predicted']['schooling']:.3f} pred vs {r['resolved']['schooling']:.3f} "
-                    f"true; military {r['predicted']['military']:.3f} vs "
-                    f"{r['resolved']['military']:.3f}; max share err {r['share_max_abs_error']:.4f}"
-                )
-        print(f"wrote {out_dir}")
-
-    _main()
-
-
-if __name__ == "__main__":
-    main()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -44,13 +43,11 @@ def test_first_order_policy_matches_finite_difference(model8):
         scenario_direction(model8, "housing")
 
 
-def test_counterfactual_command_writes_json_and_plots(tmp_path):
+def test_counterfactual_command_writes_json_and_plots(tmp_path, console_script):
     out = tmp_path / "cf"
     proc = subprocess.run(
         [
-            sys.executable,
-            "-m",
-            "gac.envs.kw.counterfactual",
+            console_script("gac-counterfactual"),
             "env.horizon=5",
             "sweep=[1000]",
             f"hydra.run.dir={out}",
@@ -63,3 +60,9 @@ def test_counterfactual_command_writes_json_and_plots(tmp_path):
     data = json.loads((out / "counterfactual.json").read_text())
     assert {d["scenario"] for d in data} == {"tuition", "military"}
     assert (out / "figure1.png").stat().st_size > 0 and (out / "breakdown.png").is_file()
+    bad = subprocess.run(
+        [console_script("gac-counterfactual"), "env.horizon=5", f"theta={tmp_path}",
+         f"hydra.run.dir={tmp_path / 'bad'}"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "error: theta=" in bad.stderr and "Traceback" not in bad.stderr

@@ -8,14 +8,14 @@ import json
 import numpy as np
 import pytest
 
-from gac.algos.kw_estimators import (
+from gac.algos.kw.estimators import (
     GCLObjective,
     KWProblem,
     ascend,
     gac_exact_objective,
     mle_objective,
 )
-from gac.algos.msm import agent_moments, expected_moments
+from gac.algos.kw.msm import agent_moments, expected_moments
 from gac.envs.kw.metrics import log_likelihood
 from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
@@ -35,7 +35,7 @@ def test_adam_ascent_maximises_a_quadratic():
     target = np.array([1.0, -2.0, 0.5])
 
     def objective(theta):
-        from gac.algos.kw_estimators import Step
+        from gac.algos.kw.estimators import Step
 
         return Step(-float(np.sum((theta - target) ** 2)), -2 * (theta - target), {})
 

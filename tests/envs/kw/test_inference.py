@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gac.algos.kw_estimators import KWProblem, ascend, mle_objective
+from gac.algos.kw.estimators import KWProblem, ascend, mle_objective
 from gac.envs.kw.inference import (
     contrast_std_error,
     contrast_vector,

@@ -1,4 +1,4 @@
-"""GAC with learned Q-gradients on Keane-Wolpin (gac.algos.kw_learned), and exact resume of the
+"""GAC with learned Q-gradients on Keane-Wolpin (gac.algos.kw.learned), and exact resume of the
 estimators that carry their own state (GCL's samples and RNG, the learned networks)."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from gac.algos.kw_estimators import KWProblem
-from gac.algos.kw_learned import LearnedGACObjective, eq7_direction, kw_transitions
+from gac.algos.kw.estimators import KWProblem
+from gac.algos.kw.learned import LearnedGACObjective, eq7_direction, kw_transitions
 from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import simulate

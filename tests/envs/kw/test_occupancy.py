@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from gac.algos.kw_estimators import KWProblem, gac_exact_objective, mle_objective
+from gac.algos.kw.estimators import KWProblem, gac_exact_objective, mle_objective
 from gac.envs.kw.occupancy import (
     discounted_occupancy,
     expected_reward_gradient,

@@ -32,6 +32,7 @@ from gac.envs.kw.occupancy import log_likelihood_gradient
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, backward_pass, solve
+from gac.optim import adam_ascent_step
 
 
 class KWProblem(NamedTuple):
@@ -213,13 +214,9 @@ def adam_update(
     beta2: float = 0.999,
     eps: float = 1e-8,
 ) -> tuple[np.ndarray, AdamState]:
-    """One Adam *ascent* step on u."""
-    step = state.step + 1
-    m = beta1 * state.m + (1 - beta1) * grad_u
-    v = beta2 * state.v + (1 - beta2) * grad_u**2
-    m_hat = m / (1 - beta1**step)
-    v_hat = v / (1 - beta2**step)
-    return u + lr * m_hat / (np.sqrt(v_hat) + eps), AdamState(m, v, step)
+    """One Adam *ascent* step on u (gac.optim, shared with the tabular loop)."""
+    u, m, v, step = adam_ascent_step(u, grad_u, state.m, state.v, state.step, lr, beta1, beta2, eps)
+    return u, AdamState(m, v, step)
 
 
 def ascend(

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 import numpy as np
 from scipy.optimize import minimize
 
-from gac.algos.kw_estimators import KWProblem
+from gac.algos.kw.estimators import KWProblem
 from gac.envs.kw.params import NUM_ACTIONS, SCHOOL
 from gac.envs.kw.simulate import Demos, state_occupancy
 from gac.envs.kw.solve import KWModel, solve

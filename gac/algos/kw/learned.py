@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from gac.algos.kw_estimators import KWProblem, Step, gac_exact_objective
+from gac.algos.kw.estimators import KWProblem, Step, gac_exact_objective
 from gac.envs.kw.metrics import log_likelihood
 from gac.envs.kw.params import NUM_ACTIONS
 from gac.envs.kw.paths import PathRewards
@@ -142,7 +142,7 @@ def eq7_direction(g_expert0: Tensor, g_learner0: Tensor, scale: np.ndarray, sigm
 
 class LearnedGACObjective:
     """Eq. 7 with Q-gradients learned by Eq. 4; one call = N_theta score-learning steps, then the
-    direction at the current theta (an `Objective` for `gac.algos.kw_estimators.ascend`).
+    direction at the current theta (an `Objective` for `gac.algos.kw.estimators.ascend`).
 
     `score_kwargs` are ScoreLearner's keyword arguments (hidden_dim, hidden_depth, lr_q_gradient,
     alpha_g, num_indicators); `num_indicators = 2` shares one g_psi between expert and learner.
