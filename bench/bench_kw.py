@@ -77,7 +77,7 @@ def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
     """Time one part in this process (see the module doc); designs are not cached (as at T = 50)."""
     import numpy as np
 
-    from gac.algos.kw_estimators import KWProblem, gac_exact_objective
+    from gac.algos.kw.estimators import KWProblem, gac_exact_objective
     from gac.envs.kw.params import load_params, parameter_scale
     from gac.envs.kw.paths import PathRewards
     from gac.envs.kw.solve import KWModel, backward_pass
