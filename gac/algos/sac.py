@@ -90,6 +90,13 @@ def soft_q_target(
     return reward + gamma * discount * next_v
 
 
+def mean_action(actor: Actor, obs: np.ndarray, device: torch.device | str = "cpu") -> np.ndarray:
+    """tanh(mu(x)) `[A]` for one state observation: a SAC actor acting deterministically."""
+    with torch.no_grad():
+        mu, _ = actor(torch.as_tensor(obs, device=device).float().unsqueeze(0))
+    return torch.tanh(mu)[0].cpu().numpy()
+
+
 class SAC(Agent):
     """SAC learner with plain typed arguments; see the module docstring.
 

@@ -26,7 +26,7 @@ from torch import Tensor, nn
 
 from gac.algos.agent import Agent
 from gac.algos.imitation import REWARD_FILE, check_state_observations, load_reward_file, make_sac
-from gac.algos.sac import Actor
+from gac.algos.sac import Actor, mean_action
 from gac.checkpoint import FINAL, LATEST, load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.errors import UserError
@@ -172,9 +172,7 @@ class SourcePolicy(Agent):
         self.actor = load_source_actor(source, obs_dim, int(action_dim)).to(self.device)
 
     def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
-        with torch.no_grad():
-            mu, _ = self.actor(torch.as_tensor(obs, device=self.device).float().unsqueeze(0))
-        return torch.tanh(mu)[0].cpu().numpy()
+        return mean_action(self.actor, obs, self.device)
 
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         return {}

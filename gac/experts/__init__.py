@@ -55,9 +55,9 @@ class ExpertPolicy:
         self.actor = actor.eval()
 
     def act(self, obs: np.ndarray, eval_mode: bool = True) -> np.ndarray:
-        with torch.no_grad():
-            mu, _ = self.actor(torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0))
-        return torch.tanh(mu)[0].numpy()
+        from gac.algos.sac import mean_action
+
+        return mean_action(self.actor, obs)
 
 
 def load_expert_policy(env_name: str) -> ExpertPolicy:
