@@ -120,3 +120,15 @@ def test_the_two_forms_agree_through_the_real_configs(tmp_path, algo) -> None:
         )
     scale = np.abs(thetas["q_gradient"]).max()
     assert np.abs(thetas["occupancy"] - thetas["q_gradient"]).max() <= 1e-8 * scale
+
+
+def test_table1_full_composes_the_full_horizon() -> None:
+    from hydra import compose, initialize_config_dir
+
+    from tests.conftest import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("train", ["experiment=table1_full", "env=kw_mil", "algo=mle"],
+                      return_hydra_config=True)  # fmt: skip
+    assert cfg.env.horizon == 50 and cfg.env.name == "kw_mil" and cfg.algo.kw.form == "occupancy"
+    assert cfg.hydra.sweeper.params.algo == "gac,mle,gcl,msm"
