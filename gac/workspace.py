@@ -97,8 +97,9 @@ class Workspace(ABC):
     """One run: owns the run directory, the logger, the checkpoints and the divergence guard.
 
     Subclasses build their environment and algorithm from `cfg` in `__init__` (writing nothing)
-    and implement `state_dict`, `load_state_dict` and `train_loop`; `evaluate`,
-    `make_demonstrations` and `transfer` are optional capabilities.
+    and implement `state_dict`, `load_state_dict` and `train_loop`; `evaluate` and
+    `make_demonstrations` are optional capabilities (reward transfer is a run of its own:
+    algo=transfer / algo=direct).
     """
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
