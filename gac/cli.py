@@ -237,10 +237,6 @@ def evaluate() -> None:
         if int(args.q_gradient_rollouts) > 0:
             result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
         if args.video:
-            if not hasattr(ws, "record_video"):
-                raise UserError(
-                    f"video=true is for DMC runs; {args.run} is a {ws.cfg.env.family} run"
-                )
             frames = (
                 None
                 if args.video_frames is None

@@ -16,10 +16,9 @@ import numpy as np
 
 def physics_of(env):
     """The dm_control physics at the bottom of a wrapper chain (ValueError if there is none)."""
-    inner = env
-    while hasattr(inner, "env") and not hasattr(inner, "physics"):
-        inner = inner.env
-    physics = getattr(inner, "physics", None)
+    from gac.envs.dmc import unwrapped
+
+    physics = getattr(unwrapped(env), "physics", None)
     if physics is None:
         raise ValueError("this env has no MuJoCo physics to render (the mock env cannot)")
     return physics

@@ -276,6 +276,12 @@ class Workspace(ABC):
             f"gac-evaluate is not available for env family {self.cfg.env.family!r} yet"
         )
 
+    def record_video(self, num_episodes: int = 1, max_frames: int | None = None) -> dict[str, Any]:
+        """MP4 + GIF of evaluation episodes of the trained policy."""
+        raise NotAvailableError(
+            f"video=true is for DMC runs; this is a {self.cfg.env.family!r} run"
+        )
+
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
         """Roll the run's policy out into a demonstrations file."""
         raise NotAvailableError(

@@ -58,6 +58,12 @@ def policy_log_prob(sac: SAC, obs: Tensor, action: Tensor) -> Tensor:
     return squashed_gaussian_log_prob(mu, log_std, action)
 
 
+def reward_for_critic(reward_net: nn.Module, obs: Tensor, action: Tensor) -> Tensor:
+    """r(x, a) `[B, 1]` without grad: a learned reward as SAC's critic target sees it."""
+    with torch.no_grad():
+        return reward_net(obs, action).unsqueeze(-1)
+
+
 def policy_sample(sac: SAC, obs: Tensor) -> Tensor:
     """a ~ pi_phi(.|x) `[B, A]` (no grad), drawn with SAC's own generator."""
     with torch.no_grad():
@@ -209,8 +215,7 @@ class LearnedRewardImitation(Agent):
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """The reward `[B, 1]` SAC maximises (default: r_theta(x, a), no grad)."""
-        with torch.no_grad():
-            return self.reward_net(obs, action).unsqueeze(-1)
+        return reward_for_critic(self.reward_net, obs, action)
 
     def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """Per-step updates besides SAC and the reward (none by default)."""

@@ -25,7 +25,13 @@ from omegaconf import OmegaConf
 from torch import Tensor, nn
 
 from gac.algos.agent import Agent
-from gac.algos.imitation import REWARD_FILE, check_state_observations, load_reward_file, make_sac
+from gac.algos.imitation import (
+    REWARD_FILE,
+    check_state_observations,
+    load_reward_file,
+    make_sac,
+    reward_for_critic,
+)
 from gac.algos.sac import Actor, mean_action
 from gac.checkpoint import FINAL, LATEST, load_checkpoint
 from gac.data.batches import TransitionBatch
@@ -131,8 +137,7 @@ class FrozenRewardSAC(Agent):
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """r_theta(x, a) `[B, 1]` of the frozen source reward."""
-        with torch.no_grad():
-            return self.reward_net(obs, action).unsqueeze(-1)
+        return reward_for_critic(self.reward_net, obs, action)
 
     def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
         return self.sac.act(obs, eval_mode)

@@ -74,12 +74,17 @@ def make_env(
     return env
 
 
-def random_state(env: dm_env.Environment) -> np.random.RandomState:
-    """The RandomState that drives the env's initial states (saved in checkpoints)."""
+def unwrapped(env: dm_env.Environment) -> dm_env.Environment:
+    """The environment at the bottom of a wrapper chain (dm_control's, or the mock's)."""
     while isinstance(env, wrappers.Wrapper):
         env = env.env
-    task = getattr(env, "task", env)
-    return task.random
+    return env
+
+
+def random_state(env: dm_env.Environment) -> np.random.RandomState:
+    """The RandomState that drives the env's initial states (saved in checkpoints)."""
+    inner = unwrapped(env)
+    return getattr(inner, "task", inner).random
 
 
 def obs_shape(env: dm_env.Environment) -> tuple[int, ...]:

@@ -206,16 +206,10 @@ class AdamState(NamedTuple):
 
 
 def adam_update(
-    u: np.ndarray,
-    grad_u: np.ndarray,
-    state: AdamState,
-    lr: float,
-    beta1: float = 0.9,
-    beta2: float = 0.999,
-    eps: float = 1e-8,
+    u: np.ndarray, grad_u: np.ndarray, state: AdamState, lr: float
 ) -> tuple[np.ndarray, AdamState]:
-    """One Adam *ascent* step on u (gac.optim, shared with the tabular loop)."""
-    u, m, v, step = adam_ascent_step(u, grad_u, state.m, state.v, state.step, lr, beta1, beta2, eps)
+    """One Adam *ascent* step on u with its state as an `AdamState` (gac.optim's step)."""
+    u, m, v, step = adam_ascent_step(u, grad_u, state.m, state.v, state.step, lr)
     return u, AdamState(m, v, step)
 
 
