@@ -57,6 +57,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   reward_update_until_step: ${steps_of:${num_steps},${rl.gac.reward_update_until}}  # freeze r_theta after this env step (null: never)
   reward_lr_decay: ${rl.gac.reward_lr_decay}  # constant | linear (to 0 at reward_update_until_step)
   warmup_updates: ${rl.gac.warmup_updates}    # first updates train only g_psi (the authors': 100)
+  reward_normalization: ${rl.gac.reward_normalization}  # none | standardize: SAC sees (r - mu) / sigma (EMA batch statistics)
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
   initial_batch_size: ${rl.gac.initial_batch_size}  # learner initial state-actions per reward step
   initial_capacity: 1000      # learner episode starts kept

@@ -36,3 +36,4 @@ gac:
   warmup_updates: 0           # g_psi-only updates before the first reward / SAC step (the authors': 100)
   reward_update_until: null   # freeze r_theta after this many env steps, or this fraction of num_steps if <= 1 (the authors': 2e6 of 8e6)
   reward_lr_decay: constant   # constant | linear: reward lr falls to 0 at reward_update_until
+  reward_normalization: none   # none (the authors') | standardize: SAC maximises (r_theta - mu) / sigma, EMA batch statistics (docs/imitation.md)

@@ -34,3 +34,4 @@ gac:
   warmup_updates: 100         # g from step 5001, reward and SAC from 5100
   reward_update_until: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)
   reward_lr_decay: constant
+  reward_normalization: none   # the authors': r_theta as it is

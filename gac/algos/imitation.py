@@ -24,6 +24,7 @@ import torch
 from torch import Tensor, nn
 
 from gac.algos.agent import Agent
+from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
 from gac.algos.sac import SAC, squashed_gaussian_sample
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
@@ -125,6 +126,9 @@ class LearnedRewardImitation(Agent):
             `reward_lr` at step 0 to 0 at `reward_update_until_step`).
         warmup_updates: the first `warmup_updates` calls of `update` run only `update_models`
             (GAC: the Q-gradient networks), no reward or SAC step (the authors' 100).
+        reward_normalization: "none" (SAC maximises `policy_reward`) or "standardize" (SAC
+            maximises it standardised by EMA batch statistics, gac.algos.reward_normalization,
+            with `reward_normalization_momentum`).
         expert_batch_size: demonstration transitions per reward step (None: the replay batch's).
         device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
     """
@@ -145,6 +149,8 @@ class LearnedRewardImitation(Agent):
         reward_update_until_step: int | None = None,
         reward_lr_decay: str = "constant",
         warmup_updates: int = 0,
+        reward_normalization: str = "none",
+        reward_normalization_momentum: float = 0.99,
         expert_batch_size: int | None = None,
         device: str | torch.device = "cpu",
         seed: int = 0,
@@ -170,6 +176,11 @@ class LearnedRewardImitation(Agent):
             )
         if warmup_updates < 0:
             raise ValueError(f"warmup_updates must be >= 0; got {warmup_updates}")
+        if reward_normalization not in NORMALIZATIONS:
+            raise ValueError(
+                f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
+                f"{reward_normalization!r}"
+            )
         self.reward_lr = float(reward_lr)
         self.reward_update_until_step = (
             None if reward_update_until_step is None else int(reward_update_until_step)
@@ -189,7 +200,14 @@ class LearnedRewardImitation(Agent):
         self.reward_update_every_steps = int(reward_update_every_steps)
         self.expert_batch_size = None if expert_batch_size is None else int(expert_batch_size)
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
-        self.sac.reward_fn = self.policy_reward
+        self.reward_normalizer = (
+            RewardStandardizer(reward_normalization_momentum)
+            if reward_normalization == "standardize"
+            else None
+        )
+        self.sac.reward_fn = (
+            self.policy_reward if self.reward_normalizer is None else self.sac_reward
+        )
         self.rng = np.random.default_rng(seed + 1)  # demo sampling, apart from the Workspace's
         self.reward_kwargs = {
             "obs_dim": self.obs_dim,
@@ -225,6 +243,11 @@ class LearnedRewardImitation(Agent):
         raise NotImplementedError
 
     # ----- shared pieces ----------------------------------------------------------------------
+    def sac_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
+        """`policy_reward` standardised (reward_normalization=standardize) `[B, 1]`."""
+        assert self.reward_normalizer is not None
+        return self.reward_normalizer(self.policy_reward(obs, action, next_obs))
+
     def learned_reward(self) -> nn.Module:
         return self.reward_net
 
@@ -295,6 +318,9 @@ class LearnedRewardImitation(Agent):
             "reward_opt": self.reward_opt.state_dict(),
             "rng": self.rng.bit_generator.state,
             "num_updates": self.num_updates,
+            "reward_normalizer": (
+                None if self.reward_normalizer is None else self.reward_normalizer.state_dict()
+            ),
             **self.extra_state(),
         }
 
@@ -304,6 +330,8 @@ class LearnedRewardImitation(Agent):
         self.reward_opt.load_state_dict(state["reward_opt"])
         self.rng.bit_generator.state = state["rng"]
         self.num_updates = int(state.get("num_updates", 0))
+        if self.reward_normalizer is not None and state.get("reward_normalizer") is not None:
+            self.reward_normalizer.load_state_dict(state["reward_normalizer"])
         self.load_extra_state(state)
 
 
