@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from gac.checkpoint import FINAL, CheckpointError, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
+from gac.data.frame_replay import FrameStackReplay
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
 from gac.errors import UserError
@@ -54,12 +55,12 @@ class DMCWorkspace(Workspace):
         capacity = int(cfg.rl.replay_capacity)
         if cfg.env.get("replay_capacity"):
             capacity = min(capacity, int(cfg.env.replay_capacity))
-        self.replay = ReplayBuffer(
-            self.obs_shape,
-            self.action_dim,
-            capacity,
-            obs_dtype=np.uint8 if cfg.env.get("from_pixels", False) else np.float32,
-        )
+        self.replay: ReplayBuffer | FrameStackReplay
+        if cfg.env.get("from_pixels", False):  # uint8 frames, each stored once (~21 KB / step)
+            frame_stack = int(cfg.env.get("frame_stack", 3))
+            self.replay = FrameStackReplay(self.obs_shape, self.action_dim, capacity, frame_stack)
+        else:
+            self.replay = ReplayBuffer(self.obs_shape, self.action_dim, capacity)
         self.episode = 0
         self.last_eval: dict[str, float] = {}  # the latest eval/* metrics (kept in checkpoints)
         self.update_start_step = int(cfg.rl.seed_steps)
@@ -270,17 +271,21 @@ class DMCWorkspace(Workspace):
             metrics.update({f"eval/q_gradient_{k}": v for k, v in check.items()})
         return metrics
 
-    def reward_correlation(self, step: int, num: int = 10_000) -> float:
+    def reward_correlation(self, step: int, num: int = 10_000, chunk: int = 500) -> float:
         """Pearson correlation of the learned r_theta(x, a) with the true reward on `num`
         replay transitions (every policy the run has had; its own RNG, so training is
-        unaffected). A diagnostic of reward recovery: a policy needs only the reward's
-        ranking up to shaping, so 1 is sufficient, not necessary."""
-        batch = self.replay.sample(
-            min(num, len(self.replay)), np.random.default_rng(step), self.device
-        )
-        with torch.no_grad():
-            learned = self.agent.learned_reward()(batch.obs, batch.action).flatten().double()
-        true = batch.reward.flatten().double()
+        unaffected), scored `chunk` at a time (pixels: 500 stacks are 127 MB as float). A
+        diagnostic of reward recovery: a policy needs only the reward's ranking up to
+        shaping, so 1 is sufficient, not necessary."""
+        rng, reward = np.random.default_rng(step), self.agent.learned_reward()
+        learned, true = [], []
+        for start in range(0, min(num, len(self.replay)), chunk):
+            n = min(chunk, min(num, len(self.replay)) - start)
+            batch = self.replay.sample(n, rng, self.device)
+            with torch.no_grad():
+                learned.append(reward(batch.obs, batch.action).flatten().double())
+            true.append(batch.reward.flatten().double())
+        learned, true = torch.cat(learned), torch.cat(true)
         if learned.std() == 0 or true.std() == 0:
             return 0.0
         return float(torch.corrcoef(torch.stack([learned, true]))[0, 1])

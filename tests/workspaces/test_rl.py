@@ -16,6 +16,7 @@ from omegaconf import OmegaConf
 
 from gac.checkpoint import load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations
+from gac.data.frame_replay import FrameStackReplay
 from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
@@ -282,12 +283,13 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
         + ["rl.eval_every_steps=500", "rl.num_eval_episodes=1", "rl.num_final_eval_episodes=1"]
     )
     ws = make_workspace(cfg, tmp_path)
-    assert ws.replay.obs_dtype == np.uint8 and ws.obs_shape == (9, 84, 84)
+    assert isinstance(ws.replay, FrameStackReplay) and ws.obs_shape == (9, 84, 84)
     metrics = ws.train()
     assert metrics["episode"] == 1
     (by_hand,) = _eval_returns_by_hand(ws, 500, 1)
     assert metrics["eval/episode_reward"] == pytest.approx(by_hand, rel=1e-9, abs=1e-9)
-    assert load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]["obs"].dtype == np.uint8
+    replay = load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]
+    assert replay["frames"].dtype == np.uint8 and replay["frames"].shape[1:] == (3, 84, 84)
     demos = load_demonstrations(ws.make_demonstrations(1, tmp_path / "demos.pt"))
     assert demos.obs.shape == (500, 9, 84, 84) and demos.obs.dtype == torch.uint8
 
