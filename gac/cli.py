@@ -252,23 +252,100 @@ def evaluate() -> None:
 
 
 def demos() -> None:
-    """`gac-demos run=<run dir> num_episodes=10 [out=<file>]`: roll the expert out to a file;
-    `ship=true` writes the SAC run's actor, 10 episodes and expert.json into gac/experts/<env>/
-    (the files imitation runs use when given no demos=)."""
+    """`gac-demos run=<run dir> num_episodes=10 [out=<file>]`: roll the expert out to a file
+    (default `<run>/demos.pt`); `ship=true` writes the SAC run's actor, 10 episodes and
+    expert.json into gac/experts/<env>/ (the files imitation runs use when given no demos=).
+
+    `pixels=true` with `run=<DMC state run>` or `expert=<env>` (the shipped actor
+    gac/experts/<env>/actor.pt): pixel demonstrations without a pixel expert. The state expert
+    acts on the flattened state at every agent step while the file records the pixels of the
+    same episodes under the protocol of conf/env/<env>_pixels.yaml (gac.data.pixel_demos): env
+    `<env>_pixels`, returns the true ones under that protocol (action repeat included), seed
+    the expert's seed + DEMO_SEED_OFFSET. Default out `<run>/demos_pixels.pt`, or
+    `outputs/demos/<env>_pixels_<num_episodes>.pt` for expert=; `max_steps=N` cuts episodes to N
+    agent steps (quick checks; recorded in the file's metadata)."""
 
     def main(argv: list[str]) -> None:
-        args = parse_args(
-            argv, ("run",), {"run": None, "num_episodes": 10, "out": None, "ship": False}
-        )
+        defaults = {"run": None, "expert": None, "num_episodes": 10, "out": None}
+        defaults.update({"ship": False, "pixels": False, "max_steps": None})
+        args = parse_args(argv, (), defaults)
         num_episodes = positive_int(args.num_episodes, "num_episodes")
-        if args.ship:
-            from gac.experts import ship_expert
+        for key in ("ship", "pixels"):
+            if not isinstance(args[key], bool):
+                raise UserError(f"{key} must be true or false; got {args[key]!r}")
+        if args.run and args.expert:
+            raise UserError("give run=<run dir> or expert=<env name>, not both")
+        if not args.pixels:
+            if args.expert or args.max_steps is not None:
+                key = "expert" if args.expert else "max_steps"
+                raise UserError(f"{key}= takes pixels=true (state demonstrations come from run=)")
+            if not args.run:
+                raise UserError("missing argument(s): run=...")
+            if args.ship:
+                from gac.experts import ship_expert
 
-            print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
+                print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
+                return
+            out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
+            path = load_run(args.run).make_demonstrations(num_episodes, out)
+            print(f"wrote {path}")
             return
-        out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
-        path = load_run(args.run).make_demonstrations(num_episodes, out)
-        print(f"wrote {path}")
+
+        from functools import partial
+
+        from gac.data.demos import save_demonstrations
+        from gac.data.pixel_demos import make_pixel_demonstrations, pixel_protocol
+        from gac.workspaces.rl import DEMO_SEED_OFFSET
+
+        if args.ship:
+            raise UserError("ship=true ships a state expert; it does not take pixels=true")
+        if not args.run and not args.expert:
+            raise UserError("pixels=true takes run=<state expert run dir> or expert=<env name>")
+        max_steps = None if args.max_steps is None else positive_int(args.max_steps, "max_steps")
+        if args.run:
+            ws = load_run(args.run)
+            env = ws.cfg.env
+            if env.get("family") != "dmc" or env.get("from_pixels", False):
+                kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
+                raise UserError(
+                    f"pixels=true takes a DMC state run; {args.run} is a {kind} run "
+                    f"(env={env.name})"
+                )
+            protocol = pixel_protocol(str(env.name), CONF_DIR)
+            if (protocol.domain, protocol.task) != (env.domain, env.task):
+                raise UserError(
+                    f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
+                    f"env {env.name} is {env.domain}_{env.task}"
+                )
+            step = ws.load_policy()
+            policy = partial(ws.agent.act, eval_mode=True)
+            seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
+            metadata = {
+                "source": str(ws.run_dir),
+                "checkpoint_step": step,
+                "algo": str(ws.cfg.algo.name),
+            }
+            state_env = str(env.name)
+            out = Path(args.out) if args.out else Path(args.run) / "demos_pixels.pt"
+        else:
+            from gac.experts import ACTOR_FILE, EXPERTS_DIR, expert_info, load_expert_policy
+
+            state_env = str(args.expert)
+            info = expert_info(state_env)  # a clear error if none is shipped
+            protocol = pixel_protocol(state_env, CONF_DIR)
+            policy = load_expert_policy(state_env).act
+            seed = int(info["seed"]) + DEMO_SEED_OFFSET
+            metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE)}
+            default = Path("outputs") / "demos" / f"{protocol.env_name}_{num_episodes}.pt"
+            out = Path(args.out) if args.out else default
+        metadata["state_env"] = state_env
+        demos = make_pixel_demonstrations(policy, protocol, num_episodes, seed, metadata, max_steps)
+        path = save_demonstrations(out, demos)
+        returns = demos.episode_returns
+        print(
+            f"wrote {path}: {demos.num_episodes} episodes, returns mean {returns.mean():.1f} "
+            f"({returns.min():.1f}, {returns.max():.1f})"
+        )
 
     _run_command(main)
 

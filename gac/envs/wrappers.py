@@ -96,6 +96,11 @@ class ActionCheck(Wrapper):
         return self.env.step(np.clip(action, spec.minimum, spec.maximum))
 
 
+def flatten_observation(observation: Any, keys: list[str]) -> np.ndarray:
+    """The observation dict's arrays at `keys`, in that order, as one float32 vector `[D]`."""
+    return np.concatenate([np.asarray(observation[k]).ravel() for k in keys]).astype(np.float32)
+
+
 class FlattenObservation(Wrapper):
     """Concatenate the observation dict (in spec order) into one float32 vector `obs[D]`."""
 
@@ -106,9 +111,15 @@ class FlattenObservation(Wrapper):
         dim = sum(int(np.prod(obs_spec[k].shape)) for k in self._keys)
         self._spec = specs.Array(shape=(dim,), dtype=np.float32, name="observation")
 
+    @property
+    def keys(self) -> list[str]:
+        """The observation dict's keys, in the order they are concatenated."""
+        return list(self._keys)
+
     def _flatten(self, time_step: dm_env.TimeStep) -> dm_env.TimeStep:
-        parts = [np.asarray(time_step.observation[k]).ravel() for k in self._keys]
-        return time_step._replace(observation=np.concatenate(parts).astype(np.float32))
+        return time_step._replace(
+            observation=flatten_observation(time_step.observation, self._keys)
+        )
 
     def reset(self) -> dm_env.TimeStep:
         return self._flatten(self.env.reset())
