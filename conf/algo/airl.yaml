@@ -2,7 +2,7 @@
 name: airl
 dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
   _target_: gac.algos.airl.AIRL
-  obs_shape: ???              # filled at runtime from the env: (D,) states
+  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
   action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   device: ${device}
@@ -17,6 +17,7 @@ dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace
     actor_update_every_steps: ${rl.actor_update_every_steps}
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
+    augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   reward_hidden_dim: 64       # reward g(x, a): [x, a] -> 64 -> 1 (what transfer reuses)
   reward_hidden_depth: 1
   reward_sigmoid: false       # g is a free-range reward (f = g + gamma h' - h is a logit)

@@ -2,7 +2,7 @@
 name: bc
 dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
   _target_: gac.algos.bc.BC
-  obs_shape: ???              # filled at runtime from the env: (D,) states
+  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
   action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   device: ${device}
@@ -12,3 +12,4 @@ dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace
   log_std_bounds: ${rl.log_std_bounds}
   lr: ${rl.lr}
   batch_size: ${rl.batch_size}   # demonstration transitions per gradient step
+  augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixel demonstrations by up to N (pixel envs: 4); 0 from states

@@ -2,7 +2,7 @@
 name: dac
 dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
   _target_: gac.algos.dac.DAC
-  obs_shape: ???              # filled at runtime from the env: (D,) states
+  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
   action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   device: ${device}
@@ -17,6 +17,7 @@ dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace
     actor_update_every_steps: ${rl.actor_update_every_steps}
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
+    augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   reward_hidden_dim: 64       # discriminator d(x, a): [x, a] -> 64 -> 1, linear output
   reward_hidden_depth: 1
   reward_lr: 3.0e-4           # Adam step size of the discriminator

@@ -26,7 +26,7 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators): Theorem 2, e
     compare_exact: false  # diagnostic: also log the cosine / relative error against exact Eq. 7
 dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 3, needs score=learned
   _target_: gac.algos.gac.GAC
-  obs_shape: ???              # filled at runtime from the env: (D,) states
+  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
   action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   device: ${device}
@@ -41,6 +41,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     actor_update_every_steps: ${rl.gac.actor_update_every_steps}  # GAC's own policy cadence (rl.gac)
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
+    augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators) ...
   score_overrides:            # ... with these DMC values over it (null keeps the group's)
     hidden_dim: ${rl.hidden_dim}  # g_psi as wide as SAC's critic (the authors': 1024 and 1024)

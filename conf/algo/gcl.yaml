@@ -10,7 +10,7 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators.GCLObjective)
   resample_every: 10      # gradient steps between sampling rounds (importance-weighted reuse)
 dmc:                          # DeepMind Control (gac.algos.gcl.GCL): Eq. 8 with importance weights
   _target_: gac.algos.gcl.GCL
-  obs_shape: ???              # filled at runtime from the env: (D,) states
+  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
   action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   device: ${device}
@@ -25,6 +25,7 @@ dmc:                          # DeepMind Control (gac.algos.gcl.GCL): Eq. 8 with
     actor_update_every_steps: ${rl.actor_update_every_steps}
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
+    augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (as GAC's)
   reward_hidden_depth: 1
   reward_sigmoid: true

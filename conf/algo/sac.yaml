@@ -14,5 +14,6 @@ dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace
   actor_update_every_steps: ${rl.actor_update_every_steps}
   discount: ${rl.discount}
   log_std_bounds: ${rl.log_std_bounds}
+  augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   device: ${device}
   seed: ${seed}

@@ -37,8 +37,10 @@ class AdversarialImitation(LearnedRewardImitation):
         self.generator = torch.Generator(device=self.device)
         self.generator.manual_seed(seed + 3)
 
-    def logits(self, batch: TransitionBatch) -> Tensor:
-        """Discriminator logit `[B, 1]`, positive for expert-like transitions."""
+    def logits(self, batch: TransitionBatch, feats: TransitionBatch | None = None) -> Tensor:
+        """Discriminator logit `[B, 1]`, positive for expert-like transitions, of `batch` as
+        observed and as the networks read it (`feats`, default `featurize(batch)`; the same from
+        states)."""
         raise NotImplementedError
 
     def penalty_logits(self, obs_action: Tensor) -> Tensor:
@@ -46,7 +48,8 @@ class AdversarialImitation(LearnedRewardImitation):
         return self.reward_net.net(obs_action)
 
     def penalty(self, expert: TransitionBatch, learner: TransitionBatch) -> Tensor:
-        """Gradient penalty at `eps * expert + (1 - eps) * learner`, eps ~ U(0, 1) per sample."""
+        """Gradient penalty at `eps * expert + (1 - eps) * learner`, eps ~ U(0, 1) per sample
+        (of featurized batches: interpolates of what the discriminator reads)."""
         n = min(expert.obs.shape[0], learner.obs.shape[0])
         e = torch.cat([expert.obs[:n], expert.action[:n]], dim=-1)
         lrn = torch.cat([learner.obs[:n], learner.action[:n]], dim=-1)
@@ -55,14 +58,16 @@ class AdversarialImitation(LearnedRewardImitation):
         return gradient_penalty(mixed, self.penalty_logits(mixed))
 
     def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """One Adam step on BCE(expert=1, learner=0) (+ gradient_penalty x GP)."""
+        """One Adam step on BCE(expert=1, learner=0) (+ gradient_penalty x GP), on randomly
+        shifted images from pixels."""
         expert = self.expert_batch_for(batch)
-        expert_logits = self.logits(expert)
-        learner_logits = self.logits(batch)
+        expert_feats, learner_feats = self.featurize(expert, True), self.featurize(batch, True)
+        expert_logits = self.logits(expert, expert_feats)
+        learner_logits = self.logits(batch, learner_feats)
         loss = discriminator_loss(expert_logits, learner_logits)
         metrics = {}
         if self.gradient_penalty > 0:
-            gp = self.penalty(expert, batch)
+            gp = self.penalty(expert_feats, learner_feats)
             loss = loss + self.gradient_penalty * gp
             metrics["train/gradient_penalty"] = float(gp.detach())
         self.reward_opt.zero_grad(set_to_none=True)

@@ -41,27 +41,32 @@ class AIRL(AdversarialImitation):
 
     def build(self, seed: int) -> None:
         hidden_dim, hidden_depth = self.shaping_sizes
-        self.shaping_net: nn.Module = mlp(self.obs_dim, hidden_dim, 1, hidden_depth).to(self.device)
+        self.shaping_net: nn.Module = mlp(self.feature_dim, hidden_dim, 1, hidden_depth).to(
+            self.device
+        )
 
     def reward_parameters(self) -> list[nn.Parameter]:
         return [*self.reward_net.parameters(), *self.shaping_net.parameters()]
 
     def f(self, obs: Tensor, action: Tensor, next_obs: Tensor, discount: Tensor) -> Tensor:
-        """f(x, a, x') `[B, 1]`; `discount` = gamma x continuation `[B, 1]`."""
+        """f(x, a, x') `[B, 1]` of featurized observations; `discount` = gamma x continuation
+        `[B, 1]`."""
         g = self.reward_net(obs, action).unsqueeze(-1)
         return airl_f(g, self.shaping_net(obs), self.shaping_net(next_obs), discount)
 
-    def logits(self, batch: TransitionBatch) -> Tensor:
-        """f - log pi(a|x) `[B, 1]`, the policy's log-density held fixed."""
+    def logits(self, batch: TransitionBatch, feats: TransitionBatch | None = None) -> Tensor:
+        """f - log pi(a|x) `[B, 1]`, the policy's log-density (of the observed batch) held fixed."""
+        feats = self.featurize(batch) if feats is None else feats
         with torch.no_grad():
             log_pi = policy_log_prob(self.sac, batch.obs, batch.action)
-        f = self.f(batch.obs, batch.action, batch.next_obs, self.sac.gamma * batch.discount)
+        f = self.f(feats.obs, feats.action, feats.next_obs, self.sac.gamma * feats.discount)
         return airl_logit(f, log_pi)
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """f(x, a, x') `[B, 1]` with continuation 1 (see module doc), no grad."""
         with torch.no_grad():
-            return self.f(obs, action, next_obs, torch.full_like(obs[:, :1], self.sac.gamma))
+            gamma = torch.full_like(action[:, :1], self.sac.gamma)
+            return self.f(self.features(obs), action, self.features(next_obs), gamma)
 
     def extra_state(self) -> dict[str, Any]:
         return {**super().extra_state(), "shaping": self.shaping_net.state_dict()}

@@ -29,11 +29,12 @@ class DAC(AdversarialImitation):
             raise ValueError("DAC's discriminator outputs a logit: reward_sigmoid must be false")
         super().__init__(*args, gradient_penalty=gradient_penalty, reward_sigmoid=False, **kwargs)
 
-    def logits(self, batch: TransitionBatch) -> Tensor:
+    def logits(self, batch: TransitionBatch, feats: TransitionBatch | None = None) -> Tensor:
         """d(x, a) `[B, 1]`."""
-        return self.reward_net(batch.obs, batch.action).unsqueeze(-1)
+        feats = self.featurize(batch) if feats is None else feats
+        return self.reward_net(feats.obs, feats.action).unsqueeze(-1)
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """log D - log(1 - D) = d(x, a) `[B, 1]` (DAC's reward), no grad."""
         with torch.no_grad():
-            return self.reward_net(obs, action).unsqueeze(-1)
+            return self.reward_net(self.features(obs), action).unsqueeze(-1)

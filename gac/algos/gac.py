@@ -126,7 +126,7 @@ class GAC(LearnedRewardImitation):
         cfg = self.score_cfg
         kwargs = {k: cfg[k] for k in _LEARNER_KEYS if k in cfg}
         common = {
-            "obs_dim": self.obs_dim,
+            "obs_dim": self.feature_dim,
             "action_dim": self.action_dim,
             "param_dim": num_params(self.reward_net),
             "gamma": float(cfg.get("discount", self.sac.gamma)),
@@ -142,7 +142,8 @@ class GAC(LearnedRewardImitation):
         starts = episode_starts(self.demos.episode_lengths)
         self.expert_x0 = self.demos.obs[starts].float().to(self.device)
         self.expert_a0 = self.demos.action[starts].to(self.device)
-        self.initial_obs = np.zeros((self.initial_capacity, self.obs_dim), np.float32)
+        obs_dtype = np.uint8 if self.from_pixels else np.float32  # pixels: as the env gives them
+        self.initial_obs = np.zeros((self.initial_capacity, *self.obs_shape), obs_dtype)
         self.num_initial = 0
 
     # ----- Q-gradients ------------------------------------------------------------------------
@@ -159,9 +160,10 @@ class GAC(LearnedRewardImitation):
         with `score.batch_size` = half the SAC batch both regressions together see one SAC
         batch of rows (the authors' split).
         """
-        expert = self.sample_expert(self.score_batch_size)
+        expert = self.featurize(self.sample_expert(self.score_batch_size), augment=True)
         learner = first_rows(batch, self.score_batch_size)
-        learner = learner._replace(next_action=policy_sample(self.sac, learner.next_obs))
+        next_action = policy_sample(self.sac, learner.next_obs)  # pi acts on what it observes
+        learner = self.featurize(learner, augment=True)._replace(next_action=next_action)
         if self.one_network:  # both regressions in one batched step of the indicator network
             both = concat_batches(learner, expert)
             ids = torch.cat(
@@ -214,6 +216,7 @@ class GAC(LearnedRewardImitation):
         else:
             expert_x, expert_a, x0 = self.expert_x0, self.expert_a0, self.learner_initial_obs()
         a0 = policy_sample(self.sac, x0)
+        expert_x, x0 = self.features(expert_x), self.features(x0)
         g_expert = self.q_gradient(expert_x, expert_a, EXPERT)
         g_learner = self.q_gradient(x0, a0, LEARNER)
         direction = maxent_irl_direction(g_expert, g_learner)
@@ -240,22 +243,25 @@ class GAC(LearnedRewardImitation):
             raise ValueError("check_q_gradients needs at least one learner rollout")
         gamma = self.learners[0].gamma
         starts = episode_starts(self.demos.episode_lengths)
+
+        def grad_sum(obs: Tensor, action: Tensor) -> Tensor:
+            obs = self.features(obs.float().to(self.device))
+            return discounted_grad_sum(self.reward_net, obs, action.to(self.device), gamma)
+
         mc_expert = torch.stack(
             [
-                discounted_grad_sum(
-                    self.reward_net, self.demos.obs[s : s + n], self.demos.action[s : s + n], gamma
-                )
+                grad_sum(self.demos.obs[s : s + n], self.demos.action[s : s + n])
                 for s, n in zip(starts.tolist(), self.demos.episode_lengths.tolist(), strict=True)
             ]
         ).mean(0)
-        mc_learner = torch.stack(
-            [discounted_grad_sum(self.reward_net, obs, act, gamma) for obs, act in rollouts]
-        ).mean(0)
-        x0 = torch.stack([obs[0] for obs, _ in rollouts]).to(self.device)
+        mc_learner = torch.stack([grad_sum(obs, act) for obs, act in rollouts]).mean(0)
+        x0 = self.features(torch.stack([obs[0] for obs, _ in rollouts]).float().to(self.device))
         a0 = torch.stack([act[0] for _, act in rollouts]).to(self.device)
-        g_expert = self.q_gradient(self.expert_x0, self.expert_a0, EXPERT).mean(0)
+        g_expert = self.q_gradient(self.features(self.expert_x0), self.expert_a0, EXPERT).mean(0)
         g_learner = self.q_gradient(x0, a0, LEARNER).mean(0)
-        return direction_agreement(g_expert.cpu(), g_learner.cpu(), mc_expert, mc_learner)
+        return direction_agreement(
+            g_expert.cpu(), g_learner.cpu(), mc_expert.cpu(), mc_learner.cpu()
+        )
 
     # ----- checkpoints ------------------------------------------------------------------------
     def extra_state(self) -> dict[str, Any]:

@@ -28,13 +28,14 @@ class GCL(LearnedRewardImitation):
     def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """One optimizer step up the importance-weighted Eq. 8 estimate."""
         expert = self.expert_batch_for(batch)
-        expert_grad = per_sample_reward_grad(self.reward_net, expert.obs, expert.action)
-        learner_grad = per_sample_reward_grad(self.reward_net, batch.obs, batch.action)
+        expert_x, learner_x = self.features(expert.obs, True), self.features(batch.obs, True)
+        expert_grad = per_sample_reward_grad(self.reward_net, expert_x, expert.action)
+        learner_grad = per_sample_reward_grad(self.reward_net, learner_x, batch.action)
         with torch.no_grad():
-            learner_reward = self.reward_net(batch.obs, batch.action)
+            learner_reward = self.reward_net(learner_x, batch.action)
             log_pi = policy_log_prob(self.sac, batch.obs, batch.action).squeeze(-1)
             weights = self_normalized_weights(learner_reward - log_pi)
-            expert_reward = self.reward_net(expert.obs, expert.action)
+            expert_reward = self.reward_net(expert_x, expert.action)
         direction = maxent_irl_direction(expert_grad, learner_grad, weights)
         self.ascend_reward(direction)
         return {

@@ -11,6 +11,15 @@ SAC's `reward_fn` for the learned reward. Its `update` is the shared skeleton:
 Subclasses implement `update_reward` and `policy_reward` (the reward SAC maximises, `[B, 1]`),
 and may override `update_models`. The learned reward network (`self.reward_net`) is saved in
 `state_dict()` and, with its constructor arguments, by `save_reward(path)` as `reward.pt`.
+
+Pixel observations `(C, H, W)`: the learned networks (r_theta, AIRL's h, GAC's g_psi) read
+`features(x)`, the detached output of SAC's *target* pixel encoder (trained by SAC's critic,
+Polyak-averaged, so the reward's input moves slowly), randomly shifted in the reward's own
+training steps (`augment=True`, pad `sac.augment_pad`) and not when SAC's critic scores its
+(already shifted) batch. Detaching keeps dim theta that of a small head (GAC's Q-gradients are
+`[dim theta]`: 3.4k for a 64-unit head on 50 features, against ~10^6 with the encoder's
+weights in theta) and keeps the reward's steps from moving the critic's encoder. From states,
+`features` is the identity.
 """
 
 from __future__ import annotations
@@ -26,10 +35,12 @@ from torch import Tensor, nn
 from gac.algos.agent import Agent
 from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
 from gac.algos.sac import SAC, squashed_gaussian_sample
+from gac.augment import random_shift
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.losses import squashed_gaussian_log_prob
+from gac.nets import PixelEncoder
 from gac.score.networks import RewardMLP
 
 REWARD_FILE = "reward.pt"
@@ -73,13 +84,36 @@ def policy_sample(sac: SAC, obs: Tensor) -> Tensor:
     return action
 
 
+class EncodedReward(nn.Module):
+    """r_theta(phi(x), a) on raw pixels x: a pixel encoder phi, then a `RewardMLP` on its
+    features; `forward(obs [B, C, H, W], action [B, A]) -> [B]`. Built from `obs_shape` and the
+    reward MLP's kwargs (so `reward.pt` can rebuild it), or with `of` as a view of existing
+    networks (no copy)."""
+
+    def __init__(self, obs_shape: list[int], reward: dict[str, Any]) -> None:
+        super().__init__()
+        self.encoder = PixelEncoder(tuple(int(n) for n in obs_shape))
+        self.reward = RewardMLP(**reward)
+
+    @classmethod
+    def of(cls, encoder: nn.Module, reward: nn.Module) -> EncodedReward:
+        """A view of `encoder` and `reward` (their parameters, not copies)."""
+        view = cls.__new__(cls)
+        nn.Module.__init__(view)
+        view.encoder, view.reward = encoder, reward
+        return view
+
+    def forward(self, obs: Tensor, action: Tensor) -> Tensor:
+        return self.reward(self.encoder(obs), action)
+
+
 def check_state_observations(obs_shape: tuple[int, ...] | list[int], algo: str) -> int:
     """The observation dim D of `(D,)` states; raises ValueError for pixels (not supported)."""
     shape = tuple(int(n) for n in obs_shape)
     if len(shape) != 1:
         raise ValueError(
-            f"{algo} learns its reward on state observations (D,); got obs_shape {shape} "
-            "(pixel observations are not supported by the learned-reward agents yet)"
+            f"{algo} works on state observations (D,); got obs_shape {shape} (reward transfer "
+            "is defined between state tasks)"
         )
     return shape[0]
 
@@ -188,18 +222,23 @@ class LearnedRewardImitation(Agent):
         self.reward_lr_decay = reward_lr_decay
         self.warmup_updates = int(warmup_updates)
         self.num_updates = 0
-        self.obs_dim = check_state_observations(obs_shape, self.name)
+        self.obs_shape = tuple(int(n) for n in obs_shape)
+        if len(self.obs_shape) not in (1, 3):
+            raise ValueError(f"obs_shape must be (D,) or (C, H, W); got {self.obs_shape}")
+        self.from_pixels = len(self.obs_shape) == 3
         self.action_dim = int(action_dim)
-        if demonstrations.obs.shape[1:] != (self.obs_dim,):
+        if tuple(demonstrations.obs.shape[1:]) != self.obs_shape:
             raise ValueError(
                 f"demonstrations have obs {tuple(demonstrations.obs.shape[1:])}, env has "
-                f"({self.obs_dim},)"
+                f"{self.obs_shape}"
             )
         self.device = torch.device(device)
         self.demos = demonstrations
         self.reward_update_every_steps = int(reward_update_every_steps)
         self.expert_batch_size = None if expert_batch_size is None else int(expert_batch_size)
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
+        # what the learned networks read: the state, or the pixel encoder's features
+        self.feature_dim = self.sac.encoder.feature_dim if self.from_pixels else self.obs_shape[0]
         self.reward_normalizer = (
             RewardStandardizer(reward_normalization_momentum)
             if reward_normalization == "standardize"
@@ -210,7 +249,7 @@ class LearnedRewardImitation(Agent):
         )
         self.rng = np.random.default_rng(seed + 1)  # demo sampling, apart from the Workspace's
         self.reward_kwargs = {
-            "obs_dim": self.obs_dim,
+            "obs_dim": self.feature_dim,
             "action_dim": self.action_dim,
             "hidden_dim": int(reward_hidden_dim),
             "hidden_depth": int(reward_hidden_depth),
@@ -233,7 +272,7 @@ class LearnedRewardImitation(Agent):
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """The reward `[B, 1]` SAC maximises (default: r_theta(x, a), no grad)."""
-        return reward_for_critic(self.reward_net, obs, action)
+        return reward_for_critic(self.reward_net, self.features(obs), action)
 
     def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """Per-step updates besides SAC and the reward (none by default)."""
@@ -243,12 +282,34 @@ class LearnedRewardImitation(Agent):
         raise NotImplementedError
 
     # ----- shared pieces ----------------------------------------------------------------------
+    def features(self, obs: Tensor, augment: bool = False) -> Tensor:
+        """What the learned networks read of `obs`: the state `[B, D]` itself, or (pixels) the
+        detached target-encoder features `[B, F]`, of randomly shifted images if `augment`."""
+        if not self.from_pixels:
+            return obs
+        if augment:
+            obs = random_shift(obs, self.sac.augment_pad, self.sac.generator)
+        with torch.no_grad():
+            return self.sac.encoder_target(obs)
+
+    def featurize(self, batch: TransitionBatch, augment: bool = False) -> TransitionBatch:
+        """`batch` with obs and next_obs replaced by their `features` (the batch itself from
+        states)."""
+        if not self.from_pixels:
+            return batch
+        return batch._replace(
+            obs=self.features(batch.obs, augment), next_obs=self.features(batch.next_obs, augment)
+        )
+
     def sac_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """`policy_reward` standardised (reward_normalization=standardize) `[B, 1]`."""
         assert self.reward_normalizer is not None
         return self.reward_normalizer(self.policy_reward(obs, action, next_obs))
 
     def learned_reward(self) -> nn.Module:
+        """r_theta as a module of (obs, action): the reward net, or (pixels) encoder + head."""
+        if self.from_pixels:
+            return EncodedReward.of(self.sac.encoder_target, self.reward_net)
         return self.reward_net
 
     def reward_lr_at(self, step: int) -> float:
@@ -301,7 +362,11 @@ class LearnedRewardImitation(Agent):
 
     # ----- saving -----------------------------------------------------------------------------
     def save_reward(self, path: str | Path) -> Path:
-        """The learned reward as `reward.pt` (state_dict + constructor arguments)."""
+        """The learned reward as `reward.pt` (state_dict + constructor arguments); from pixels
+        an `EncodedReward` (the target encoder with the head)."""
+        if self.from_pixels:
+            kwargs = {"obs_shape": list(self.obs_shape), "reward": dict(self.reward_kwargs)}
+            return save_reward_file(path, self.learned_reward(), kwargs)
         return save_reward_file(path, self.reward_net, self.reward_kwargs)
 
     def extra_state(self) -> dict[str, Any]:

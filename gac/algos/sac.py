@@ -7,8 +7,10 @@ on. The paper's Algorithm 3 line "RL: one policy update step" is `SAC.update`.
 The reward in the critic target comes from `reward_fn(obs, action, next_obs) -> [B, 1]`; by
 default it is the batch's environment reward. An imitation/IRL algorithm wraps a `SAC` and sets
 `reward_fn` to its learned reward. Pixel observations `(C, H, W)` go through a `PixelEncoder`
-trained by the critic loss (the actor sees detached features); state observations `(D,)` are
-used as they are.
+trained by the critic loss (the actor sees detached features), each update on randomly
+shifted images when `augment_pad > 0` (DrQ: obs and next_obs shifted independently, the
+actor on the critic's shifted obs; `gac.augment`); state observations `(D,)` are used as
+they are.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from gac.algos.agent import Agent
+from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.nets import DoubleQ, PixelEncoder, mlp
 
@@ -119,11 +122,18 @@ class SAC(Agent):
         actor_update_every_steps: int = 1,
         discount: float = 0.99,
         log_std_bounds: tuple[float, float] | list[float] = (-5.0, 2.0),
+        augment_pad: int = 0,
         device: str | torch.device = "cpu",
         seed: int = 0,
         reward_fn: RewardFn | None = None,
     ) -> None:
         self.obs_shape = tuple(int(n) for n in obs_shape)
+        if augment_pad < 0 or (augment_pad > 0 and len(self.obs_shape) != 3):
+            raise ValueError(
+                f"augment_pad must be 0, or > 0 for pixel observations; got {augment_pad} for "
+                f"obs_shape {self.obs_shape}"
+            )
+        self.augment_pad = int(augment_pad)
         self.action_dim = int(action_dim)
         self.device = torch.device(device)
         self.tau = float(tau)
@@ -257,8 +267,19 @@ class SAC(Agent):
                 for p, p_target in zip(net.parameters(), target.parameters(), strict=True):
                     p_target.lerp_(p, self.tau)
 
+    def augment(self, batch: TransitionBatch) -> TransitionBatch:
+        """The batch with obs and next_obs randomly shifted (independently), if `augment_pad`."""
+        if not self.augment_pad:
+            return batch
+        return batch._replace(
+            obs=random_shift(batch.obs, self.augment_pad, self.generator),
+            next_obs=random_shift(batch.next_obs, self.augment_pad, self.generator),
+        )
+
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """One SAC step at env step `step`: critic, then actor/alpha and target on their cadence."""
+        """One SAC step at env step `step`: critic, then actor/alpha and target on their cadence
+        (on a randomly shifted batch when `augment_pad`)."""
+        batch = self.augment(batch)
         metrics = self.update_critic(batch)
         if step % self.actor_update_every_steps == 0:
             self.last_actor_metrics = self.update_actor_and_temperature(batch.obs)

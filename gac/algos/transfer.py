@@ -72,6 +72,9 @@ def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.
     if not path.is_file():
         raise UserError(f"transfer source {source} has no {REWARD_FILE} (train it to the end)")
     net = load_reward_file(path)
+    if not hasattr(net, "obs_dim"):  # an EncodedReward: learned from pixels
+        raise UserError(f"transfer source {source} learned its reward from pixels; transfer is "
+                        "between state tasks")  # fmt: skip
     check_shapes(
         {"obs_dim": net.obs_dim, "action_dim": net.action_dim}, obs_dim, action_dim, str(path)
     )

@@ -167,8 +167,10 @@ def test_policy_log_prob_is_sacs_density_of_its_own_samples() -> None:
 
 def test_bad_inputs_raise_clear_errors() -> None:
     demos = reach_demonstrations(1)
-    with pytest.raises(ValueError, match="pixel observations are not supported"):
-        GCL([9, 84, 84], 1, demos, sac=SAC_SMALL)
+    with pytest.raises(ValueError, match=r"demonstrations have obs \(2,\), env has \(9, 84, 84\)"):
+        GCL([9, 84, 84], 1, demos, sac=SAC_SMALL)  # state demos for a pixel env
+    with pytest.raises(ValueError, match="obs_shape must be"):
+        GCL([2, 3], 1, demos, sac=SAC_SMALL)
     with pytest.raises(ValueError, match="needs Demonstrations"):
         GCL([2], 1, "demos.pt", sac=SAC_SMALL)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="reward_update_every_steps"):
