@@ -50,6 +50,9 @@ over the same counted runs as mean ± std (runs left out stay counted in the cel
   of the other on the same env (ties 1/2; on a metric whose name has mse, loss, error or regret
   lower is better), averaged over the `envs` where both have counted runs (null without one);
   a Markdown table.
+- `by_num_demos` (only when the imitation runs use several `num_demos`, Figure 2):
+  `{env: {algo: {"<k>": [final value per counted run]}}}`; the cells are then
+  `<algo> (<k> demos)` and `demos_<env>.png` plots the final value against k.
 """
 
 from __future__ import annotations
@@ -141,6 +144,8 @@ class Summary:
     excluded: list[dict[str, Any]] = field(default_factory=list)
     last3: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
     protocol: dict[str, Any] = field(default_factory=dict)
+    # (env, algo) -> {number of demonstrations: final values}, when the runs use several
+    by_demos: dict[tuple[str, str], dict[int, list[float]]] = field(default_factory=dict)
 
 
 # Settings a results file records as its protocol (values shared by all runs, else the list of
@@ -316,30 +321,46 @@ def _add_expert(summary: Summary, run: Run, metric: str | None, seen: set[tuple]
         summary.expert[run.env].extend(demonstration_returns(run.cfg))
 
 
-def _add_run(summary: Summary, run: Run, key: str, sweep_dir: Path) -> None:
-    """Count the run in its cell, add its final value (if counted) and curve."""
-    cell = summary.cells[(run.env, run.label)]
+def num_demonstrations(run: Run) -> int | None:
+    """The number of demonstrations an imitation run used (None: not an imitation run)."""
+    if not run.cfg.get("demos"):
+        return None
+    return None if run.cfg.get("num_demos") is None else int(run.cfg.num_demos)
+
+
+def _add_run(summary: Summary, run: Run, key: str, sweep_dir: Path, by_demos: bool = False) -> None:
+    """Count the run in its cell, add its final value (if counted) and curve; `by_demos`: the
+    runs use several numbers of demonstrations, so the cell is `<algo> (<k> demos)`."""
+    k = num_demonstrations(run) if by_demos else None
+    label = run.label if k is None else f"{run.label} ({k} demos)"
+    cell = summary.cells[(run.env, label)]
     value = run.final.get(key) if run.status == FINISHED else None
     if value is not None:
         cell.add(FINISHED, float(value))
-        summary.last3[(run.env, run.label)].append(last_evaluations_mean(run, key))
+        summary.last3[(run.env, label)].append(last_evaluations_mean(run, key))
+        if k is not None:
+            summary.by_demos.setdefault((run.env, run.label), {}).setdefault(k, [])
+            summary.by_demos[(run.env, run.label)][k].append(float(value))
     else:
         kind = MISSING_METRIC if run.status == FINISHED else run.status
         cell.add(kind if kind in COUNT_KEYS else INCOMPLETE)
         summary.excluded.append(exclusion(run, sweep_dir, key))
     if run.status in (FINISHED, INCOMPLETE) and (curve := run_curve(run, key)) is not None:
-        summary.curves[(run.env, run.label)].append(curve)
+        summary.curves[(run.env, label)].append(curve)
 
 
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
-    """Gather cells, expert returns, curves, metric names and exclusions from `runs`."""
+    """Gather cells, expert returns, curves, metric names and exclusions from `runs`; runs
+    with several numbers of demonstrations (Figure 2) get a cell per number, and
+    `summary.by_demos`."""
     summary = Summary()
     seen_demos: set[tuple] = set()
+    counts = {num_demonstrations(run) for run in runs} - {None}
     for run in runs:
         _add_expert(summary, run, metric, seen_demos)
         key = run_metric(run, metric)
         summary.metric_names[run.env] = key
-        _add_run(summary, run, key, sweep_dir)
+        _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1)
     summary.expert = {env: r for env, r in summary.expert.items() if r}
     summary.protocol = protocol_of(runs)
     return summary
@@ -687,6 +708,11 @@ def report_json(
     }
     if summary.expert:
         doc["expert"] = {env: float(np.mean(r)) for env, r in sorted(summary.expert.items())}
+    if summary.by_demos:  # {env: {algo: {k: [final per run]}}}
+        by_demos: dict[str, dict[str, dict[str, list[float]]]] = defaultdict(dict)
+        for (env, algo), values in sorted(summary.by_demos.items()):
+            by_demos[env][algo] = {str(k): values[k] for k in sorted(values)}
+        doc["by_num_demos"] = dict(by_demos)
     doc.update(report_statistics(summary) if stats is None else stats)
     return doc
 
@@ -736,6 +762,38 @@ def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> li
         ax.legend(fontsize=8)
         fig.tight_layout()
         path = out_dir / f"curves_{env}.png"
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def plot_demos(
+    by_demos: dict, expert: dict[str, list[float]], metric_names: dict[str, str], out_dir: Path
+) -> list[Path]:
+    """One PNG per environment (Figure 2): the final value against the number of
+    demonstrations, a line per algorithm with the mean and +- one std over its runs as error
+    bars, and the expert's return as a dashed line."""
+    plt = _pyplot()
+    paths = []
+    for env in sorted({e for e, _ in by_demos}):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for (e, algo), values in sorted(by_demos.items()):
+            if e != env:
+                continue
+            ks = sorted(values)
+            means = [float(np.mean(values[k])) for k in ks]
+            stds = [float(np.std(values[k])) for k in ks]
+            n = min(len(values[k]) for k in ks)
+            ax.errorbar(ks, means, yerr=stds, marker="o", capsize=3, label=f"{algo} (n>={n})")
+        if expert.get(env):
+            ax.axhline(float(np.mean(expert[env])), color="k", ls="--", lw=1, label="expert")
+        ax.set_xlabel("number of demonstrations")
+        ax.set_ylabel(f"final {metric_names.get(env, 'metric')}")
+        ax.set_title(f"{env}: mean +- std over runs", fontsize=9)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out_dir / f"demos_{env}.png"
         fig.savefig(path, dpi=120)
         plt.close(fig)
         paths.append(path)
@@ -795,6 +853,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
         text += "\n" + last3
     text += "\n" + exclusions_markdown(summary)
     pngs = plot_curves(summary.curves, summary.metric_names, out.parent) if summary.curves else []
+    if summary.by_demos:
+        pngs += plot_demos(summary.by_demos, summary.expert, summary.metric_names, out.parent)
     if "aggregate" in stats:
         profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent)
         pngs += [profiles] if profiles else []

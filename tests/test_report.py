@@ -55,6 +55,33 @@ def test_imitation_runs_get_an_expert_column_from_their_demonstrations(tmp_path)
     assert doc["expert"] == {"mock_reach": first_return}
 
 
+def test_runs_with_several_numbers_of_demonstrations_get_a_cell_and_a_point_each(tmp_path) -> None:
+    """Figure 2's layout: a cell per (algo, k demos), by_num_demos in the JSON, a PNG."""
+    demos = save_reach_demonstrations(tmp_path / "demos.pt", 3)
+    finals = {(1, 0): 10.0, (1, 1): 14.0, (3, 0): 30.0, (3, 1): 34.0}
+    for (k, seed), final in finals.items():
+        run = tmp_path / "sweep" / f"k{k}_s{seed}"
+        run.mkdir(parents=True)
+        cfg = {"env": {"name": "mock_reach", "family": "dmc"}, "algo": {"name": "dac"}}
+        OmegaConf.save(
+            {**cfg, "demos": str(demos), "num_demos": k, "seed": seed}, run / "config.yaml"
+        )
+        (run / "metrics.json").write_text(json.dumps({"eval/episode_reward": final}))
+        (run / "metrics.jsonl").write_text(json.dumps({"step": 1, "eval/episode_reward": final}))
+    sac = tmp_path / "sweep" / "sac"
+    sac.mkdir()
+    OmegaConf.save({"env": {"name": "mock_reach", "family": "dmc"}, "algo": {"name": "sac"},
+                    "num_demos": 1, "seed": 0}, sac / "config.yaml")  # fmt: skip
+    (sac / "metrics.json").write_text(json.dumps({"eval/episode_reward": 40.0}))
+    report = write_report(tmp_path / "sweep").read_text()
+    assert "| dac (1 demos) | dac (3 demos) | sac |" in report
+    assert "| mock_reach | 12 ± 2.8 (n=2) | 32 ± 2.8 (n=2) | 40 ± 0 (n=1) |" in report
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert doc["by_num_demos"] == {"mock_reach": {"dac": {"1": [10.0, 14.0], "3": [30.0, 34.0]}}}
+    assert (tmp_path / "sweep" / "demos_mock_reach.png").stat().st_size > 1000
+    assert "![demos_mock_reach](demos_mock_reach.png)" in report
+
+
 def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> None:
     base = {
         "algo": {"name": "gac", "dmc": {"reward_states": "initial"}},

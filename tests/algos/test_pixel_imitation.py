@@ -201,3 +201,22 @@ def test_each_algorithm_trains_from_pixels_through_the_configs(algo: str, tmp_pa
     if algo != "bc":
         assert isinstance(load_reward_file(tmp_path / "run" / "reward.pt"), EncodedReward)
         assert np.isfinite(metrics["eval/reward_corr_replay"]) or algo == "gac"
+
+
+@pytest.mark.parametrize("experiment", ["fig2_paper", "fig2_cpu"])
+def test_figure2_protocols_sweep_demo_counts_on_pixel_tasks(experiment: str) -> None:
+    from hydra import compose, initialize_config_dir
+
+    from tests.conftest import CONF_DIR
+
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose(
+            "train", [f"experiment={experiment}", "env=cartpole_swingup_pixels", "algo=gac"],
+            return_hydra_config=True,
+        )  # fmt: skip
+    params = cfg.hydra.sweeper.params
+    assert params.num_demos == "1,5,10" and params.algo == "bc,dac,airl,gcl,gac"
+    assert all(env.endswith("_pixels") for env in params.env.split(","))
+    assert cfg.demos == "outputs/demos/cartpole_swingup_pixels_10.pt"  # gac-demos expert=...'s
+    assert cfg.env.from_pixels and cfg.algo.dmc.sac.augment_pad == 4
+    assert cfg.rl.num_final_eval_episodes == 20
