@@ -166,7 +166,10 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
         workspace = run_reporting_errors(setup, setup=True)
         metrics = run_reporting_errors(workspace.train, setup=False)
     except SystemExit as exc:
-        if not multirun or exc.code == PREEMPTED_EXIT:  # a preempted sweep stops as a whole
+        # A failed job (a user error, a divergence) lets the sweep go on; any other exit is a
+        # preemption's and ends the job: 143, or the replaced handler's own (submitit exits 144
+        # locally, -1 on Slurm, for its launcher to requeue the job).
+        if not multirun or exc.code not in (USER_ERROR_EXIT, DIVERGED_EXIT):
             raise
         _FAILED_JOBS.append(f"{run_dir} (exit {exc.code})")  # the sweep goes on
         return None

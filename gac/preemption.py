@@ -1,12 +1,15 @@
-"""Preemption-safe runs: SIGTERM (a scheduler's preemption) and SIGUSR1 (Slurm's warning
-before a time limit) ask a run to stop at its next consistent point.
+"""Preemption-safe runs: SIGTERM (a scheduler's preemption), SIGUSR1 and SIGUSR2 (a warning
+before a time limit; SIGUSR2 is submitit's preemption / time-out signal, sent by `sbatch
+--signal=USR2@signal_delay_s` and by its local executor) ask a run to stop at its next
+consistent point.
 
 `PreemptionGuard` installs the handlers for the duration of a run and remembers the ones it
 replaced. The Workspace asks `requested` at its checkpoint points (every step for tabular and
 KW runs, every episode end for DMC runs: at most one episode after the signal), saves
 `latest.pt` and raises `Preempted`. The CLI then hands the signal to the handler that was there
-before (submitit's, which requeues the job) or exits with `PREEMPTED_EXIT` (143, as a
-SIGTERM-killed process); the requeued or rerun job resumes from the checkpoint.
+before (submitit's: on SIGUSR2 it requeues the job and exits, locally with code 144; on SIGTERM
+it only logs) or exits with `PREEMPTED_EXIT` (143, as a SIGTERM-killed process); the requeued
+or rerun job resumes from the checkpoint.
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ from types import FrameType
 from typing import Any
 
 PREEMPTED_EXIT = 143
-SIGNALS = (signal.SIGTERM, signal.SIGUSR1)
+# SIGUSR2: submitit (JobEnvironment.USR_SIG, `SUBMITIT_PREEMPT_SIGNAL`, default USR2) binds its
+# checkpoint-and-requeue handler to it and only logs SIGTERM; without the guard on SIGUSR2 that
+# handler would exit the job from the middle of a step.
+SIGNALS = (signal.SIGTERM, signal.SIGUSR1, signal.SIGUSR2)
 
 
 class Preempted(Exception):  # noqa: N818 (a request, not an error)
@@ -33,7 +39,7 @@ class Preempted(Exception):  # noqa: N818 (a request, not an error)
 
 
 class PreemptionGuard:
-    """Context manager: while active, SIGTERM / SIGUSR1 set `requested` instead of killing."""
+    """Context manager: while active, `SIGNALS` set `requested` instead of killing."""
 
     def __init__(self) -> None:
         self.requested: int | None = None

@@ -15,8 +15,8 @@ The base class owns everything about a run directory, once for all families:
   - `log(metrics, step)`: the guard on every record, then the logger;
   - `train()`: the template around the family's `train_loop()`; `metrics.json` gets
     `status: finished`, or on divergence `status: diverged` with the step and the quantity;
-  - `preemption_point()`: on SIGTERM / SIGUSR1 (gac.preemption) the loop checkpoints at its
-    next such point and stops (`status: preempted`); a rerun or requeued job resumes.
+  - `preemption_point()`: on SIGTERM / SIGUSR1 / SIGUSR2 (gac.preemption) the loop checkpoints
+    at its next such point and stops (`status: preempted`); a rerun or requeued job resumes.
 Subclasses supply `state_dict()` / `load_state_dict()` (their own state, with `self.step`
 restored by the base) and `train_loop()`.
 """
@@ -205,8 +205,8 @@ class Workspace(ABC):
         self.logger.log(dict(metrics), step)
 
     def preemption_point(self) -> None:
-        """Where a family's loop may stop: on a pending SIGTERM / SIGUSR1, checkpoint and raise
-        `Preempted` (called at every point the loop could checkpoint)."""
+        """Where a family's loop may stop: on a pending SIGTERM / SIGUSR1 / SIGUSR2, checkpoint
+        and raise `Preempted` (called at every point the loop could checkpoint)."""
         signum = self.guard.requested
         if signum is not None:
             self.save()
