@@ -18,6 +18,8 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
+
 from gac.checkpoint import load_checkpoint
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
