@@ -25,5 +25,8 @@ hydra:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}
     subdir: ${env.name}__${algo.name}__seed${seed}__${hydra.job.num}
   output_subdir: null   # gac.cli writes .hydra/ itself, after checking the run directory
+  callbacks:            # a sweep whose jobs ran in other processes still reports its failures
+    failed_jobs:
+      _target_: gac.cli.FailedJobsCallback
   job:
     chdir: false

@@ -22,6 +22,7 @@ import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
+from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
@@ -145,7 +146,33 @@ def write_hydra_files(run_dir: Path, cfg: DictConfig) -> None:
     atomic_write_text(out / "hydra.yaml", OmegaConf.to_yaml({"hydra": hydra_cfg}))
 
 
-_FAILED_JOBS: list[str] = []
+FAILED_JOBS_FILE = "failed_jobs.txt"  # in the sweep directory: a line per failed job
+
+
+def record_failed_job(sweep_dir: Path, line: str) -> None:
+    """Append `line` to the sweep's failed-jobs file (one short write: atomic on POSIX), so the
+    sweep's parent process learns of a failure in a job that ran in another process (joblib,
+    submitit)."""
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    with open(sweep_dir / FAILED_JOBS_FILE, "a", encoding="utf-8") as f:
+        f.write(line.replace("\n", " ") + "\n")
+
+
+class FailedJobsCallback(Callback):
+    """Hydra callback in the sweep's parent process (conf/train.yaml `hydra.callbacks`): clears
+    the failed-jobs file when a sweep starts (a rerun resumes the same directory) and reads it
+    when the sweep ends, for `train` to report the failures and exit 2."""
+
+    failures: list[str] = []
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        FailedJobsCallback.failures = []
+        (Path(config.hydra.sweep.dir) / FAILED_JOBS_FILE).unlink(missing_ok=True)
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        path = Path(config.hydra.sweep.dir) / FAILED_JOBS_FILE
+        lines = path.read_text(encoding="utf-8").splitlines() if path.is_file() else []
+        FailedJobsCallback.failures = [line for line in lines if line.strip()]
 
 
 @hydra.main(config_path=CONF_DIR, config_name="train", version_base="1.3")
@@ -171,8 +198,8 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
         # locally, -1 on Slurm, for its launcher to requeue the job).
         if not multirun or exc.code not in (USER_ERROR_EXIT, DIVERGED_EXIT):
             raise
-        _FAILED_JOBS.append(f"{run_dir} (exit {exc.code})")  # the sweep goes on
-        return None
+        record_failed_job(Path(hydra_cfg.sweep.dir), f"{run_dir} (exit {exc.code})")
+        return None  # the sweep goes on
     print(f"run dir: {run_dir}")
     print(json.dumps(metrics, indent=2, default=float))
     return metrics
@@ -180,10 +207,12 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
 
 def train() -> None:
     """`gac-train [overrides]`: compose the config and run the job (or the sweep with -m)."""
+    FailedJobsCallback.failures = []
     _train()
-    if _FAILED_JOBS:
-        print(f"error: {len(_FAILED_JOBS)} job(s) failed:", file=sys.stderr)
-        for job in _FAILED_JOBS:
+    failed = FailedJobsCallback.failures
+    if failed:
+        print(f"error: {len(failed)} job(s) failed:", file=sys.stderr)
+        for job in failed:
             print(f"  {job}", file=sys.stderr)
         raise SystemExit(USER_ERROR_EXIT)
 
