@@ -742,6 +742,16 @@ def _pyplot():
     return plt
 
 
+def _save(fig, ax, title: str, path: Path) -> Path:
+    """Title, legend and layout of a report figure, written to `path` (PNG, 120 dpi), closed."""
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    _pyplot().close(fig)
+    return path
+
+
 def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> list[Path]:
     """One PNG per environment: the mean over runs of its metric (`metric_names[env]`) against
     steps with a 95% bootstrap interval of that mean as band, each curve labelled with its
@@ -758,13 +768,8 @@ def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> li
             ax.fill_between(grid, lo, hi, alpha=0.2)
         ax.set_xlabel("step")
         ax.set_ylabel(f"{metric_names.get(env, 'metric')} (mean over runs)")
-        ax.set_title(f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean", fontsize=9)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = out_dir / f"curves_{env}.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        title = f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean"
+        paths.append(_save(fig, ax, title, out_dir / f"curves_{env}.png"))
     return paths
 
 
@@ -790,13 +795,7 @@ def plot_demos(
             ax.axhline(float(np.mean(expert[env])), color="k", ls="--", lw=1, label="expert")
         ax.set_xlabel("number of demonstrations")
         ax.set_ylabel(f"final {metric_names.get(env, 'metric')}")
-        ax.set_title(f"{env}: mean +- std over runs", fontsize=9)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = out_dir / f"demos_{env}.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(_save(fig, ax, f"{env}: mean +- std over runs", out_dir / f"demos_{env}.png"))
     return paths
 
 
@@ -812,13 +811,8 @@ def plot_profiles(profiles: dict[str, Any], out_dir: Path) -> Path | None:
         ax.fill_between(profiles["taus"], profile["lo"], profile["hi"], alpha=0.2)
     ax.set_xlabel("normalised score tau (final value / expert return)")
     ax.set_ylabel("fraction of runs with score > tau")
-    ax.set_title(f"Performance profiles (band: {CI_LEVEL:.0%} stratified bootstrap CI)", fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = out_dir / "profiles.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    title = f"Performance profiles (band: {CI_LEVEL:.0%} stratified bootstrap CI)"
+    return _save(fig, ax, title, out_dir / "profiles.png")
 
 
 def json_path_for(out: Path) -> Path:

@@ -16,9 +16,7 @@ import numpy as np
 import torch
 
 from gac.data.batches import TransitionBatch, to_batch
-
-_INITIAL_ROWS = 4096
-_ROW_FIELDS = ("frame_ids", "action", "reward", "discount")
+from gac.data.replay import INITIAL_ROWS, RowRing
 
 
 class FrameStackReplay:
@@ -38,8 +36,6 @@ class FrameStackReplay:
     ) -> None:
         if frame_stack < 1:
             raise ValueError(f"frame stack must be >= 1, got {frame_stack}")
-        if capacity < 1:
-            raise ValueError(f"replay capacity must be >= 1, got {capacity}")
         obs_shape = tuple(int(n) for n in obs_shape)
         if not obs_shape or obs_shape[0] % frame_stack:
             raise ValueError(
@@ -47,53 +43,48 @@ class FrameStackReplay:
             )
         self.obs_shape = obs_shape
         self.action_dim = int(action_dim)
-        self.capacity = int(capacity)
         self.frame_stack = int(frame_stack)
+        self._rows = RowRing(
+            {
+                "frame_ids": ((self.frame_stack + 1,), np.int64),
+                "action": ((self.action_dim,), np.float32),
+                "reward": ((), np.float32),
+                "discount": ((), np.float32),
+            },
+            capacity,
+        )
+        self.capacity = self._rows.capacity
         self.frame_shape = (obs_shape[0] // frame_stack, *obs_shape[1:])  # (C, H, W)
         # Frames for `capacity` steps of episodes of >= 64 steps; shorter episodes grow it further.
         self._frame_target = self.capacity + self.capacity // 64 + self.frame_stack
-        self._size = 0
-        self._next = 0  # slot the next transition is written to
         self._num_frames = 0  # id the next stored frame gets
-        self._storage = self._allocate(min(self.capacity, _INITIAL_ROWS))
-        self._frames = self._allocate_frames(min(self._frame_target, _INITIAL_ROWS))
-
-    def _allocate(self, n: int) -> dict[str, np.ndarray]:
-        return {
-            "frame_ids": np.empty((n, self.frame_stack + 1), dtype=np.int64),
-            "action": np.empty((n, self.action_dim), dtype=np.float32),
-            "reward": np.empty((n,), dtype=np.float32),
-            "discount": np.empty((n,), dtype=np.float32),
-        }
+        self._frames = self._allocate_frames(min(self._frame_target, INITIAL_ROWS))
 
     def _allocate_frames(self, n: int) -> np.ndarray:
         return np.empty((n, *self.frame_shape), dtype=np.uint8)
 
-    def _grow(self) -> None:
-        allocated = len(self._storage["reward"])
-        new = self._allocate(min(self.capacity, 2 * allocated))
-        for k, v in self._storage.items():
-            new[k][:allocated] = v
-        self._storage = new
-
     def __len__(self) -> int:
-        return self._size
+        return self._rows.size
 
     # ----- frame bookkeeping ----------------------------------------------------------------
     def _oldest_frame(self) -> int:
         """Id of the oldest frame in use: the oldest transition's first."""
-        if self._size == 0:
+        if self._rows.size == 0:
             return self._num_frames
-        return int(self._storage["frame_ids"][self._next if self._size == self.capacity else 0, 0])
+        return int(
+            self._rows.storage["frame_ids"][
+                self._rows.next if self._rows.size == self.capacity else 0, 0
+            ]
+        )
 
     def _oldest_kept_frame(self, new_first: int) -> int:
         """Id of the oldest frame in use once the next add has evicted the oldest transition
         (when full); `new_first` is the new transition's first frame id."""
-        if self._size < self.capacity:
+        if self._rows.size < self.capacity:
             return min(self._oldest_frame(), new_first)
         if self.capacity == 1:
             return new_first
-        return int(self._storage["frame_ids"][(self._next + 1) % self.capacity, 0])
+        return int(self._rows.storage["frame_ids"][(self._rows.next + 1) % self.capacity, 0])
 
     def _live_frames(self, oldest: int) -> tuple[np.ndarray, np.ndarray]:
         """Frames with ids `oldest .. _num_frames - 1`, in order, as two views of the ring."""
@@ -116,7 +107,7 @@ class FrameStackReplay:
         frames[: len(head)] = head
         frames[len(head) : live] = tail
         self._frames = frames
-        self._storage["frame_ids"][: self._size] -= oldest
+        self._rows.storage["frame_ids"][: self._rows.size] -= oldest
         self._num_frames = live
         return oldest
 
@@ -146,8 +137,10 @@ class FrameStackReplay:
         if not np.array_equal(next_obs[:shared], obs[obs.shape[0] - shared :]):
             raise ValueError("next_obs is not obs shifted by one frame (FrameStack order)")
         new_frames: list[np.ndarray] = []
-        last_ids = self._storage["frame_ids"][self._next - 1, 1:]  # slot -1: the ring's last
-        if self._size > 0 and np.array_equal(obs, self._stack(last_ids)):
+        last_ids = self._rows.storage["frame_ids"][
+            self._rows.next - 1, 1:
+        ]  # slot -1: the ring's last
+        if self._rows.size > 0 and np.array_equal(obs, self._stack(last_ids)):
             obs_ids = last_ids.tolist()  # same episode: reuse the previous frames
         else:  # an episode start: store obs's frames, a run of equal ones once (reset repeats)
             frames = obs.reshape(self.frame_stack, *self.frame_shape)
@@ -163,15 +156,7 @@ class FrameStackReplay:
         self._frames[slots] = np.stack(new_frames)
         self._num_frames += len(new_frames)
 
-        if self._next >= len(self._storage["reward"]):
-            self._grow()
-        i = self._next
-        self._storage["frame_ids"][i] = ids
-        self._storage["action"][i] = action
-        self._storage["reward"][i] = reward
-        self._storage["discount"][i] = discount
-        self._next = (self._next + 1) % self.capacity
-        self._size = min(self._size + 1, self.capacity)
+        self._rows.append(frame_ids=ids, action=action, reward=reward, discount=discount)
 
     def sample(
         self,
@@ -180,13 +165,11 @@ class FrameStackReplay:
         device: torch.device | str = "cpu",
     ) -> TransitionBatch:
         """Draw `batch_size` transitions uniformly with replacement; `next_action` is None."""
-        if self._size == 0:
-            raise ValueError("cannot sample from an empty replay buffer")
-        idx = rng.integers(0, self._size, size=batch_size)
-        ids = self._storage["frame_ids"][idx]  # [B, K + 1]
+        idx = self._rows.sample_indices(batch_size, rng)
+        ids = self._rows.storage["frame_ids"][idx]  # [B, K + 1]
         frames = self._frames[ids % len(self._frames)]  # [B, K + 1, C, H, W], one gather
         shape = (batch_size, *self.obs_shape)
-        arrays = {k: self._storage[k][idx] for k in ("action", "reward", "discount")}
+        arrays = self._rows.take(idx, ("action", "reward", "discount"))
         return to_batch(
             {
                 **arrays,
@@ -200,29 +183,22 @@ class FrameStackReplay:
     def bytes_per_transition(self) -> float:
         """Bytes stored per stored transition: the frames in use plus each transition's frame
         ids, action, reward and discount (0 when empty). About one frame, C*H*W."""
-        if self._size == 0:
+        size = self._rows.size
+        if size == 0:
             return 0.0
         frame_bytes = (self._num_frames - self._oldest_frame()) * self._frames[0].nbytes
-        row_bytes = sum(v[0].nbytes for v in self._storage.values())
-        return (frame_bytes + self._size * row_bytes) / self._size
+        row_bytes = sum(v[0].nbytes for v in self._rows.storage.values())
+        return (frame_bytes + size * row_bytes) / size
 
     def state_dict(self) -> dict[str, Any]:
         """The frames in use (ids renumbered from 0), the filled rows and the write position."""
         oldest = self._oldest_frame()
-        rows = {k: self._storage[k][: self._size].copy() for k in _ROW_FIELDS}
-        rows["frame_ids"] -= oldest
-        return {
-            "size": self._size,
-            "next": self._next,
-            "capacity": self.capacity,
-            "frames": np.concatenate(self._live_frames(oldest)),
-            **rows,
-        }
+        state = self._rows.state_dict()
+        state["frame_ids"] -= oldest
+        return {**state, "frames": np.concatenate(self._live_frames(oldest))}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a `state_dict()`; raises ValueError when shapes or capacity disagree."""
-        if int(state["capacity"]) != self.capacity:
-            raise ValueError(f"replay capacity {state['capacity']} != {self.capacity}")
         frames, ids = state["frames"], state["frame_ids"]
         stack, frame_shape = ids.shape[1] - 1, tuple(frames.shape[1:])
         if stack != self.frame_stack or frame_shape != self.frame_shape:
@@ -230,14 +206,9 @@ class FrameStackReplay:
                 f"replay stacks {stack} frames of shape {frame_shape}, "
                 f"not {self.frame_stack} of shape {self.frame_shape}"
             )
-        size = int(state["size"])
-        self._storage = self._allocate(min(self.capacity, max(size, _INITIAL_ROWS)))
-        for k in _ROW_FIELDS:
-            self._storage[k][:size] = state[k]
+        self._rows.load_state_dict(state)
         self._frames = self._allocate_frames(
-            max(len(frames), min(self._frame_target, _INITIAL_ROWS))
+            max(len(frames), min(self._frame_target, INITIAL_ROWS))
         )
         self._frames[: len(frames)] = frames
         self._num_frames = len(frames)
-        self._size = size
-        self._next = int(state["next"])
