@@ -42,3 +42,22 @@ def test_every_dmc_algorithm_trains_on_cuda(tmp_path, algo) -> None:
     )
     final = make_workspace(cfg, tmp_path / "run").train()
     assert final["status"] == "finished" and np.isfinite(final["eval/episode_reward"])
+
+
+@pytest.mark.parametrize("algo", ["bc", "dac", "airl", "gcl", "gac"])
+def test_every_algorithm_trains_from_pixels_on_cuda(tmp_path, algo) -> None:
+    """The pixel path on CUDA: frame replay batches, random shifts, encoder features, heads."""
+    from gac.data.demos import save_demonstrations
+    from tests.algos.test_pixel_imitation import pixel_demos
+
+    demos = save_demonstrations(
+        tmp_path / "demos.pt", pixel_demos(30, (9, 32, 32), "cartpole_swingup_pixels")
+    )
+    cfg = compose_train(
+        ["env=cartpole_swingup_pixels", f"algo={algo}", "experiment=smoke", f"demos={demos}"]
+        + ["env.image_size=32", "num_steps=24", "rl.seed_steps=12", "rl.batch_size=8"]
+        + ["rl.eval_every_steps=24", "rl.num_eval_episodes=1", "rl.num_final_eval_episodes=1"]
+        + ["device=cuda"]
+    )
+    final = make_workspace(cfg, tmp_path / "run").train()
+    assert final["status"] == "finished" and np.isfinite(final["eval/episode_reward"])
