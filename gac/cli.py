@@ -16,7 +16,7 @@ import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import hydra
 import numpy as np
@@ -30,6 +30,9 @@ from gac.checkpoint import CheckpointError, atomic_write_text
 from gac.errors import DivergenceError, UserError
 from gac.preemption import PREEMPTED_EXIT, Preempted
 from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
+
+if TYPE_CHECKING:
+    from gac.data.pixel_demos import PixelProtocol
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
@@ -307,79 +310,96 @@ def demos() -> None:
                 raise UserError(f"{key} must be true or false; got {args[key]!r}")
         if args.run and args.expert:
             raise UserError("give run=<run dir> or expert=<env name>, not both")
-        if not args.pixels:
-            if args.expert or args.max_steps is not None:
-                key = "expert" if args.expert else "max_steps"
-                raise UserError(f"{key}= takes pixels=true (state demonstrations come from run=)")
-            if not args.run:
-                raise UserError("missing argument(s): run=...")
-            if args.ship:
-                from gac.experts import ship_expert
-
-                print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
-                return
-            out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
-            path = load_run(args.run).make_demonstrations(num_episodes, out)
-            print(f"wrote {path}")
-            return
-
-        from functools import partial
-
-        from gac.data.demos import save_demonstrations
-        from gac.data.pixel_demos import make_pixel_demonstrations, pixel_protocol
-        from gac.workspaces.rl import DEMO_SEED_OFFSET
-
-        if args.ship:
-            raise UserError("ship=true ships a state expert; it does not take pixels=true")
-        if not args.run and not args.expert:
-            raise UserError("pixels=true takes run=<state expert run dir> or expert=<env name>")
-        max_steps = None if args.max_steps is None else positive_int(args.max_steps, "max_steps")
-        if args.run:
-            ws = load_run(args.run)
-            env = ws.cfg.env
-            if env.get("family") != "dmc" or env.get("from_pixels", False):
-                kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
-                raise UserError(
-                    f"pixels=true takes a DMC state run; {args.run} is a {kind} run "
-                    f"(env={env.name})"
-                )
-            protocol = pixel_protocol(str(env.name), CONF_DIR)
-            if (protocol.domain, protocol.task) != (env.domain, env.task):
-                raise UserError(
-                    f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
-                    f"env {env.name} is {env.domain}_{env.task}"
-                )
-            step = ws.load_policy()
-            policy = partial(ws.agent.act, eval_mode=True)
-            seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
-            metadata = {
-                "source": str(ws.run_dir),
-                "checkpoint_step": step,
-                "algo": str(ws.cfg.algo.name),
-            }
-            state_env = str(env.name)
-            out = Path(args.out) if args.out else Path(args.run) / "demos_pixels.pt"
-        else:
-            from gac.experts import ACTOR_FILE, EXPERTS_DIR, expert_info, load_expert_policy
-
-            state_env = str(args.expert)
-            info = expert_info(state_env)  # a clear error if none is shipped
-            protocol = pixel_protocol(state_env, CONF_DIR)
-            policy = load_expert_policy(state_env).act
-            seed = int(info["seed"]) + DEMO_SEED_OFFSET
-            metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE)}
-            default = Path("outputs") / "demos" / f"{protocol.env_name}_{num_episodes}.pt"
-            out = Path(args.out) if args.out else default
-        metadata["state_env"] = state_env
-        demos = make_pixel_demonstrations(policy, protocol, num_episodes, seed, metadata, max_steps)
-        path = save_demonstrations(out, demos)
-        returns = demos.episode_returns
-        print(
-            f"wrote {path}: {demos.num_episodes} episodes, returns mean {returns.mean():.1f} "
-            f"({returns.min():.1f}, {returns.max():.1f})"
-        )
+        (_pixel_demos if args.pixels else _state_demos)(args, num_episodes)
 
     _run_command(main)
+
+
+def _state_demos(args: DictConfig, num_episodes: int) -> None:
+    """`gac-demos run=... [ship=true]`: the run's own policy in its own env."""
+    if args.expert or args.max_steps is not None:
+        key = "expert" if args.expert else "max_steps"
+        raise UserError(f"{key}= takes pixels=true (state demonstrations come from run=)")
+    if not args.run:
+        raise UserError("missing argument(s): run=...")
+    if args.ship:
+        from gac.experts import ship_expert
+
+        print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
+        return
+    out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
+    print(f"wrote {load_run(args.run).make_demonstrations(num_episodes, out)}")
+
+
+def _pixel_source(
+    args: DictConfig, num_episodes: int
+) -> tuple[Callable[[np.ndarray], np.ndarray], PixelProtocol, int, dict[str, Any], Path]:
+    """(state policy, pixel protocol, seed, metadata, out path) of `gac-demos pixels=true`, from
+    a DMC state run (`run=`) or a shipped expert (`expert=`)."""
+    from functools import partial
+
+    from gac.data.pixel_demos import pixel_protocol
+    from gac.workspaces.rl import DEMO_SEED_OFFSET
+
+    if args.run:
+        ws = load_run(args.run)
+        env = ws.cfg.env
+        if env.get("family") != "dmc" or env.get("from_pixels", False):
+            kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
+            raise UserError(
+                f"pixels=true takes a DMC state run; {args.run} is a {kind} run (env={env.name})"
+            )
+        protocol = pixel_protocol(str(env.name), CONF_DIR)
+        if (protocol.domain, protocol.task) != (env.domain, env.task):
+            raise UserError(
+                f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
+                f"env {env.name} is {env.domain}_{env.task}"
+            )
+        step = ws.load_policy()
+        metadata = {
+            "source": str(ws.run_dir),
+            "checkpoint_step": step,
+            "algo": str(ws.cfg.algo.name),
+        }
+        out = Path(args.out) if args.out else Path(args.run) / "demos_pixels.pt"
+        seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
+        return (
+            partial(ws.agent.act, eval_mode=True),
+            protocol,
+            seed,
+            metadata | {"state_env": str(env.name)},
+            out,
+        )
+    from gac.experts import ACTOR_FILE, EXPERTS_DIR, expert_info, load_expert_policy
+
+    state_env = str(args.expert)
+    info = expert_info(state_env)  # a clear error if none is shipped
+    protocol = pixel_protocol(state_env, CONF_DIR)
+    metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE), "state_env": state_env}
+    default = Path("outputs") / "demos" / f"{protocol.env_name}_{num_episodes}.pt"
+    out = Path(args.out) if args.out else default
+    seed = int(info["seed"]) + DEMO_SEED_OFFSET
+    return load_expert_policy(state_env).act, protocol, seed, metadata, out
+
+
+def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
+    """`gac-demos pixels=true run=... | expert=...`: a state expert, pixels recorded."""
+    from gac.data.demos import save_demonstrations
+    from gac.data.pixel_demos import make_pixel_demonstrations
+
+    if args.ship:
+        raise UserError("ship=true ships a state expert; it does not take pixels=true")
+    if not args.run and not args.expert:
+        raise UserError("pixels=true takes run=<state expert run dir> or expert=<env name>")
+    max_steps = None if args.max_steps is None else positive_int(args.max_steps, "max_steps")
+    policy, protocol, seed, metadata, out = _pixel_source(args, num_episodes)
+    demos = make_pixel_demonstrations(policy, protocol, num_episodes, seed, metadata, max_steps)
+    path = save_demonstrations(out, demos)
+    returns = demos.episode_returns
+    print(
+        f"wrote {path}: {demos.num_episodes} episodes, returns mean {returns.mean():.1f} "
+        f"({returns.min():.1f}, {returns.max():.1f})"
+    )
 
 
 def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
