@@ -159,13 +159,15 @@ PROTOCOL_KEYS = (
     "rl.seed_steps",
     "rl.batch_size",
     "rl.hidden_dim",
-    "rl.gac",
 )
+# Sections one algorithm reads (unused by the others): recorded per env from that algorithm's runs.
+ALGO_PROTOCOL_KEYS = {"gac": "rl.gac"}
 
 
 def protocol_of(runs: list[Run]) -> dict[str, Any]:
-    """The settings behind a report: `PROTOCOL_KEYS` (shared value, or distinct values),
-    the seeds, and the budget and evaluation cadence per env."""
+    """The settings behind a report: `PROTOCOL_KEYS` (shared value, or distinct values), each
+    algorithm's own section (`ALGO_PROTOCOL_KEYS`, per env from its runs, e.g. `{"gac":
+    {"<env>": {rl.gac}}}`), the seeds, and the budget and evaluation cadence per env."""
     values: dict[str, list[Any]] = defaultdict(list)
     for run in runs:
         for key in PROTOCOL_KEYS:
@@ -175,6 +177,16 @@ def protocol_of(runs: list[Run]) -> dict[str, Any]:
             if value is not None and value not in values[key]:
                 values[key].append(value)
     doc: dict[str, Any] = {k: v[0] if len(v) == 1 else v for k, v in values.items()}
+    for algo, key in ALGO_PROTOCOL_KEYS.items():
+        per_env: dict[str, list[Any]] = defaultdict(list)
+        for run in runs:
+            section = OmegaConf.select(run.cfg, key, default=None)
+            if OmegaConf.select(run.cfg, "algo.name") == algo and isinstance(section, DictConfig):
+                value = OmegaConf.to_container(section, resolve=True)
+                if value not in per_env[run.env]:
+                    per_env[run.env].append(value)
+        if per_env:
+            doc[algo] = {env: v[0] if len(v) == 1 else v for env, v in per_env.items()}
     doc["seeds"] = sorted({int(run.cfg.get("seed", 0)) for run in runs})
     doc["num_steps"] = {run.env: OmegaConf.select(run.cfg, "num_steps") for run in runs}
     doc["eval_every_steps"] = {

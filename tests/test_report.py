@@ -266,3 +266,18 @@ def test_the_console_script_exits_2_on_an_unknown_metric(tmp_path, console_scrip
     )
     assert ok.returncode == 0, ok.stderr
     assert "(n=2; 1 diverged, 1 incomplete, 1 missing metric)" in ok.stdout
+
+
+def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only() -> None:
+    from gac.report import Run, protocol_of
+
+    def run(env: str, algo: str, until: float) -> Run:
+        cfg = OmegaConf.create(
+            {"env": {"name": env}, "algo": {"name": algo}, "seed": 0, "rl": {"gac": {"until": until}}}
+        )
+        return Run(Path(env + algo), cfg, "finished", {}, [])
+
+    doc = protocol_of([run("a", "gac", 0.7), run("b", "gac", 0.6), run("a", "dac", 0.1)])
+    assert doc["gac"] == {"a": {"until": 0.7}, "b": {"until": 0.6}}  # not DAC's unused 0.1
+    assert "rl.gac" not in doc
+    assert "gac" not in protocol_of([run("a", "dac", 0.1)])

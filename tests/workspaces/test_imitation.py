@@ -145,8 +145,17 @@ def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
     assert cfg.rl.name == "cpu" and cfg.rl.eval_every_steps == 8000  # 10 evaluation points
     assert (cfg.rl.num_eval_episodes, cfg.rl.num_final_eval_episodes) == (10, 20)
     assert cfg.algo.dmc.score_overrides.alpha_g == cfg.rl.gac.alpha_g
+    # GAC's per-task reward schedule (docs/imitation.md): ball_in_cup decays to 0 at 60% ...
+    assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
+    assert cfg.algo.dmc.reward_update_until_step == 48000
+    assert cfg.algo.dmc.reward_lr_decay == "linear"
+    # ... cartpole keeps the full rate and freezes at 70%; other tasks default to the freeze
+    cartpole = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "algo=gac"])
+    assert cartpole.algo.dmc.reward_update_until_step == 70000
+    assert cartpole.algo.dmc.reward_lr_decay == "constant"
     other = compose_train(["experiment=table2_cpu", "env=finger_spin", "algo=sac"])
     assert other.num_steps == 100000 and other.rl.eval_every_steps == 10000
+    assert other.rl.gac.reward_update_until == 0.7 and other.rl.gac.reward_lr_decay == "constant"
     shorter = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "num_steps=5000"])
     assert shorter.rl.eval_every_steps == 500
 
