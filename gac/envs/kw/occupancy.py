@@ -67,13 +67,13 @@ def occupancy_flows(
 
 def push_forward(model: KWModel, period: int, flow: np.ndarray) -> np.ndarray:
     """Next-period state measure sum_{(s, a) -> s'} flow(tau, a, s), (n_types, S_{k+1}); one
-    bincount over all types (children offset by type)."""
-    child = model.space.periods[period].child.T  # (A, S_k); 0 where inadmissible (flow 0 there)
+    bincount per type over the cached action-major child indices."""
+    child = model.action_major(period)[0].ravel()  # (A * S_k,); 0 where inadmissible (flow 0)
     n_next = len(model.space.periods[period + 1].states)
-    n_types = flow.shape[0]
-    idx = child[None, :, :] + (np.arange(n_types, dtype=np.int64) * n_next)[:, None, None]
-    out = np.bincount(idx.ravel(), weights=flow.ravel(), minlength=n_types * n_next)
-    return out.reshape(n_types, n_next)
+    out = np.empty((flow.shape[0], n_next))
+    for tau in range(flow.shape[0]):
+        out[tau] = np.bincount(child, weights=flow[tau].ravel(), minlength=n_next)
+    return out
 
 
 def discounted_occupancy(

@@ -83,10 +83,11 @@ class Design(NamedTuple):
 
 class BaseTerms(NamedTuple):
     """Type-free reward parts at one period: wage[a] = exp(x_a . beta_a) / 1000 (S,) or None, and
-    nonpec (S, A) = z_a . c_a without the type dummies."""
+    nonpec_t (A, S) = z_a . c_a without the type dummies, action-major (each action a contiguous
+    row)."""
 
     wage: tuple[np.ndarray | None, ...]
-    nonpec: np.ndarray
+    nonpec_t: np.ndarray
 
 
 class KWReward:
@@ -150,10 +151,10 @@ class KWReward:
     def base_terms(self, theta: np.ndarray, design: Design) -> BaseTerms:
         """The type-free parts of the reward at one period (one exp per work action)."""
         z0 = design.nonpec_z[0]
-        nonpec = np.empty((z0.shape[1], NUM_ACTIONS), dtype=z0.dtype)
+        nonpec_t = np.empty((NUM_ACTIONS, z0.shape[1]), dtype=z0.dtype)
         wage: list[np.ndarray | None] = []
         for a in range(NUM_ACTIONS):
-            nonpec[:, a] = theta[self.nonpec_idx[a]].astype(z0.dtype) @ design.nonpec_z[a]
+            nonpec_t[a] = theta[self.nonpec_idx[a]].astype(z0.dtype) @ design.nonpec_z[a]
             x = design.wage_x[a]
             if x is None:
                 wage.append(None)
@@ -161,7 +162,7 @@ class KWReward:
             lin = theta[self.wage_idx[a]].astype(x.dtype) @ x
             lin -= x.dtype.type(np.log(1000.0))
             wage.append(np.exp(lin, out=lin))
-        return BaseTerms(tuple(wage), nonpec)
+        return BaseTerms(tuple(wage), nonpec_t)
 
     def wages(
         self, theta: np.ndarray, design: Design, type_id: int, base: BaseTerms | None = None
@@ -186,15 +187,26 @@ class KWReward:
         wages: list[np.ndarray | None] | None = None,
         base: BaseTerms | None = None,
     ) -> np.ndarray:
-        """r_theta(s, a), (S, A) in thousands of dollars."""
+        """r_theta(s, a), (S, A) in thousands of dollars (a view of `values_t`)."""
+        return self.values_t(theta, design, type_id, wages, base).T
+
+    def values_t(
+        self,
+        theta: np.ndarray,
+        design: Design,
+        type_id: int,
+        wages: list[np.ndarray | None] | None = None,
+        base: BaseTerms | None = None,
+    ) -> np.ndarray:
+        """r_theta(s, a) action-major, (A, S) contiguous: what the backward pass works on."""
         base = self.base_terms(theta, design) if base is None else base
         wages = self.wages(theta, design, type_id, base) if wages is None else wages
-        dtype = base.nonpec.dtype
+        dtype = base.nonpec_t.dtype
         offset = [self._type_term(theta, self.nonpec_type[a], type_id) for a in range(NUM_ACTIONS)]
-        r = base.nonpec + np.asarray(offset, dtype=dtype)
+        r = base.nonpec_t + np.asarray(offset, dtype=dtype)[:, None]
         for a in range(NUM_ACTIONS):
             if wages[a] is not None:
-                r[:, a] += wages[a]
+                r[a] += wages[a]
         return r
 
     def contract_t(

@@ -45,6 +45,7 @@ class KWModel:
         self.num_types = space.num_types
         self.num_params = len(params.theta)
         self._cache: dict[int, Design] | None = {} if cache_designs else None
+        self._action_major: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def design(self, period: int) -> Design:
         """Covariates of all states of `period`, shared by the types (cached when enabled)."""
@@ -54,6 +55,19 @@ class KWModel:
         if self._cache is not None:
             self._cache[period] = d
         return d
+
+    def action_major(self, period: int) -> tuple[np.ndarray, np.ndarray]:
+        """(child_t, inadmissible_t) of `period`, each (A, S_k) contiguous (cached): child indices
+        as np.intp (0 at the last period; what gathers and bincounts take without a cast) and the
+        inadmissible mask, one row per action."""
+        if period not in self._action_major:
+            per = self.space.periods[period]
+            child = per.child if period < self.horizon - 1 else np.zeros_like(per.child)
+            self._action_major[period] = (
+                np.ascontiguousarray(child.T, dtype=np.intp),
+                np.ascontiguousarray(~per.admissible.T),
+            )
+        return self._action_major[period]
 
     def reward_values(self, theta: np.ndarray, period: int, type_id: int) -> np.ndarray:
         """r_theta(s, a) for all states of (period, type), (S_k, A)."""
@@ -86,34 +100,30 @@ class Solution(NamedTuple):
 
 
 def soft_backup(
-    reward: np.ndarray,
+    reward_t: np.ndarray,
     v_next: np.ndarray,
-    child: np.ndarray,
-    admissible: np.ndarray,
+    child_t: np.ndarray,
+    inadmissible_t: np.ndarray,
     delta: float,
     sigma: float,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Q = r + delta V_{k+1}(child) (finite-horizon soft Bellman backup); returns V (S,) and
-    log pi (S, A). Works one action column at a time (contiguous, no reductions over a length-5
-    axis), which is several times faster than row-wise reductions on (S, A)."""
-    dt = reward.dtype.type
-    q = []
-    for a in range(NUM_ACTIONS):
-        qa = reward[:, a] + dt(delta) * v_next[child[:, a]]
-        qa[~admissible[:, a]] = -np.inf
-        q.append(qa)
-    qmax = q[0].copy()
-    for qa in q[1:]:
-        np.maximum(qmax, qa, out=qmax)
-    total = np.zeros_like(qmax)
-    inv = dt(1.0 / sigma)
-    for qa in q:
-        total += np.exp((qa - qmax) * inv)
-    v = qmax + dt(sigma) * np.log(total)
-    log_pi = np.empty_like(reward)
-    for a, qa in enumerate(q):
-        log_pi[:, a] = (qa - v) * inv
-    return v, log_pi
+    """Q = r + delta V_{k+1}(child) (finite-horizon soft Bellman backup) on action-major arrays
+    (A, S): returns V (S,) and log pi (A, S), written into `out` when given. Every operation runs
+    over contiguous rows (one gather, reductions across the A rows), which is several times
+    faster than row-wise reductions on (S, A)."""
+    dt = reward_t.dtype.type
+    q = np.take(v_next, child_t, out=out)
+    q *= dt(delta)
+    q += reward_t
+    np.copyto(q, dt(-np.inf), where=inadmissible_t)
+    qmax = q.max(axis=0)
+    q -= qmax
+    q *= dt(1.0 / sigma)  # (Q - max) / sigma
+    log_total = np.log(np.exp(q).sum(axis=0))
+    v = qmax + dt(sigma) * log_total
+    q -= log_total  # log pi = (Q - V) / sigma
+    return v, q
 
 
 def backward_pass(
@@ -147,17 +157,21 @@ def backward_pass(
         last = k == model.horizon - 1
         child = per.child if not last else np.zeros_like(per.child)
         indptr = np.arange(0, NUM_ACTIONS * len(per.states) + 1, NUM_ACTIONS)
-        pol_k = (
-            np.empty((model.num_types, len(per.states), NUM_ACTIONS), dt) if keep_policy else None
+        # log pi_k stored action-major (n_types, A, S_k), kept as its (n_types, S_k, A) view
+        pol_t = (
+            np.empty((model.num_types, NUM_ACTIONS, len(per.states)), dt) if keep_policy else None
         )
+        child_t, inadmissible_t = model.action_major(k)
         design = model.design(k)
         base = model.reward.base_terms(theta, design)
         for tau in range(model.num_types):
             wages = model.reward.wages(theta, design, tau, base)
-            r = model.reward.values(theta, design, tau, wages, base)
-            v, log_pi = soft_backup(r, v_next[tau], child, per.admissible, model.delta, model.sigma)
-            if pol_k is not None:
-                pol_k[tau] = log_pi
+            r_t = model.reward.values_t(theta, design, tau, wages, base)
+            v, log_pi_t = soft_backup(
+                r_t, v_next[tau], child_t, inadmissible_t, model.delta, model.sigma,
+                out=None if pol_t is None else pol_t[tau],
+            )  # fmt: skip
+            log_pi = log_pi_t.T
             if gradient:
                 # Gbar_k(s) = sum_a pi (dr + delta Gbar_{k+1}(child)), held state-major (S, d).
                 # The expectation over children is one sparse (S_k, S_{k+1}) product, faster
@@ -186,7 +200,7 @@ def backward_pass(
                         q_gbar[rows] = gbar[s]
                 g_next[tau] = gbar
             v_next[tau] = v
-        log_policy[k] = pol_k
+        log_policy[k] = None if pol_t is None else pol_t.transpose(0, 2, 1)
     return Solution(
         v0=np.stack(v_next),
         log_policy=log_policy if keep_policy else None,
