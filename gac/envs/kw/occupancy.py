@@ -23,7 +23,6 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from gac.envs.kw.params import NUM_ACTIONS
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel
@@ -84,45 +83,13 @@ def discounted_occupancy(
     return [flow.sum(axis=1) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
 
 
-def _type_coefficients(theta: np.ndarray, type_idx: list[np.ndarray]) -> np.ndarray:
-    """(n_types, A): each type's dummy coefficient per action, 0 for the reference type and for
-    actions without one (`type_idx[a]` is KWReward's per-type theta index, -1: none)."""
-    idx = np.stack(type_idx, axis=1)
-    return np.where(idx >= 0, theta[np.maximum(idx, 0)], 0.0)
-
-
 def expected_reward_gradient(
     model: KWModel, theta: np.ndarray, period: int, weights: np.ndarray
 ) -> np.ndarray:
     """sum_{tau, a, s} weights(tau, a, s) dr_tau(s, a) / dtheta at one period, (d,) float64;
-    weights action-major (n_types, A, S_k) as `occupancy_flows` yields them. Types share the
-    covariates, so the weights are first summed over types (a wage weight scaled by the type's
-    exp(beta_type)); then one matrix-vector product per covariate block: O(d * S_k) flops and no
-    (d, S_k) temporaries."""
-    theta = np.asarray(theta, dtype=np.float64)
-    rw = model.reward
-    design = model.design(period)
-    base = rw.base_terms(theta, design)
-    wage_shift = np.exp(_type_coefficients(theta, rw.wage_type))  # (n_types, A)
-    type_totals = weights.sum(axis=2)  # (n_types, A)
-    nonpec_w = weights.sum(axis=0)  # (A, S)
-    out = np.zeros(model.num_params)
-    for a in range(NUM_ACTIONS):
-        out[rw.nonpec_idx[a]] += design.nonpec_z[a] @ nonpec_w[a]
-        _add_type_terms(out, rw.nonpec_type[a], type_totals[:, a])
-        if base.wage[a] is None:
-            continue
-        wage = base.wage[a].astype(np.float64, copy=False)
-        per_type = weights[:, a, :] @ wage  # (n_types,) sum_s w * base wage
-        out[rw.wage_idx[a]] += design.wage_x[a] @ ((wage_shift[:, a] @ weights[:, a, :]) * wage)
-        _add_type_terms(out, rw.wage_type[a], wage_shift[:, a] * per_type)
-    return out
-
-
-def _add_type_terms(out: np.ndarray, type_idx: np.ndarray, totals: np.ndarray) -> None:
-    """out[type_idx[tau]] += totals[tau] for the types that have a dummy."""
-    has = type_idx >= 0
-    np.add.at(out, type_idx[has], totals[has])
+    weights action-major (n_types, A, S_k) as `occupancy_flows` yields them
+    (`KWReward.gradient_sum` on the period's design)."""
+    return model.reward.gradient_sum(theta, model.design(period), weights)
 
 
 def learner_reward_gradient(
