@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from gac.envs.kw.params import NUM_ACTIONS, load_params, param_index, read_rows, resolve_table
-from gac.envs.kw.reward import covariate, state_features
+from gac.envs.kw.reward import PERIOD_CONSTANTS, covariate, state_features
 
 
 def test_table_has_63_reward_parameters_with_shared_ones_once():
@@ -104,3 +104,22 @@ def test_covariates_and_state_features():
     f = state_features(states, 3, 1)
     assert f.shape == (2, 25)
     assert f[0, 0] == 3 and f[0, 11] == 1.0 and f[0, 10:14].sum() == 1.0  # period; type 1
+
+
+def test_design_holds_each_distinct_state_covariate_once(model4):
+    rw = model4.reward
+    states = model4.space.periods[3].states
+    design = rw.design(states, 3)
+    names = set(c for cov in rw.wage_cov + rw.nonpec_cov for c in cov)
+    # one row per distinct state function: period constants are scalars, aliases share a row
+    assert set(rw.row_names) == names - set(PERIOD_CONSTANTS) - {
+        "common_hs_graduate",
+        "common_co_graduate",
+    }
+    assert design.rows.shape == (len(rw.row_names), len(states))
+    for j, c in enumerate(rw.row_names):
+        np.testing.assert_array_equal(design.rows[j], covariate(c, states, 3))
+    np.testing.assert_array_equal(
+        covariate("common_hs_graduate", states, 3), design.rows[rw.row_names.index("hs_graduate")]
+    )
+    assert dict(zip(rw.constant_names, design.constants, strict=True))["period"] == 3.0
