@@ -11,6 +11,9 @@ bench/results/kw.json and kw.md. Parts:
     exact Q-gradients (Eq. 7) + the demos' reward-gradient sum + the likelihood;
   - occupancy: `gac_exact_objective(form="occupancy")`, one call: the solve, one forward
     occupancy pass and one Jacobian contraction per period (Eq. 8) + the same demo terms.
+Each timed part is called twice on a model that caches its designs (as the estimators' runs do):
+the first call ("cold") also builds every period's covariates, the second ("warm") is what each
+further estimation step costs; speed-ups compare warm calls.
 The demonstrations (100 agents) walk uniformly over admissible actions from P_0 (valid paths
 without an extra solve; the cost does not depend on which paths). CPU and wall seconds, the
 process's peak RSS and its RSS when the timed call starts; the two gradients' relative max-abs
@@ -74,7 +77,7 @@ def _timed(fn) -> tuple[object, float, float]:
 
 
 def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
-    """Time one part in this process (see the module doc); designs are not cached (as at T = 50)."""
+    """Time one part in this process (see the module doc): a cold and a warm call."""
     import numpy as np
 
     from gac.algos.kw.estimators import KWProblem, gac_exact_objective
@@ -90,7 +93,7 @@ def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
     out = {"part": part, "horizon": horizon, "dtype": dtype, "states": space.num_states()}
     out.update(enumerate_s=enum_s, enumerate_cpu_s=enum_cpu)
     if part != "enumerate":
-        model = KWModel(space, params, 2.5, dtype=np.dtype(dtype).type, cache_designs=False)
+        model = KWModel(space, params, 2.5, dtype=np.dtype(dtype).type, cache_designs=True)
         theta = params.theta
         if part == "solve":
 
@@ -104,6 +107,8 @@ def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
             )
             call = gac_exact_objective(problem, form=part)
         out["rss_before_gb"] = _rss_gb()
+        _, wall, cpu = _timed(lambda: call(theta))
+        out.update({f"{part}_cold_s": wall, f"{part}_cold_cpu_s": cpu})
         res, wall, cpu = _timed(lambda: call(theta))
         out.update({f"{part}_s": wall, f"{part}_cpu_s": cpu})
         if part == "solve":
@@ -152,16 +157,17 @@ def summarize(rows: list[dict]) -> dict:
 
 def _markdown(rows: list[dict], summaries: list[dict]) -> str:
     lines = [
-        "| part | T | dtype | states | wall s | CPU s | ns/state (CPU) | peak RSS (GB) | "
-        "RSS at start (GB) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| part | T | dtype | states | wall s (warm) | CPU s (warm) | ns/state (CPU, warm) | "
+        "CPU s (cold) | peak RSS (GB) | RSS at start (GB) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         p = r["part"]
         wall, cpu = r.get(f"{p}_s", r["enumerate_s"]), r.get(f"{p}_cpu_s", r["enumerate_cpu_s"])
+        cold = r.get(f"{p}_cold_cpu_s", cpu)
         lines.append(
             f"| {p} | {r['horizon']} | {r['dtype']} | {r['states']:,} | {wall:.2f} | {cpu:.2f} | "
-            f"{cpu / r['states'] * 1e9:.0f} | {r['peak_rss_gb']:.2f} | "
+            f"{cpu / r['states'] * 1e9:.0f} | {cold:.2f} | {r['peak_rss_gb']:.2f} | "
             f"{r.get('rss_before_gb', float('nan')):.2f} |"
         )
     lines += [
@@ -180,8 +186,9 @@ def _markdown(rows: list[dict], summaries: list[dict]) -> str:
     lines += [
         "",
         f"q_gradient / occupancy: one call of `gac_exact_objective(form=...)` (value and 63-dim "
-        f"gradient of the discounted log-likelihood, {NUM_DEMOS} demos); designs not cached; each "
-        "part in its own process. Extrapolation = CPU ns/state x 59,306,140: at small T the "
+        f"gradient of the discounted log-likelihood, {NUM_DEMOS} demos); warm: the second call "
+        "on a model with cached designs (an estimation step), cold: the first (it also builds the "
+        "designs); each part in its own process. Extrapolation = CPU ns/state x 59,306,140: at small T the "
         "per-period Python overhead dominates (T = 10 overstates the occupancy route), while the "
         "Q-gradient pass's ns/state grows with the period size (its (S_k, 63) arrays leave the "
         "cache), so the largest measured T is the better predictor and its speed-up probably a lower bound.",

@@ -53,6 +53,8 @@ over the same counted runs as mean ± std (runs left out stay counted in the cel
 - `by_num_demos` (only when the imitation runs use several `num_demos`, Figure 2):
   `{env: {algo: {"<k>": [final value per counted run]}}}`; the cells are then
   `<algo> (<k> demos)` and `demos_<env>.png` plots the final value against k.
+- Keane-Wolpin runs of one env at several horizons (`experiment=table1_full`) get a cell per
+  horizon, `<algo> (T = <h>)`, so every cell states its horizon.
 """
 
 from __future__ import annotations
@@ -340,11 +342,27 @@ def num_demonstrations(run: Run) -> int | None:
     return None if run.cfg.get("num_demos") is None else int(run.cfg.num_demos)
 
 
-def _add_run(summary: Summary, run: Run, key: str, sweep_dir: Path, by_demos: bool = False) -> None:
+def horizon_of(run: Run) -> int | None:
+    """The finite horizon of a run's env (`env.horizon`: Keane-Wolpin), None for the others."""
+    value = OmegaConf.select(run.cfg, "env.horizon", default=None)
+    return None if value is None else int(value)
+
+
+def _add_run(
+    summary: Summary,
+    run: Run,
+    key: str,
+    sweep_dir: Path,
+    by_demos: bool = False,
+    by_horizon: bool = False,
+) -> None:
     """Count the run in its cell, add its final value (if counted) and curve; `by_demos`: the
-    runs use several numbers of demonstrations, so the cell is `<algo> (<k> demos)`."""
+    runs use several numbers of demonstrations, so the cell is `<algo> (<k> demos)`;
+    `by_horizon`: the env's runs use several horizons, so the cell is `<algo> (T = <h>)`."""
     k = num_demonstrations(run) if by_demos else None
     label = run.label if k is None else f"{run.label} ({k} demos)"
+    if by_horizon:
+        label = f"{label} (T = {horizon_of(run)})"
     cell = summary.cells[(run.env, label)]
     value = run.final.get(key) if run.status == FINISHED else None
     if value is not None:
@@ -364,15 +382,19 @@ def _add_run(summary: Summary, run: Run, key: str, sweep_dir: Path, by_demos: bo
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
     """Gather cells, expert returns, curves, metric names and exclusions from `runs`; runs
     with several numbers of demonstrations (Figure 2) get a cell per number, and
-    `summary.by_demos`."""
+    `summary.by_demos`; an env's runs at several horizons a cell per horizon."""
     summary = Summary()
     seen_demos: set[tuple] = set()
     counts = {num_demonstrations(run) for run in runs} - {None}
+    horizons: dict[str, set[int | None]] = defaultdict(set)
+    for run in runs:
+        horizons[run.env].add(horizon_of(run))
     for run in runs:
         _add_expert(summary, run, metric, seen_demos)
         key = run_metric(run, metric)
         summary.metric_names[run.env] = key
-        _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1)
+        several = len(horizons[run.env]) > 1
+        _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1, by_horizon=several)
     summary.expert = {env: r for env, r in summary.expert.items() if r}
     summary.protocol = protocol_of(runs)
     return summary

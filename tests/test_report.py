@@ -281,3 +281,21 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
     assert doc["gac"] == {"a": {"until": 0.7}, "b": {"until": 0.6}}  # not DAC's unused 0.1
     assert "rl.gac" not in doc
     assert "gac" not in protocol_of([run("a", "dac", 0.1)])
+
+
+def test_an_envs_runs_at_several_horizons_get_a_cell_per_horizon(tmp_path) -> None:
+    """Table 1 at mixed horizons: each cell states its T; an env at one horizon keeps plain cells."""
+    runs = {("kw_edu", "gac", 50): 1.0, ("kw_edu", "msm", 30): 3.0, ("kw_mil", "gac", 10): 5.0}
+    for (env, algo, horizon), mse in runs.items():
+        run = tmp_path / "sweep" / f"{env}_{algo}"
+        run.mkdir(parents=True)
+        cfg = {"env": {"name": env, "family": "kw", "horizon": horizon}, "algo": {"name": algo}}
+        OmegaConf.save({**cfg, "seed": 0}, run / "config.yaml")
+        (run / "metrics.json").write_text(json.dumps({"eval/reward_mse": mse}))
+        (run / "metrics.jsonl").write_text(json.dumps({"step": 1, "eval/reward_mse": mse}))
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert doc["results"] == {
+        "kw_edu": {"gac (T = 50)": [1.0], "msm (T = 30)": [3.0]},
+        "kw_mil": {"gac": [5.0]},
+    }
