@@ -273,7 +273,12 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
 
     def run(env: str, algo: str, until: float) -> Run:
         cfg = OmegaConf.create(
-            {"env": {"name": env}, "algo": {"name": algo}, "seed": 0, "rl": {"gac": {"until": until}}}
+            {
+                "env": {"name": env},
+                "algo": {"name": algo},
+                "seed": 0,
+                "rl": {"gac": {"until": until}},
+            }
         )
         return Run(Path(env + algo), cfg, "finished", {}, [])
 

@@ -18,8 +18,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from gac.algos.kw.estimators import KWProblem
+from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import NUM_ACTIONS, SCHOOL
-from gac.envs.kw.simulate import Demos, state_occupancy
+from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, solve
 from gac.envs.kw.states import LAG, SCHOOLING
 

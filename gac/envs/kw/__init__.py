@@ -6,8 +6,9 @@ Q-gradient / score pass), `simulate` (initial conditions, agents, occupancies), 
 along fixed trajectories), `metrics` (Table 1), `counterfactual` (Figure 1).
 """
 
+from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import ACTIONS, KWParams, edit_theta, load_params, parameter_scale
-from gac.envs.kw.simulate import Demos, initial_distribution, simulate, state_occupancy
+from gac.envs.kw.simulate import Demos, initial_distribution, simulate
 from gac.envs.kw.solve import KWModel, ScoreQuery, Solution, backward_pass, solve
 from gac.envs.kw.states import KWStateSpace
 

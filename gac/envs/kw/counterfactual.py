@@ -21,8 +21,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import ACTIONS, MILITARY, SCHOOL, param_index
-from gac.envs.kw.simulate import action_shares, initial_distribution, state_occupancy
+from gac.envs.kw.simulate import action_shares, initial_distribution
 from gac.envs.kw.solve import KWModel, Solution, directional_scores, solve
 from gac.envs.kw.states import E_MIL, SCHOOLING
 

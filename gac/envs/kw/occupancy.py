@@ -23,6 +23,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from gac.envs.kw.alloc import heap_allocations
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel
@@ -80,7 +81,24 @@ def discounted_occupancy(
 ) -> list[np.ndarray]:
     """delta^k d_k(tau, s) from `initial` (n_types, S_0), list over k of (n_types, S_k); period k
     sums to delta^k * initial.sum()."""
-    return [flow.sum(axis=1) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
+    with heap_allocations():
+        return [flow.sum(axis=1) for _, flow in occupancy_flows(model, log_policy, {0: initial})]
+
+
+def state_occupancy(
+    model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray
+) -> list[np.ndarray]:
+    """Exact state marginals d_k(type, s) of a (possibly non-optimal) policy, list over k of
+    (n_types, S_k); d_0 = initial, d_{k+1}(s') = sum_{s, a: child = s'} d_k(s) pi_k(a|s)
+    (inadmissible actions carry no mass)."""
+    out = [np.asarray(initial, dtype=np.float64)]
+    with heap_allocations():
+        for k in range(model.horizon - 1):
+            flow = np.exp(log_policy[k].transpose(0, 2, 1).astype(np.float64, copy=False))
+            np.copyto(flow, 0.0, where=model.action_major(k)[1][None])
+            flow *= out[k][:, None, :]
+            out.append(push_forward(model, k, flow))
+    return out
 
 
 def expected_reward_gradient(
@@ -98,8 +116,9 @@ def learner_reward_gradient(
     """sum_k sum c_k(s) Gbar_k(s) = sum_k E_{m_k, pi_k}[dr], (d,): the forward pass and the
     contraction, period by period."""
     out = np.zeros(model.num_params)
-    for k, flow in occupancy_flows(model, log_policy, sources):
-        out += expected_reward_gradient(model, theta, k, flow)
+    with heap_allocations():
+        for k, flow in occupancy_flows(model, log_policy, sources):
+            out += expected_reward_gradient(model, theta, k, flow)
     return out
 
 

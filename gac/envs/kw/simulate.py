@@ -96,24 +96,6 @@ def simulate(
     return Demos(type_id=type_id, state=state, action=action)
 
 
-def state_occupancy(
-    model: KWModel, log_policy: list[np.ndarray], initial: np.ndarray
-) -> list[np.ndarray]:
-    """Exact state marginals d_k(type, s) of a (possibly non-optimal) policy, list over k of
-    (n_types, S_k); d_0 = initial, d_{k+1}(s') = sum_{s, a: child = s'} d_k(s) pi_k(a|s)."""
-    out = [np.asarray(initial, dtype=np.float64)]
-    for k in range(model.horizon - 1):
-        per = model.space.periods[k]
-        n_next = len(model.space.periods[k + 1].states)
-        nxt = np.zeros((model.num_types, n_next))
-        for tau in range(model.num_types):
-            flow = out[k][tau][:, None] * np.exp(log_policy[k][tau].astype(np.float64))
-            flow = np.where(per.admissible, flow, 0.0)
-            nxt[tau] = np.bincount(per.child.ravel(), weights=flow.ravel(), minlength=n_next)
-        out.append(nxt)
-    return out
-
-
 def action_shares(log_policy: list[np.ndarray], occupancy: list[np.ndarray]) -> np.ndarray:
     """Share of each action by period, (T, A): sum_s d_k(s) pi_k(a|s) / sum_s d_k(s)."""
     rows = []

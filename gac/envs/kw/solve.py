@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from gac.envs.kw.alloc import heap_allocations
 from gac.envs.kw.params import NUM_ACTIONS, KWParams
 from gac.envs.kw.reward import Design, KWReward
 from gac.envs.kw.states import KWStateSpace
@@ -136,8 +137,20 @@ def backward_pass(
     """Soft backward induction over all states; with `gradient`, the fused Q-gradient pass.
 
     Returns V_0, optionally log pi_k for every period, Gbar_0 (n_types, S_0, d) and G / Gbar at
-    `query` state-actions (which needs `gradient=True`).
+    `query` state-actions (which needs `gradient=True`). Temporaries stay on the heap
+    (`gac.envs.kw.alloc.heap_allocations`).
     """
+    with heap_allocations():
+        return _backward_pass(model, theta, keep_policy, gradient, query)
+
+
+def _backward_pass(
+    model: KWModel,
+    theta: np.ndarray,
+    keep_policy: bool,
+    gradient: bool,
+    query: ScoreQuery | None,
+) -> Solution:
     theta = np.asarray(theta, dtype=np.float64)
     if theta.shape != (model.num_params,):
         raise ValueError(f"theta must have shape ({model.num_params},), got {theta.shape}")

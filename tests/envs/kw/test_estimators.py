@@ -17,9 +17,10 @@ from gac.algos.kw.estimators import (
 )
 from gac.algos.kw.msm import agent_moments, expected_moments
 from gac.envs.kw.metrics import log_likelihood
+from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
-from gac.envs.kw.simulate import initial_distribution, simulate, state_occupancy
+from gac.envs.kw.simulate import initial_distribution, simulate
 from gac.envs.kw.solve import solve
 from gac.workspaces.kw import KWWorkspace
 from tests.conftest import compose_train

@@ -17,10 +17,11 @@ from gac.envs.kw.occupancy import (
     expected_reward_gradient,
     likelihood_sources,
     occupancy_flows,
+    state_occupancy,
 )
 from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
-from gac.envs.kw.simulate import simulate, state_occupancy
+from gac.envs.kw.simulate import simulate
 from gac.envs.kw.solve import make_model, solve
 
 CONF = Path(__file__).resolve().parents[3] / "conf" / "env"

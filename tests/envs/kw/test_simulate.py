@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import NUM_ACTIONS
 from gac.envs.kw.simulate import (
     action_shares,
@@ -12,7 +13,6 @@ from gac.envs.kw.simulate import (
     load_demos,
     save_demos,
     simulate,
-    state_occupancy,
 )
 from gac.envs.kw.solve import solve
 from gac.envs.kw.states import LAG, SCHOOLING
