@@ -2,16 +2,26 @@
 # Table 1 at the full life cycle (T = 50, ages 16-65, 59.3M states): kw_edu and kw_mil, the exact
 # estimators (gac with score=exact by the occupancy route, mle, gcl, msm) over three seeds:
 #   gac-train -m experiment=table1_full hydra.sweep.dir=outputs/table1_full
-# and GAC with learned Q-gradients (a separate sweep: the score group differs):
-#   gac-train -m experiment=table1_full algo=gac score=learned hydra.sweep.dir=outputs/table1_full/learned
-#   gac-report outputs/table1_full
-# One exact gradient at T = 50 costs about a minute of CPU here (bench/results/kw.md), so the
-# whole table is GPU- or cluster-sized (hydra/launcher=slurm); env.horizon=30 gives a cheaper one.
+# GAC with learned Q-gradients (a separate sweep: the score group differs), at T = 30:
+#   gac-train -m experiment=table1_full algo=gac score=learned protocol.horizons.gac=30 \
+#     hydra.sweep.dir=outputs/table1_full/learned
+# GCL's importance weights against the horizon (train/effective_sample_size), T = 10 and 30:
+#   gac-train -m experiment=table1_full algo=gcl protocol.horizons.gcl=10,30 \
+#     hydra.sweep.dir=outputs/table1_full/gcl_horizons
+#   gac-report outputs/table1_full       # a cell per (algo, horizon) where an env has several
+# One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 4 GB for the cached
+# designs and the policy), so each estimator runs at T = 50 where 200 steps fit in about an hour
+# on one core, and MSM (2000 criterion evaluations, each a solve and the exact moments) at T = 30.
 protocol:
   name: table1_full
-  horizon: 50
+  horizon: 50               # any algorithm without an entry below
+  horizons:                 # per algorithm (the horizon is stated per cell by gac-report)
+    gac: 50
+    mle: 50
+    gcl: 50
+    msm: 30
 env:
-  horizon: ${protocol.horizon}
+  horizon: ${oc.select:protocol.horizons.${algo.name},${protocol.horizon}}
 progress: false
 hydra:
   sweeper:

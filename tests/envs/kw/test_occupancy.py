@@ -133,3 +133,10 @@ def test_table1_full_composes_the_full_horizon() -> None:
                       return_hydra_config=True)  # fmt: skip
     assert cfg.env.horizon == 50 and cfg.env.name == "kw_mil" and cfg.algo.kw.form == "occupancy"
     assert cfg.hydra.sweeper.params.algo == "gac,mle,gcl,msm"
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        msm = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=msm"])
+        gcl10 = compose(
+            "train",
+            ["experiment=table1_full", "env=kw_edu", "algo=gcl", "protocol.horizons.gcl=10"],
+        )
+    assert msm.env.horizon == 30 and gcl10.env.horizon == 10  # horizons per algorithm
