@@ -137,9 +137,12 @@ def backward_pass(
     """Soft backward induction over all states; with `gradient`, the fused Q-gradient pass.
 
     Returns V_0, optionally log pi_k for every period, Gbar_0 (n_types, S_0, d) and G / Gbar at
-    `query` state-actions (which needs `gradient=True`). Temporaries stay on the heap
-    (`gac.envs.kw.alloc.heap_allocations`).
+    `query` state-actions (which needs `gradient=True`). The solve keeps its temporaries on the
+    heap (`gac.envs.kw.alloc.heap_allocations`); the Q-gradient pass does not (its (S_k, d) arrays
+    would stay resident: +1.7 GB at T = 50).
     """
+    if gradient:
+        return _backward_pass(model, theta, keep_policy, gradient, query)
     with heap_allocations():
         return _backward_pass(model, theta, keep_policy, gradient, query)
 
