@@ -4,6 +4,8 @@ periods (S_k up to 1.2M states) is faulted in page by page and returned on free:
 was ~40% of the solve's CPU time. `heap_allocations()` keeps such arrays on the heap for the
 duration of a pass (no mmap, no trimming), so freed temporaries are reused by the next period's,
 then gives the memory back (`malloc_trim`). A no-op where glibc's `mallopt` is not available.
+Leaving the block restores glibc's default limits; as with any explicit `mallopt`, glibc's
+dynamic mmap threshold then stays at its current value for the rest of the process.
 """
 
 from __future__ import annotations
