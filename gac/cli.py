@@ -505,7 +505,18 @@ def run_counterfactual(cfg: DictConfig) -> None:
     atomic_write_text(out_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
     truth = true_theta(model, cfg.env)
-    out = run(model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth)
+    protocol = {
+        "command": "gac-counterfactual " + " ".join(HydraConfig.get().overrides.task),
+        "env": OmegaConf.to_container(cfg.env, resolve=True),
+        "theta": str(cfg.theta),
+        "scenarios": list(cfg.scenarios),
+        "amounts": list(cfg.amounts),
+        "sweep": list(cfg.sweep),
+    }
+    out = run(
+        model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth,
+        protocol=protocol,
+    )  # fmt: skip
     for res in out["results"]:
         for r in res["subsidies"]:
             print(

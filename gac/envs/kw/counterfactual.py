@@ -205,14 +205,17 @@ def run(
     sweep: list[float],
     out_dir: Path,
     theta_true: np.ndarray | None = None,
+    protocol: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Compare the scenarios at `amounts` and over `sweep`; write counterfactual.json and PNGs."""
+    """Compare the scenarios at `amounts` and over `sweep`; write counterfactual.json
+    (`{"protocol": ..., "results": [per scenario]}`) and PNGs."""
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = sorted(set(float(a) for a in list(amounts) + list(sweep)))
     results = [compare(model, theta, s, sizes, theta_true) for s in scenarios]
     from gac.checkpoint import atomic_write_text
 
-    atomic_write_text(out_dir / "counterfactual.json", json.dumps(results, indent=1) + "\n")
+    doc = {"protocol": protocol or {}, "results": results}
+    atomic_write_text(out_dir / "counterfactual.json", json.dumps(doc, indent=1) + "\n")
     plot_figure1(results, [float(a) for a in amounts], out_dir / "figure1.png")
     plot_breakdown(results, out_dir / "breakdown.png")
     return {"results": results, "out_dir": str(out_dir)}

@@ -57,8 +57,9 @@ def test_counterfactual_command_writes_json_and_plots(tmp_path, console_script):
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
-    data = json.loads((out / "counterfactual.json").read_text())
-    assert {d["scenario"] for d in data} == {"tuition", "military"}
+    doc = json.loads((out / "counterfactual.json").read_text())
+    assert {d["scenario"] for d in doc["results"]} == {"tuition", "military"}
+    assert doc["protocol"]["env"]["horizon"] == 5 and "sweep=[1000]" in doc["protocol"]["command"]
     assert (out / "figure1.png").stat().st_size > 0 and (out / "breakdown.png").is_file()
     bad = subprocess.run(
         [console_script("gac-counterfactual"), "env.horizon=5", f"theta={tmp_path}",
