@@ -343,7 +343,7 @@ def num_demonstrations(run: Run) -> int | None:
 
 
 def horizon_of(run: Run) -> int | None:
-    """The finite horizon of a run's env (`env.horizon`: Keane-Wolpin), None for the others."""
+    """The finite horizon of a run's env (`env.horizon`, e.g. Keane-Wolpin's), None without one."""
     value = OmegaConf.select(run.cfg, "env.horizon", default=None)
     return None if value is None else int(value)
 
