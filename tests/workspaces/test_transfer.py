@@ -164,6 +164,9 @@ def test_table3_protocols_compose(experiment, algo, steps) -> None:
     assert cfg.num_steps == steps and cfg.rl.num_final_eval_episodes == 20
     if "sources" in experiment:
         assert cfg.num_demos == 10 and cfg.score.name == "learned"
+        # GAC's source reward is learned with experiment=table2_cpu's GAC settings
+        assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
+        assert cfg.algo.dmc.reward_update_until_step == 70000
     else:
         assert cfg.env.perturb.surface_friction == 0.2
         assert cfg.rl.name == ("paper" if "paper" in experiment else "cpu")
