@@ -24,8 +24,11 @@ Beside `report.md` (or `out`) goes `report.json` (`<out stem>.json`):
 runs' means of their last three evaluations, null with fewer},
 "runs": {env: {algo: {"finished", "diverged", "incomplete", "missing_metric"}}}, "excluded":
 [{"run", "env", "algo", "status", ...}], "expert": {env: mean demo return}, "iqm": ...,
-"aggregate": ..., "probability_of_improvement": ...}` (`expert` and `aggregate` only when
-there is an expert, `probability_of_improvement` only with a `gac...` column beside another).
+"aggregate": ..., "probability_of_improvement": ..., "source": ...}` (`expert` and `aggregate`
+only when there is an expert, `probability_of_improvement` only with a `gac...` column beside
+another, `source` only with transfer or DIRECT runs: `{env: {algo: [{"run", "env", "algo",
+"num_demos", "return"}]}}`, the source runs each such cell re-used and their own final return,
+also a Markdown table).
 The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories. Curves (one PNG per env)
@@ -148,6 +151,10 @@ class Summary:
     protocol: dict[str, Any] = field(default_factory=dict)
     # (env, algo) -> {number of demonstrations: final values}, when the runs use several
     by_demos: dict[tuple[str, str], dict[int, list[float]]] = field(default_factory=dict)
+    # (env, algo) -> {source run dir: source_entry}, for runs built from a source run (Table 3)
+    sources: dict[tuple[str, str], dict[str, dict[str, Any]]] = field(
+        default_factory=lambda: defaultdict(dict)
+    )
 
 
 # Settings a results file records as its protocol (values shared by all runs, else the list of
@@ -250,6 +257,19 @@ def transfer_source_algo(cfg) -> str | None:
     if path is None or not path.is_file():
         return None
     return str(OmegaConf.load(path).algo.name)
+
+
+def source_entry(source: str) -> dict[str, Any]:
+    """What a transfer or DIRECT run was built from: `{"run", "env", "algo", "num_demos",
+    "return"}` (the source run's own final `eval/episode_reward`; null fields when unreadable)."""
+    path = Path(source)
+    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
+    if (path / "config.yaml").is_file():
+        cfg = OmegaConf.load(path / "config.yaml")
+        entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
+    final = _read_final(path) or {}
+    entry["return"] = final.get("eval/episode_reward")
+    return entry
 
 
 def column_label(cfg) -> str:
@@ -377,6 +397,9 @@ def _add_run(
         summary.excluded.append(exclusion(run, sweep_dir, key))
     if run.status in (FINISHED, INCOMPLETE) and (curve := run_curve(run, key)) is not None:
         summary.curves[(run.env, label)].append(curve)
+    source = OmegaConf.select(run.cfg, "algo.source", default=None)
+    if source and str(source) not in summary.sources[(run.env, label)]:
+        summary.sources[(run.env, label)][str(source)] = source_entry(str(source))
 
 
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
@@ -467,6 +490,26 @@ def describe_exclusion(entry: dict[str, Any]) -> str:
     else:
         why = entry["status"]
     return f"- `{entry['run']}` ({entry['env']}, {entry['algo']}): {why}"
+
+
+def sources_markdown(summary: Summary) -> str:
+    """The runs the transfer and DIRECT cells were built from, with their own final return
+    ("" without such cells)."""
+    if not summary.sources:
+        return ""
+    lines = [
+        "Sources (the runs whose reward or policy a cell re-used):",
+        "",
+        "| env | column | source run | source env | source algo | demos | source return |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (env, algo), entries in sorted(summary.sources.items()):
+        for run in sorted(entries):
+            e = entries[run]
+            ret = "-" if e["return"] is None else f"{float(e['return']):.1f}"
+            fields = [env, algo, run, e["env"], e["algo"], e["num_demos"], ret]
+            lines.append("| " + " | ".join("-" if f is None else str(f) for f in fields) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def exclusions_markdown(summary: Summary) -> str:
@@ -742,6 +785,11 @@ def report_json(
     }
     if summary.expert:
         doc["expert"] = {env: float(np.mean(r)) for env, r in sorted(summary.expert.items())}
+    if summary.sources:  # {env: {algo: [source_entry per source run]}} (Table 3's rows)
+        sources: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
+        for (env, algo), entries in sorted(summary.sources.items()):
+            sources[env][algo] = [entries[run] for run in sorted(entries)]
+        doc["source"] = dict(sources)
     if summary.by_demos:  # {env: {algo: {k: [final per run]}}}
         by_demos: dict[str, dict[str, dict[str, list[float]]]] = defaultdict(dict)
         for (env, algo), values in sorted(summary.by_demos.items()):
@@ -879,6 +927,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
         text += "\n" + improvement
     if last3 := last3_markdown(summary):
         text += "\n" + last3
+    if sources := sources_markdown(summary):
+        text += "\n" + sources
     text += "\n" + exclusions_markdown(summary)
     pngs = plot_curves(summary.curves, summary.metric_names, out.parent) if summary.curves else []
     if summary.by_demos:

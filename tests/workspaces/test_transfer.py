@@ -147,6 +147,14 @@ def test_the_report_labels_transfer_columns_by_their_source(tmp_path, sources) -
     write_report(tmp_path / "sweep")
     doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
     assert set(doc["results"]["mock_reach"]) == {"gac reward", "direct"}
+    # each row records the source run it re-used, with the source's own final return
+    source_final = json.loads((sources["gac"] / "metrics.json").read_text())
+    for algo in ("gac reward", "direct"):
+        (entry,) = doc["source"]["mock_reach"][algo]
+        assert entry["run"] == str(sources["gac"]) and entry["algo"] == "gac"
+        assert (entry["env"], entry["num_demos"]) == ("mock_reach", 1)
+        assert entry["return"] == source_final["eval/episode_reward"]
+    assert str(sources["gac"]) in (tmp_path / "sweep" / "report.md").read_text()
 
 
 @pytest.mark.parametrize(
