@@ -33,7 +33,9 @@ The four counts partition a cell's runs: `finished` counts the finished runs wit
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories. Curves (one PNG per env)
 are drawn from finished and incomplete runs, each run over the steps it reached: the mean over
-the runs that reached a step, its band a 95% bootstrap interval of that mean.
+the runs that reached a step, its band a 95% bootstrap interval of that mean. Figures go beside
+the Markdown, named after it unless it is `report.md` (`out=docs/results/table2_cpu.md`:
+`table2_cpu_curves_<env>.png`, `table2_cpu_profiles.png`).
 
 Robust statistics (`gac.report_stats`, after Agarwal et al., 2021; every interval a 95%
 percentile interval of 2000 bootstrap resamples with seed 0, resampling runs within each env),
@@ -722,7 +724,7 @@ def normalization_markdown(aggregate: dict[str, Any] | None) -> str:
         "Normalised score: final value / the env's expert (demos) return (0: a zero return, "
         f"1: the expert); the last row is the IQM of the normalised scores over the "
         f"{len(aggregate['envs'])} envs with one, pooling each algo's counted runs in the envs "
-        "where it has some; profiles.png shows their performance profiles."
+        "where it has some; the profiles figure shows their performance profiles."
     )
     if skipped:
         text += f" Not in the aggregate (no positive expert return): {skipped}."
@@ -834,7 +836,9 @@ def _save(fig, ax, title: str, path: Path) -> Path:
     return path
 
 
-def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> list[Path]:
+def plot_curves(
+    curves: dict, metric_names: dict[str, str], out_dir: Path, prefix: str = ""
+) -> list[Path]:
     """One PNG per environment: the mean over runs of its metric (`metric_names[env]`) against
     steps with a 95% bootstrap interval of that mean as band, each curve labelled with its
     number of runs."""
@@ -851,12 +855,16 @@ def plot_curves(curves: dict, metric_names: dict[str, str], out_dir: Path) -> li
         ax.set_xlabel("step")
         ax.set_ylabel(f"{metric_names.get(env, 'metric')} (mean over runs)")
         title = f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean"
-        paths.append(_save(fig, ax, title, out_dir / f"curves_{env}.png"))
+        paths.append(_save(fig, ax, title, out_dir / f"{prefix}curves_{env}.png"))
     return paths
 
 
 def plot_demos(
-    by_demos: dict, expert: dict[str, list[float]], metric_names: dict[str, str], out_dir: Path
+    by_demos: dict,
+    expert: dict[str, list[float]],
+    metric_names: dict[str, str],
+    out_dir: Path,
+    prefix: str = "",
 ) -> list[Path]:
     """One PNG per environment (Figure 2): the final value against the number of
     demonstrations, a line per algorithm with the mean and +- one std over its runs as error
@@ -877,11 +885,12 @@ def plot_demos(
             ax.axhline(float(np.mean(expert[env])), color="k", ls="--", lw=1, label="expert")
         ax.set_xlabel("number of demonstrations")
         ax.set_ylabel(f"final {metric_names.get(env, 'metric')}")
-        paths.append(_save(fig, ax, f"{env}: mean +- std over runs", out_dir / f"demos_{env}.png"))
+        path = out_dir / f"{prefix}demos_{env}.png"
+        paths.append(_save(fig, ax, f"{env}: mean +- std over runs", path))
     return paths
 
 
-def plot_profiles(profiles: dict[str, Any], out_dir: Path) -> Path | None:
+def plot_profiles(profiles: dict[str, Any], out_dir: Path, prefix: str = "") -> Path | None:
     """`profiles.png`: one line per algo, the fraction of its runs with a normalised score
     above tau, with its stratified-bootstrap band (None without profiles)."""
     if not profiles["algos"]:
@@ -894,7 +903,13 @@ def plot_profiles(profiles: dict[str, Any], out_dir: Path) -> Path | None:
     ax.set_xlabel("normalised score tau (final value / expert return)")
     ax.set_ylabel("fraction of runs with score > tau")
     title = f"Performance profiles (band: {CI_LEVEL:.0%} stratified bootstrap CI)"
-    return _save(fig, ax, title, out_dir / "profiles.png")
+    return _save(fig, ax, title, out_dir / f"{prefix}profiles.png")
+
+
+def png_prefix(out: Path) -> str:
+    """`""` for `report.md`, else `<out stem>_`: reports written side by side into one folder
+    (docs/results/table2_cpu.md, table3_cpu.md) keep their figures apart."""
+    return "" if out.stem == "report" else f"{out.stem}_"
 
 
 def json_path_for(out: Path) -> Path:
@@ -930,11 +945,16 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     if sources := sources_markdown(summary):
         text += "\n" + sources
     text += "\n" + exclusions_markdown(summary)
-    pngs = plot_curves(summary.curves, summary.metric_names, out.parent) if summary.curves else []
+    prefix = png_prefix(out)
+    pngs = []
+    if summary.curves:
+        pngs += plot_curves(summary.curves, summary.metric_names, out.parent, prefix)
     if summary.by_demos:
-        pngs += plot_demos(summary.by_demos, summary.expert, summary.metric_names, out.parent)
+        pngs += plot_demos(
+            summary.by_demos, summary.expert, summary.metric_names, out.parent, prefix
+        )
     if "aggregate" in stats:
-        profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent)
+        profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent, prefix)
         pngs += [profiles] if profiles else []
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
