@@ -221,9 +221,10 @@ def test_report_json_has_the_documented_shape(tmp_path) -> None:
     assert (tmp_path / "out" / "table.json").read_text() == text  # deterministic
     # figures carry the out stem, so reports written into one folder keep them apart
     assert (tmp_path / "out" / "table_curves_gridworld.png").exists()
-    assert "![table_curves_gridworld](table_curves_gridworld.png)" in (
-        tmp_path / "out" / "table.md"
-    ).read_text()
+    assert (
+        "![table_curves_gridworld](table_curves_gridworld.png)"
+        in (tmp_path / "out" / "table.md").read_text()
+    )
 
 
 def test_an_explicit_metric_is_reported_for_every_env(tmp_path) -> None:
