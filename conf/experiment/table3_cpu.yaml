@@ -8,14 +8,15 @@
 #   gac-train -m experiment=table3_cpu algo=direct algo.source=$S/<gac run> num_steps=1000 hydra.sweep.dir=outputs/table3/transfer/direct
 #   gac-train -m experiment=table3_cpu algo=sac hydra.sweep.dir=outputs/table3/transfer/sac
 #   gac-report outputs/table3/transfer out=docs/results/table3_cpu.md
-# (gac-transfer run=<source> env=<target> [mode=direct] runs one of them.) Sized for the walker
-# part to fit in about four hours of a 2-core machine at two jobs of one thread.
+# (gac-transfer run=<source> env=<target> [mode=direct] runs one of them.) Stage 2 alone fits in
+# about four hours of a 2-core machine at two jobs of one thread; stage 1 at 300k steps takes
+# about three more (GAC's source ~3 h, beside AIRL's and GCL's).
 defaults:
   - override /rl: cpu
 
 protocol:
   name: table3_cpu
-  source_steps: 100000        # stage 1 (experiment=table3_sources_cpu)
+  source_steps: 300000        # stage 1 (experiment=table3_sources_cpu)
 num_steps: 60000
 progress: false
 num_threads: 1

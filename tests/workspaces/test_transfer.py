@@ -160,7 +160,7 @@ def test_the_report_labels_transfer_columns_by_their_source(tmp_path, sources) -
 @pytest.mark.parametrize(
     "experiment, algo, steps",
     [
-        ("table3_sources_cpu", "gac", 100000),
+        ("table3_sources_cpu", "gac", 300000),
         ("table3_cpu", "transfer", 60000),
         ("table3_paper", "transfer", 1000000),
     ],
@@ -174,7 +174,7 @@ def test_table3_protocols_compose(experiment, algo, steps) -> None:
         assert cfg.num_demos == 10 and cfg.score.name == "learned"
         # GAC's source reward is learned with experiment=table2_cpu's GAC settings
         assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
-        assert cfg.algo.dmc.reward_update_until_step == 70000
+        assert cfg.algo.dmc.reward_update_until_step == 210000  # 70% of the budget
     else:
         assert cfg.env.perturb.surface_friction == 0.2
         assert cfg.rl.name == ("paper" if "paper" in experiment else "cpu")
