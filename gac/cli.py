@@ -405,19 +405,28 @@ def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
 def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
     """The `gac-train` overrides of a transfer run (see `transfer`)."""
     from gac.algos.transfer import source_config
+    from gac.experts import expert_info, expert_source_env
 
-    source = Path(args.run).resolve()
-    src = source_config(source)
-    if src["env"].get("family") != "dmc":
-        raise UserError(f"transfer source {source} is not a DMC run")
+    if args.mode not in ("reward", "direct"):
+        raise UserError(f"mode must be reward or direct; got {args.mode!r}")
+    if (expert_env := expert_source_env(args.run)) is not None:  # DIRECT from a shipped expert
+        if args.mode != "direct":
+            raise UserError(f"run={args.run} is a shipped expert: it has a policy (mode=direct), "
+                            "no learned reward to transfer")  # fmt: skip
+        info = expert_info(expert_env)
+        source: Path | str = args.run
+        src = {"rl": {"name": info["rl"]}, "seed": 0, "algo": {"name": "expert"}}
+    else:
+        source = Path(args.run).resolve()
+        src = source_config(source)
+        if src["env"].get("family") != "dmc":
+            raise UserError(f"transfer source {source} is not a DMC run")
     target = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
     if not target.is_file():
         options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
         raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
     if OmegaConf.load(target).get("family") != "dmc":
         raise UserError(f"transfer target {args.env!r} is not a DMC env")
-    if args.mode not in ("reward", "direct"):
-        raise UserError(f"mode must be reward or direct; got {args.mode!r}")
     algo = "transfer" if args.mode == "reward" else "direct"
     overrides = [
         f"env={args.env}",
@@ -443,7 +452,8 @@ def transfer() -> None:
     [gac-train overrides]`: a new run in `outputs/transfer/<target>/<source algo>/<time>_<id>`
     that trains SAC from scratch on the source run's frozen learned reward in the target env
     (`algo=transfer`; num_steps defaults to the source's), or with `mode=direct` evaluates the
-    source's policy there without training (`algo=direct`). Its `eval/episode_reward` is the
+    source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
+    shipped expert). Its `eval/episode_reward` is the
     target env's true return; resume, gac-evaluate and gac-report treat it as any run."""
     own = ("run", "env", "num_steps", "seed", "mode")
     argv = sys.argv[1:]

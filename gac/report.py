@@ -77,6 +77,7 @@ from gac import report_stats
 from gac.checkpoint import atomic_write_text
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
+from gac.experts import expert_info, expert_source_env
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
 
 EXPERT_LABEL = "expert (demos)"
@@ -264,8 +265,13 @@ def transfer_source_algo(cfg) -> str | None:
 def source_entry(source: str) -> dict[str, Any]:
     """What a transfer or DIRECT run was built from: `{"run", "env", "algo", "num_demos",
     "return"}` (the source run's own final `eval/episode_reward`; null fields when unreadable)."""
-    path = Path(source)
     entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
+    if (expert_env := expert_source_env(source)) is not None:  # DIRECT from a shipped expert
+        info = expert_info(expert_env)
+        entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
+        entry["return"] = info.get("eval_return")
+        return entry
+    path = Path(source)
     if (path / "config.yaml").is_file():
         cfg = OmegaConf.load(path / "config.yaml")
         entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
@@ -276,10 +282,13 @@ def source_entry(source: str) -> dict[str, Any]:
 
 def column_label(cfg) -> str:
     """Column name: the algo, GAC with its score learner (and its non-default reward states);
-    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`."""
+    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`;
+    DIRECT from a shipped expert (`algo.source=expert:<env>`) `direct (expert)`."""
     algo = cfg.algo.name
     if algo == "transfer":
         return f"{transfer_source_algo(cfg) or 'transfer'} reward"
+    if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
+        return "direct (expert)"
     if algo == "gac" and cfg.get("score") is not None:
         states = OmegaConf.select(cfg, "algo.dmc.reward_states", default="initial")
         extra = "" if states in (None, "initial") else f", Eq. 7 at {states}"

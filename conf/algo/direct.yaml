@@ -2,7 +2,8 @@
 # (gac.algos.transfer.SourcePolicy). gac-transfer run=<source> env=<target> mode=direct sets it:
 #   gac-train algo=direct env=walker_walk_slippery algo.source=<run dir> num_steps=1000
 name: direct
-source: ???                   # the source run directory (its checkpoint's SAC actor)
+source: ???                   # the source run directory (its checkpoint's SAC actor), or
+                              # expert:<env> for the shipped expert (gac/experts/<env>/actor.pt)
 dmc:
   _target_: gac.algos.transfer.SourcePolicy
   obs_shape: ???

@@ -6,6 +6,7 @@
 #   S=outputs/table3/sources
 #   gac-train -m experiment=table3_cpu algo=transfer algo.source=$S/<gac run>,$S/<airl run>,$S/<gcl run> hydra.sweep.dir=outputs/table3/transfer
 #   gac-train -m experiment=table3_cpu algo=direct algo.source=$S/<gac run> num_steps=1000 hydra.sweep.dir=outputs/table3/transfer/direct
+#   gac-train -m experiment=table3_cpu algo=direct algo.source=expert:walker_walk num_steps=1000 hydra.sweep.dir=outputs/table3/transfer/direct_expert
 #   gac-train -m experiment=table3_cpu algo=sac hydra.sweep.dir=outputs/table3/transfer/sac
 #   gac-report outputs/table3/transfer out=docs/results/table3_cpu.md
 # (gac-transfer run=<source> env=<target> [mode=direct] runs one of them.) Stage 2 alone fits in

@@ -5,8 +5,9 @@ Two agents the DMC Workspace trains like any other, built from a *source run* di
 - `FrozenRewardSAC` (`algo=transfer`): SAC from scratch on the source run's learned reward
   (`reward.pt`: GAC's or GCL's r_theta, AIRL's g), which stays frozen; the env's true reward
   is only evaluated (`eval/episode_reward`), never learned from.
-- `SourcePolicy` (`algo=direct`, the DIRECT baseline): the source run's own policy, acting
-  deterministically in the target env, never updated.
+- `SourcePolicy` (`algo=direct`, the DIRECT baseline): the source run's own policy, or with
+  `source=expert:<env>` the env's shipped expert (`gac.experts`), acting deterministically in
+  the target env, never updated.
 
 `check_source` refuses what cannot be transferred: a run without a learned reward (bc, dac,
 sac: DAC's logit is a discriminator, not a reward), and observation / action shapes that
@@ -36,6 +37,7 @@ from gac.algos.sac import Actor, mean_action
 from gac.checkpoint import FINAL, LATEST, load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.errors import UserError
+from gac.experts import expert_source_env, load_expert_actor
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
@@ -81,8 +83,21 @@ def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.
     return net.requires_grad_(False).eval()
 
 
+def actor_dims(actor_state: Mapping[str, Tensor]) -> dict[str, int]:
+    """`{"obs_dim", "action_dim"}` of a SAC actor's state dict (its first and last layers)."""
+    weights = [v for k, v in actor_state.items() if k.endswith("weight")]
+    return {"obs_dim": int(weights[0].shape[1]), "action_dim": int(weights[-1].shape[0]) // 2}
+
+
 def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Actor:
-    """The source run's SAC actor (any DMC agent built on SAC, or BC), from final/latest.pt."""
+    """The source run's SAC actor (any DMC agent built on SAC, or BC), from final/latest.pt;
+    `expert:<env>`: the env's shipped expert actor."""
+    expert_env = expert_source_env(source)
+    if expert_env is not None:
+        actor = load_expert_actor(expert_env)
+        dims = actor_dims(actor.state_dict())
+        check_shapes(dims, obs_dim, action_dim, f"the shipped expert of {expert_env}")
+        return actor.requires_grad_(False)
     cfg = source_config(source)
     dmc = cfg["algo"].get("dmc", {})
     sac_cfg = dmc.get("sac", dmc)  # imitation agents nest SAC's arguments under `sac:`
@@ -96,11 +111,7 @@ def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Acto
     actor_state = agent["sac"]["actor"] if "sac" in agent else agent.get("actor")
     if actor_state is None:
         raise UserError(f"transfer source {source} holds no SAC actor")
-    weights = [v for k, v in actor_state.items() if k.endswith("weight")]
-    src_obs, src_act = int(weights[0].shape[1]), int(weights[-1].shape[0]) // 2
-    check_shapes(
-        {"obs_dim": src_obs, "action_dim": src_act}, obs_dim, action_dim, f"the policy of {source}"
-    )
+    check_shapes(actor_dims(actor_state), obs_dim, action_dim, f"the policy of {source}")
     actor = Actor(
         obs_dim,
         action_dim,
@@ -161,7 +172,7 @@ class FrozenRewardSAC(Agent):
 
 
 class SourcePolicy(Agent):
-    """DIRECT: the source run's policy, deterministic, never trained."""
+    """DIRECT: the source run's policy (or `expert:<env>`'s), deterministic, never trained."""
 
     name = "direct"
     learns = False

@@ -8,7 +8,8 @@
 | `demos_10.pt` | 10 deterministic episodes of it, a `gac.data.demos` file (schema version 1) |
 | `expert.json` | where it came from (run, algo, steps, seed, its final evaluation) and the demos' returns |
 
-Imitation runs given no `demos=` use the env's shipped demonstrations (and say so). The files
+Imitation runs given no `demos=` use the env's shipped demonstrations (and say so); DIRECT
+(`algo=direct`) takes `algo.source=expert:<env>` for the shipped expert's policy. The files
 are written from a trained run by `gac-demos run=<expert run> ship=true`.
 """
 
@@ -27,6 +28,7 @@ from gac.errors import UserError
 EXPERTS_DIR = Path(__file__).resolve().parent
 ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
 ACTOR_FORMAT = "gac.expert_actor"
+EXPERT_SOURCE_PREFIX = "expert:"  # a run source naming a shipped expert: expert:<env>
 
 
 def shipped_envs() -> list[str]:
@@ -60,8 +62,14 @@ class ExpertPolicy:
         return mean_action(self.actor, obs)
 
 
-def load_expert_policy(env_name: str) -> ExpertPolicy:
-    """The env's shipped expert actor."""
+def expert_source_env(source: str | Path) -> str | None:
+    """The env named by a source `expert:<env>`, or None for any other source (a run dir)."""
+    text = str(source)
+    return text[len(EXPERT_SOURCE_PREFIX) :] if text.startswith(EXPERT_SOURCE_PREFIX) else None
+
+
+def load_expert_actor(env_name: str) -> torch.nn.Module:
+    """The env's shipped SAC actor (`gac.algos.sac.Actor`), in eval mode."""
     from gac.algos.sac import Actor
 
     expert_info(env_name)  # a clear error if there is none
@@ -70,7 +78,12 @@ def load_expert_policy(env_name: str) -> ExpertPolicy:
         raise UserError(f"{EXPERTS_DIR / env_name / ACTOR_FILE} is not a {ACTOR_FORMAT} file")
     actor = Actor(**state["kwargs"])
     actor.load_state_dict(state["state_dict"])
-    return ExpertPolicy(actor)
+    return actor.eval()
+
+
+def load_expert_policy(env_name: str) -> ExpertPolicy:
+    """The env's shipped expert actor, acting deterministically."""
+    return ExpertPolicy(load_expert_actor(env_name))
 
 
 def ship_expert(workspace: Any, num_episodes: int = 10) -> Path:

@@ -128,11 +128,49 @@ def test_gac_transfer_command(tmp_path, sources, console_script) -> None:
         ([f"run={sources['gac']}", "env=no_such_env"], "unknown env 'no_such_env'"),
         ([f"run={tmp_path}", "env=mock_reach"], "not a gac run directory"),
         ([f"run={sources['gac']}", "env=mock_reach", "mode=both"], "mode must be reward or direct"),
+        (["run=expert:walker_walk", "env=walker_walk_slippery"], "no learned reward to transfer"),
+        (["run=expert:no_such_env", "env=mock_reach", "mode=direct"], "no shipped expert"),
     ]:
         out = gac_transfer(*args)
         assert out.returncode == 2 and message in out.stderr and "Traceback" not in out.stderr, (
             args,
             out.stderr,
+        )
+
+
+def test_direct_from_the_shipped_expert_acts_with_its_actor_and_reports_it(tmp_path) -> None:
+    from gac.experts import expert_info, load_expert_actor
+    from gac.report import write_report
+
+    cfg = compose_train(
+        [
+            "env=walker_walk_slippery",
+            "algo=direct",
+            "algo.source=expert:walker_walk",
+            "num_steps=20",
+            "rl.seed_steps=0",
+            "rl.num_final_eval_episodes=1",
+            "progress=false",
+        ]
+    )
+    ws = make_workspace(cfg, tmp_path / "sweep" / "direct")
+    expert = load_expert_actor("walker_walk").state_dict()
+    final = ws.train()
+    for k, v in ws.agent.actor.state_dict().items():  # the shipped actor, never updated
+        torch.testing.assert_close(v, expert[k], rtol=0, atol=0)
+    (by_hand,) = _eval_returns_by_hand(ws, 20, 1)
+    assert final["eval/episode_reward"] == pytest.approx(by_hand)
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    (entry,) = doc["source"]["walker_walk_slippery"]["direct (expert)"]
+    assert (entry["run"], entry["env"]) == ("expert:walker_walk", "walker_walk")
+    assert entry["algo"] == "sac (shipped expert)"
+    assert entry["return"] == expert_info("walker_walk")["eval_return"]
+    # a shipped expert whose shapes differ from the target's is refused
+    with pytest.raises(UserError, match="shipped expert of walker_walk has obs dim 24"):
+        make_workspace(
+            compose_train(["env=cartpole_swingup", "algo=direct", "algo.source=expert:walker_walk"]),
+            tmp_path / "cartpole",
         )
 
 
