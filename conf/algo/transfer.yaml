@@ -14,7 +14,7 @@ dmc:
     hidden_dim: ${rl.hidden_dim}
     hidden_depth: ${rl.hidden_depth}
     lr: ${rl.lr}
-    init_temperature: ${rl.init_temperature}
+    init_temperature: null    # null: the source run's (each reward re-optimised at the temperature it was learned with)
     tau: ${rl.tau}
     target_update_every_steps: ${rl.target_update_every_steps}
     actor_update_every_steps: ${rl.actor_update_every_steps}

@@ -89,6 +89,13 @@ def actor_dims(actor_state: Mapping[str, Tensor]) -> dict[str, int]:
     return {"obs_dim": int(weights[0].shape[1]), "action_dim": int(weights[-1].shape[0]) // 2}
 
 
+def source_sac_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The SAC arguments a source run's agent was built with (imitation agents nest them
+    under `algo.dmc.sac`; SAC and BC runs hold them in `algo.dmc` itself)."""
+    dmc = cfg["algo"].get("dmc", {})
+    return dict(dmc.get("sac", dmc))
+
+
 def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Actor:
     """The source run's SAC actor (any DMC agent built on SAC, or BC), from final/latest.pt;
     `expert:<env>`: the env's shipped expert actor."""
@@ -98,9 +105,7 @@ def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Acto
         dims = actor_dims(actor.state_dict())
         check_shapes(dims, obs_dim, action_dim, f"the shipped expert of {expert_env}")
         return actor.requires_grad_(False)
-    cfg = source_config(source)
-    dmc = cfg["algo"].get("dmc", {})
-    sac_cfg = dmc.get("sac", dmc)  # imitation agents nest SAC's arguments under `sac:`
+    sac_cfg = source_sac_config(source_config(source))
     for name in (FINAL, LATEST):
         path = Path(source) / "checkpoints" / name
         if path.is_file():
@@ -128,7 +133,10 @@ class FrozenRewardSAC(Agent):
 
     Args:
         obs_shape: `(D,)`; action_dim: A; source: the source run directory;
-        sac: SAC's keyword arguments (from the rl preset); device, seed.
+        sac: SAC's keyword arguments (from the rl preset); `init_temperature: None` takes the
+            source run's, so each reward is re-optimised at the temperature it was learned
+            with (GAC's sigmoid reward spreads little: experiment=table2_cpu learns it at 0.01);
+        device, seed.
     """
 
     name = "transfer"
@@ -146,6 +154,9 @@ class FrozenRewardSAC(Agent):
         self.source = str(source)
         self.device = torch.device(device)
         self.reward_net = load_source_reward(source, obs_dim, int(action_dim)).to(self.device)
+        sac = dict(sac)
+        if sac.get("init_temperature") is None:
+            sac["init_temperature"] = source_sac_config(source_config(source))["init_temperature"]
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         self.sac.reward_fn = self.policy_reward
 

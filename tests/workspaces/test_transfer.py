@@ -23,12 +23,15 @@ TRANSFER = ["env=mock_reach", "experiment=smoke", "num_steps=300", "progress=fal
 
 @pytest.fixture(scope="module")
 def sources(tmp_path_factory) -> dict[str, Path]:
-    """Finished smoke runs on mock_reach: gac (a learned reward), dac and sac (none)."""
+    """Finished smoke runs on mock_reach: gac (a learned reward, SAC temperature 0.01), dac and
+    sac (none)."""
     root = tmp_path_factory.mktemp("sources")
     demos = save_reach_demonstrations(root / "demos.pt", 2)
     runs = {}
     for algo in ("gac", "dac", "sac"):
         extra = [f"demos={demos}", "num_demos=1"] if algo != "sac" else []
+        if algo == "gac":  # GAC's own SAC temperature, as experiment=table2_cpu sets it
+            extra.append("rl.gac.init_temperature=0.01")
         run = root / algo
         make_workspace(compose_train([*TRANSFER, f"algo={algo}", *extra]), run).train()
         runs[algo] = run
@@ -56,6 +59,17 @@ def test_sac_trains_on_the_frozen_reward_and_reports_the_true_return(tmp_path, s
     assert "eval/reward_corr_replay" in final  # the frozen reward against the true one
     # SAC's critic saw the frozen reward, not the env's: its batch reward is r_theta's range
     assert ws.agent.sac.reward_fn == ws.agent.policy_reward
+
+
+def test_the_transfer_sac_starts_at_the_source_temperature_unless_given(tmp_path, sources) -> None:
+    base = [*TRANSFER, "algo=transfer", f"algo.source={sources['gac']}"]
+    assert compose_train(base).rl.init_temperature != 0.01  # the preset's is not the source's
+    ws = make_workspace(compose_train(base), tmp_path / "default")
+    assert ws.agent.sac.alpha.item() == pytest.approx(0.01)
+    ws = make_workspace(
+        compose_train([*base, "algo.dmc.sac.init_temperature=0.3"]), tmp_path / "set"
+    )
+    assert ws.agent.sac.alpha.item() == pytest.approx(0.3)
 
 
 def test_a_resumed_transfer_run_equals_an_uninterrupted_one(tmp_path, sources) -> None:
@@ -169,7 +183,9 @@ def test_direct_from_the_shipped_expert_acts_with_its_actor_and_reports_it(tmp_p
     # a shipped expert whose shapes differ from the target's is refused
     with pytest.raises(UserError, match="shipped expert of walker_walk has obs dim 24"):
         make_workspace(
-            compose_train(["env=cartpole_swingup", "algo=direct", "algo.source=expert:walker_walk"]),
+            compose_train(
+                ["env=cartpole_swingup", "algo=direct", "algo.source=expert:walker_walk"]
+            ),
             tmp_path / "cartpole",
         )
 
