@@ -60,6 +60,10 @@ over the same counted runs as mean ± std (runs left out stay counted in the cel
   `<algo> (<k> demos)` and `demos_<env>.png` plots the final value against k.
 - Keane-Wolpin runs of one env at several horizons (`experiment=table1_full`) get a cell per
   horizon, `<algo> (T = <h>)`, so every cell states its horizon.
+- `diagnostics` (only when counted runs log one of `DIAGNOSTIC_KEYS`, e.g. GCL's
+  `train/effective_sample_size`): `{key: {env: {algo: {"mean", "min", "last": [per counted
+  run]}}}}`, each run's mean, minimum and last logged value of the trace; a Markdown table
+  (GCL's importance weights degenerate with the horizon: the cells per T show it).
 """
 
 from __future__ import annotations
@@ -158,6 +162,10 @@ class Summary:
     sources: dict[tuple[str, str], dict[str, dict[str, Any]]] = field(
         default_factory=lambda: defaultdict(dict)
     )
+    # (key, env, algo) -> per counted run {"mean", "min", "last"} of a DIAGNOSTIC_KEYS trace
+    diagnostics: dict[tuple[str, str, str], list[dict[str, float]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
 
 
 # Settings a results file records as its protocol (values shared by all runs, else the list of
@@ -172,6 +180,9 @@ PROTOCOL_KEYS = (
     "rl.batch_size",
     "rl.hidden_dim",
 )
+# Per-step traces a report summarises per cell when runs log them (`diagnostics`): GCL's
+# effective sample size of its importance weights (Table 1's explanation of its error).
+DIAGNOSTIC_KEYS = ("train/effective_sample_size",)
 # Sections one algorithm reads (unused by the others): recorded per env from that algorithm's runs.
 ALGO_PROTOCOL_KEYS = {"gac": "rl.gac"}
 
@@ -205,6 +216,14 @@ def protocol_of(runs: list[Run]) -> dict[str, Any]:
         run.env: OmegaConf.select(run.cfg, "rl.eval_every_steps", default=None) for run in runs
     }
     return doc
+
+
+def trace_summary(run: Run, key: str) -> dict[str, float] | None:
+    """`{"mean", "min", "last"}` of the values of `key` the run logged (None if it logged none)."""
+    values = [float(r[key]) for r in run.records if r.get(key) is not None]
+    if not values:
+        return None
+    return {"mean": float(np.mean(values)), "min": min(values), "last": values[-1]}
 
 
 def last_evaluations_mean(run: Run, key: str, count: int = 3) -> float | None:
@@ -399,6 +418,9 @@ def _add_run(
     if value is not None:
         cell.add(FINISHED, float(value))
         summary.last3[(run.env, label)].append(last_evaluations_mean(run, key))
+        for trace in DIAGNOSTIC_KEYS:
+            if (traced := trace_summary(run, trace)) is not None:
+                summary.diagnostics[(trace, run.env, label)].append(traced)
         if k is not None:
             summary.by_demos.setdefault((run.env, run.label), {}).setdefault(k, [])
             summary.by_demos[(run.env, run.label)][k].append(float(value))
@@ -501,6 +523,23 @@ def describe_exclusion(entry: dict[str, Any]) -> str:
     else:
         why = entry["status"]
     return f"- `{entry['run']}` ({entry['env']}, {entry['algo']}): {why}"
+
+
+def diagnostics_markdown(summary: Summary) -> str:
+    """Per cell, the counted runs' mean / min / last of each logged diagnostic trace, as
+    mean ± std over runs ("" when no run logs one)."""
+    if not summary.diagnostics:
+        return ""
+    lines = [
+        "Diagnostics (per run over its logged steps, then mean ± std over the counted runs):",
+        "",
+        "| trace | env | column | mean over steps | min | last |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (trace, env, algo), runs in sorted(summary.diagnostics.items()):
+        stats = [format_stats([r[k] for r in runs]) for k in ("mean", "min", "last")]
+        lines.append(f"| {trace} | {env} | {algo} | " + " | ".join(stats) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def sources_markdown(summary: Summary) -> str:
@@ -801,6 +840,13 @@ def report_json(
         for (env, algo), entries in sorted(summary.sources.items()):
             sources[env][algo] = [entries[run] for run in sorted(entries)]
         doc["source"] = dict(sources)
+    if summary.diagnostics:  # {key: {env: {algo: {"mean", "min", "last": [per run]}}}}
+        diagnostics: dict[str, dict[str, dict[str, Any]]] = defaultdict(lambda: defaultdict(dict))
+        for (trace, env, algo), per_run in sorted(summary.diagnostics.items()):
+            diagnostics[trace][env][algo] = {
+                k: [r[k] for r in per_run] for k in ("mean", "min", "last")
+            }
+        doc["diagnostics"] = {k: {e: dict(a) for e, a in v.items()} for k, v in diagnostics.items()}
     if summary.by_demos:  # {env: {algo: {k: [final per run]}}}
         by_demos: dict[str, dict[str, dict[str, list[float]]]] = defaultdict(dict)
         for (env, algo), values in sorted(summary.by_demos.items()):
@@ -953,6 +999,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
         text += "\n" + last3
     if sources := sources_markdown(summary):
         text += "\n" + sources
+    if diagnostics := diagnostics_markdown(summary):
+        text += "\n" + diagnostics
     text += "\n" + exclusions_markdown(summary)
     prefix = png_prefix(out)
     pngs = []

@@ -2,6 +2,7 @@ import json
 import subprocess
 from pathlib import Path
 
+import pytest
 from omegaconf import OmegaConf
 
 from gac.data.demos import load_demonstrations
@@ -309,3 +310,35 @@ def test_an_envs_runs_at_several_horizons_get_a_cell_per_horizon(tmp_path) -> No
         "kw_edu": {"gac (T = 50)": [1.0], "msm (T = 30)": [3.0]},
         "kw_mil": {"gac": [5.0]},
     }
+
+
+def test_diagnostic_traces_are_summarised_per_cell(tmp_path) -> None:
+    """GCL's effective sample size per horizon: each counted run's mean / min / last."""
+    ess = {10: [60.0, 30.0, 45.0], 50: [3.0, 1.0, 1.5]}
+    for horizon, values in ess.items():
+        for seed in (0, 1):
+            run = tmp_path / "sweep" / f"gcl_T{horizon}_{seed}"
+            run.mkdir(parents=True)
+            cfg = {"env": {"name": "kw_edu", "family": "kw", "horizon": horizon}}
+            OmegaConf.save({**cfg, "algo": {"name": "gcl"}, "seed": seed}, run / "config.yaml")
+            (run / "metrics.json").write_text(json.dumps({"eval/reward_mse": 1.0}))
+            records = [
+                {"step": i, "train/effective_sample_size": v + seed} for i, v in enumerate(values)
+            ]
+            records.append({"step": 3, "eval/reward_mse": 1.0})
+            (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    out = write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    cells = doc["diagnostics"]["train/effective_sample_size"]["kw_edu"]
+    assert cells["gcl (T = 10)"] == {
+        "mean": [45.0, 46.0],
+        "min": [30.0, 31.0],
+        "last": [45.0, 46.0],
+    }
+    assert cells["gcl (T = 50)"]["min"] == [1.0, 2.0]
+    assert cells["gcl (T = 50)"]["mean"] == [pytest.approx(5.5 / 3), pytest.approx(8.5 / 3)]
+    assert "| train/effective_sample_size | kw_edu | gcl (T = 50) |" in out.read_text()
+    # a report whose runs log no such trace has no diagnostics entry
+    make_run(tmp_path / "plain", "run0", {"eval/reward_mse": 1.0}, curve(1.0))
+    write_report(tmp_path / "plain")
+    assert "diagnostics" not in json.loads((tmp_path / "plain" / "report.json").read_text())

@@ -8,7 +8,8 @@
 # GCL's importance weights against the horizon (train/effective_sample_size), T = 10 and 30:
 #   gac-train -m experiment=table1_full algo=gcl protocol.horizons.gcl=10,30 \
 #     hydra.sweep.dir=outputs/table1_full/gcl_horizons
-#   gac-report outputs/table1_full       # a cell per (algo, horizon) where an env has several
+#   gac-report outputs/table1_full       # a cell per (algo, horizon) where an env has several,
+#                                        # and GCL's effective sample size per cell (diagnostics)
 # One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 4 GB for the cached
 # designs and the policy), so each estimator runs at T = 50 where 200 steps fit in about an hour
 # on one core, and MSM (2000 criterion evaluations, each a solve and the exact moments) at T = 30.
