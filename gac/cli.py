@@ -411,8 +411,10 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
         raise UserError(f"mode must be reward or direct; got {args.mode!r}")
     if (expert_env := expert_source_env(args.run)) is not None:  # DIRECT from a shipped expert
         if args.mode != "direct":
-            raise UserError(f"run={args.run} is a shipped expert: it has a policy (mode=direct), "
-                            "no learned reward to transfer")  # fmt: skip
+            raise UserError(
+                f"run={args.run} is a shipped expert: a policy (mode=direct), no learned reward"
+                " to transfer"
+            )
         info = expert_info(expert_env)
         source: Path | str = args.run
         src = {"rl": {"name": info["rl"]}, "seed": 0, "algo": {"name": "expert"}}
@@ -453,8 +455,8 @@ def transfer() -> None:
     that trains SAC from scratch on the source run's frozen learned reward in the target env
     (`algo=transfer`; num_steps defaults to the source's), or with `mode=direct` evaluates the
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
-    shipped expert). Its `eval/episode_reward` is the
-    target env's true return; resume, gac-evaluate and gac-report treat it as any run."""
+    shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
+    gac-evaluate and gac-report treat it as any run."""
     own = ("run", "env", "num_steps", "seed", "mode")
     argv = sys.argv[1:]
     mine = [a for a in argv if a.split("=", 1)[0] in own]
