@@ -59,7 +59,9 @@ over the same counted runs as mean ± std (runs left out stay counted in the cel
   `{env: {algo: {"<k>": [final value per counted run]}}}`; the cells are then
   `<algo> (<k> demos)` and `demos_<env>.png` plots the final value against k.
 - Keane-Wolpin runs of one env at several horizons (`experiment=table1_full`) get a cell per
-  horizon, `<algo> (T = <h>)`, so every cell states its horizon.
+  horizon, `<algo> (T = <h>)`, so every cell states its horizon; DMC runs of one env with
+  different `env.perturb` factors a cell per perturbation, `<algo> (surface_friction x0.05)`
+  (`nominal` without factors).
 - `diagnostics` (only when counted runs log one of `DIAGNOSTIC_KEYS`, e.g. GCL's
   `train/effective_sample_size`): `{key: {env: {algo: {"mean", "min", "last": [per counted
   run]}}}}`, each run's mean, minimum and last logged value of the trace; a Markdown table
@@ -398,21 +400,36 @@ def horizon_of(run: Run) -> int | None:
     return None if value is None else int(value)
 
 
+def env_variants(run: Run) -> dict[str, str]:
+    """Settings that may differ between one env's runs, as cell-label text: the horizon
+    (`"horizon": "T = 50"`) and the perturbation factors (`"perturb": "surface_friction x0.05"`;
+    `"nominal"` without any)."""
+    variants = {}
+    if (horizon := horizon_of(run)) is not None:
+        variants["horizon"] = f"T = {horizon}"
+    perturb = OmegaConf.select(run.cfg, "env.perturb", default=None) or {}
+    factors = [f"{k} x{float(v):g}" for k, v in sorted(perturb.items()) if v is not None]
+    variants["perturb"] = ", ".join(factors) or "nominal"
+    return variants
+
+
 def _add_run(
     summary: Summary,
     run: Run,
     key: str,
     sweep_dir: Path,
     by_demos: bool = False,
-    by_horizon: bool = False,
+    split: tuple[str, ...] = (),
 ) -> None:
     """Count the run in its cell, add its final value (if counted) and curve; `by_demos`: the
-    runs use several numbers of demonstrations, so the cell is `<algo> (<k> demos)`;
-    `by_horizon`: the env's runs use several horizons, so the cell is `<algo> (T = <h>)`."""
+    runs use several numbers of demonstrations, so the cell is `<algo> (<k> demos)`; `split`:
+    the `env_variants` kinds in which the env's runs differ, each appended to the cell's label,
+    e.g. `<algo> (T = <h>)`."""
     k = num_demonstrations(run) if by_demos else None
     label = run.label if k is None else f"{run.label} ({k} demos)"
-    if by_horizon:
-        label = f"{label} (T = {horizon_of(run)})"
+    variants = env_variants(run)
+    for kind in split:
+        label = f"{label} ({variants.get(kind, f'no {kind}')})"
     cell = summary.cells[(run.env, label)]
     value = run.final.get(key) if run.status == FINISHED else None
     if value is not None:
@@ -438,19 +455,21 @@ def _add_run(
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
     """Gather cells, expert returns, curves, metric names and exclusions from `runs`; runs
     with several numbers of demonstrations (Figure 2) get a cell per number, and
-    `summary.by_demos`; an env's runs at several horizons a cell per horizon."""
+    `summary.by_demos`; an env's runs at several horizons or perturbations a cell per value."""
     summary = Summary()
     seen_demos: set[tuple] = set()
     counts = {num_demonstrations(run) for run in runs} - {None}
-    horizons: dict[str, set[int | None]] = defaultdict(set)
+    seen: dict[str, dict[str, set[str | None]]] = defaultdict(lambda: defaultdict(set))
     for run in runs:
-        horizons[run.env].add(horizon_of(run))
+        variants = env_variants(run)
+        for kind in ("horizon", "perturb"):
+            seen[run.env][kind].add(variants.get(kind))
     for run in runs:
         _add_expert(summary, run, metric, seen_demos)
         key = run_metric(run, metric)
         summary.metric_names[run.env] = key
-        several = len(horizons[run.env]) > 1
-        _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1, by_horizon=several)
+        split = tuple(kind for kind, values in seen[run.env].items() if len(values) > 1)
+        _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1, split=split)
     summary.expert = {env: r for env, r in summary.expert.items() if r}
     summary.protocol = protocol_of(runs)
     return summary

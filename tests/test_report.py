@@ -342,3 +342,20 @@ def test_diagnostic_traces_are_summarised_per_cell(tmp_path) -> None:
     make_run(tmp_path / "plain", "run0", {"eval/reward_mse": 1.0}, curve(1.0))
     write_report(tmp_path / "plain")
     assert "diagnostics" not in json.loads((tmp_path / "plain" / "report.json").read_text())
+
+
+def test_an_envs_runs_under_several_perturbations_get_a_cell_per_perturbation(tmp_path) -> None:
+    """A perturbation-strength sweep of one target env: each cell states its factors."""
+    for name, perturb in {"a": {"surface_friction": 0.05}, "b": {"surface_friction": 0.2}}.items():
+        run = tmp_path / "sweep" / name
+        run.mkdir(parents=True)
+        env = {"name": "walker_walk_slippery", "family": "dmc", "perturb": perturb}
+        OmegaConf.save({"env": env, "algo": {"name": "sac"}, "seed": 0}, run / "config.yaml")
+        (run / "metrics.json").write_text(json.dumps({"eval/episode_reward": 10.0 * len(name)}))
+        (run / "metrics.jsonl").write_text(json.dumps({"step": 1, "eval/episode_reward": 10.0}))
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert set(doc["results"]["walker_walk_slippery"]) == {
+        "sac (surface_friction x0.05)",
+        "sac (surface_friction x0.2)",
+    }
