@@ -213,10 +213,25 @@ def protocol_of(runs: list[Run]) -> dict[str, Any]:
         if per_env:
             doc[algo] = {env: v[0] if len(v) == 1 else v for env, v in per_env.items()}
     doc["seeds"] = sorted({int(run.cfg.get("seed", 0)) for run in runs})
-    doc["num_steps"] = {run.env: OmegaConf.select(run.cfg, "num_steps") for run in runs}
-    doc["eval_every_steps"] = {
-        run.env: OmegaConf.select(run.cfg, "rl.eval_every_steps", default=None) for run in runs
-    }
+    doc["num_steps"] = per_env_setting(runs, "num_steps")
+    doc["eval_every_steps"] = per_env_setting(runs, "rl.eval_every_steps")
+    return doc
+
+
+def per_env_setting(runs: list[Run], key: str) -> dict[str, Any]:
+    """`{env: value}` of the setting `key` (None where unset), or `{env: {column: value}}` for an
+    env whose runs differ in it (e.g. Table 3's DIRECT runs, 1000 steps, beside 60k-step
+    transfers); a column whose own runs differ gives the list of its values."""
+    per_env: dict[str, dict[str, list[Any]]] = defaultdict(lambda: defaultdict(list))
+    for run in runs:
+        value = OmegaConf.select(run.cfg, key, default=None)
+        if value not in per_env[run.env][run.label]:
+            per_env[run.env][run.label].append(value)
+    doc: dict[str, Any] = {}
+    for env, by_column in per_env.items():
+        values = {label: v[0] if len(v) == 1 else v for label, v in by_column.items()}
+        distinct = {repr(v) for v in values.values()}
+        doc[env] = next(iter(values.values())) if len(distinct) == 1 else values
     return doc
 
 

@@ -294,6 +294,22 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
     assert "gac" not in protocol_of([run("a", "dac", 0.1)])
 
 
+def test_protocol_gives_a_budget_per_column_where_an_envs_runs_differ_in_it() -> None:
+    """Table 3: DIRECT's 1000 steps beside the 60k-step runs of the same target env."""
+    from gac.report import Run, protocol_of
+
+    def run(env: str, algo: str, num_steps: int, seed: int = 0) -> Run:
+        cfg = {"env": {"name": env}, "algo": {"name": algo}, "seed": seed, "num_steps": num_steps}
+        return Run(Path(f"{env}{algo}{seed}"), OmegaConf.create(cfg), "finished", {}, [])
+
+    runs = [run("slip", "sac", 60000), run("slip", "direct", 1000), run("stiff", "sac", 60000)]
+    doc = protocol_of(runs + [run("stiff", "sac", 60000, seed=1)])
+    assert doc["num_steps"] == {"slip": {"sac": 60000, "direct": 1000}, "stiff": 60000}
+    assert doc["eval_every_steps"] == {"slip": None, "stiff": None}
+    mixed = protocol_of([run("stiff", "sac", 60000), run("stiff", "sac", 30000, seed=1)])
+    assert mixed["num_steps"] == {"stiff": [60000, 30000]}  # one column's runs differ
+
+
 def test_an_envs_runs_at_several_horizons_get_a_cell_per_horizon(tmp_path) -> None:
     """Table 1 at mixed horizons: each cell states its T; an env at one horizon keeps plain cells."""
     runs = {("kw_edu", "gac", 50): 1.0, ("kw_edu", "msm", 30): 3.0, ("kw_mil", "gac", 10): 5.0}
