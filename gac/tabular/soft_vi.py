@@ -7,7 +7,6 @@ number of environment steps remaining, `Q[0] = r`, and `Q[t] = r + gamma P logsu
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import logsumexp, softmax
 
 from gac.tabular.linalg import solve_discounted
 from gac.tabular.mdp import TabularMDP
@@ -18,19 +17,28 @@ class ConvergenceError(RuntimeError):
     """An iterative solve did not reach its tolerance."""
 
 
+def _logsumexp(q: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """log sum_a exp q[..., a], stable (max-shifted); plain NumPy, since scipy.special's
+    array-API dispatch costs milliseconds per call on the small arrays of these loops."""
+    peak = np.max(q, axis=-1, keepdims=True)
+    peak = np.where(np.isfinite(peak), peak, 0.0)
+    out = np.log(np.sum(np.exp(q - peak), axis=-1, keepdims=True)) + peak
+    return out if keepdims else out[..., 0]
+
+
 def soft_value(q: np.ndarray) -> np.ndarray:
     """V(x) = log sum_a exp Q(x, a); works on (..., S, A)."""
-    return logsumexp(q, axis=-1)
+    return _logsumexp(q)
 
 
 def soft_policy(q: np.ndarray) -> np.ndarray:
     """pi(a|x) = softmax_a Q(x, a); row-stochastic, same shape as q ((S, A) or (T+1, S, A))."""
-    return softmax(q, axis=-1)
+    return np.exp(log_soft_policy(q))
 
 
 def log_soft_policy(q: np.ndarray) -> np.ndarray:
     """log pi(a|x) = Q(x, a) - logsumexp_a Q(x, a)."""
-    return q - logsumexp(q, axis=-1, keepdims=True)
+    return q - _logsumexp(q, keepdims=True)
 
 
 def soft_bellman(mdp: TabularMDP, r: np.ndarray, q: np.ndarray) -> np.ndarray:
