@@ -6,7 +6,7 @@ with Q-gradients at the demonstrated state-actions). At the MLE theta-hat:
 - BHHH (outer product of the scores): Cov = (S^T S)^{-1}, S the (N, p) matrix of the s_i;
 - sandwich: Cov = H^{-1} (S^T S) H^{-1}, H the Hessian of the total log-likelihood, by central
   differences of its analytic gradient (the occupancy route, `gac.envs.kw.occupancy`) over the
-  free coordinates in scaled units u = theta / scale.
+  free coordinates in scaled units u = theta / scale (the covariance algebra: `gac.inference`).
 Parameters frozen by scale 0 are excluded (NaN standard errors); they count as known constants.
 Everything is computed in scaled units (the wage and non-pecuniary coefficients differ by 10x in
 size) and reported in model units (log-wage coefficients, thousand dollars).
@@ -31,6 +31,7 @@ from gac.envs.kw.params import param_index, parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, backward_pass
+from gac.inference import central_difference_jacobian, contrast_std_error, covariances
 
 CONTRASTS: dict[str, dict[str, float]] = {
     "school_minus_home_at_16": {
@@ -64,13 +65,6 @@ def total_log_likelihood_gradient(
     return demos.num_agents * grad
 
 
-def _free(scale: np.ndarray) -> np.ndarray:
-    free = np.flatnonzero(np.asarray(scale) > 0)
-    if free.size == 0:
-        raise ValueError("no free parameters (every scale is 0)")
-    return free
-
-
 def log_likelihood_hessian(
     model: KWModel,
     theta: np.ndarray,
@@ -81,21 +75,11 @@ def log_likelihood_hessian(
     """Hessian of the total log-likelihood in model units, (d, d): central differences of the
     analytic gradient with step `step` in scaled units (theta_j +- step * scale_j), symmetrised;
     rows and columns of frozen parameters (scale 0) are NaN; 2 gradients per free parameter."""
-    theta = np.asarray(theta, dtype=np.float64)
     scale = parameter_scale(model.params.names) if scale is None else np.asarray(scale, float)
-    free = _free(scale)
     paths = PathRewards(model, demos)
-    h_u = np.empty((free.size, free.size))
-    for col, j in enumerate(free):
-        e = np.zeros_like(theta)
-        e[j] = step * scale[j]
-        up = total_log_likelihood_gradient(model, theta + e, demos, paths)[free]
-        down = total_log_likelihood_gradient(model, theta - e, demos, paths)[free]
-        h_u[:, col] = (up - down) * scale[free] / (2.0 * step)  # d g_u / d u_j
-    h_u = 0.5 * (h_u + h_u.T)
-    out = np.full((len(theta), len(theta)), np.nan)
-    out[np.ix_(free, free)] = h_u / np.outer(scale[free], scale[free])
-    return out
+    return central_difference_jacobian(
+        lambda t: total_log_likelihood_gradient(model, t, demos, paths), theta, scale, step
+    )
 
 
 def contrast_vector(names: tuple[str, ...], weights: Mapping[str, float]) -> np.ndarray:
@@ -104,52 +88,6 @@ def contrast_vector(names: tuple[str, ...], weights: Mapping[str, float]) -> np.
     for key, w in weights.items():
         c[param_index(names, key)] += float(w)
     return c
-
-
-def contrast_std_error(cov: np.ndarray, c: np.ndarray) -> float:
-    """Standard error of c . theta-hat, sqrt(c^T Cov c). NaN rows of `cov` (frozen parameters) are
-    known constants with no variance; NaN if every parameter the contrast uses is frozen."""
-    cov, c = np.asarray(cov, dtype=np.float64), np.asarray(c, dtype=np.float64)
-    used = np.flatnonzero(c)
-    used = used[~np.isnan(np.diag(cov)[used])]
-    if used.size == 0:
-        return float("nan")
-    block = cov[np.ix_(used, used)]
-    return float(np.sqrt(c[used] @ block @ c[used]))
-
-
-def _embed(cov_free: np.ndarray, free: np.ndarray, d: int) -> np.ndarray:
-    out = np.full((d, d), np.nan)
-    out[np.ix_(free, free)] = cov_free
-    return out
-
-
-def _inverse(matrix: np.ndarray, what: str) -> np.ndarray:
-    try:
-        return np.linalg.inv(matrix)
-    except np.linalg.LinAlgError:
-        raise ValueError(
-            f"the {what} is singular over the {len(matrix)} free parameters: some are not "
-            "identified from these demonstrations (e.g. an MLE at infinity); freeze them (scale 0)"
-        ) from None
-
-
-def covariances(
-    scores: np.ndarray, hessian: np.ndarray, scale: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(BHHH, sandwich) covariance matrices in model units, (d, d), NaN for frozen parameters;
-    scores (N, d) per agent, hessian (d, d) of the total log-likelihood; inverted in scaled
-    units."""
-    free = _free(scale)
-    s = scale[free]
-    s_u = scores[:, free] * s  # scores w.r.t. u
-    opg_u = s_u.T @ s_u
-    h_u = hessian[np.ix_(free, free)] * np.outer(s, s)
-    bhhh_u, h_inv = _inverse(opg_u, "outer product of the scores"), _inverse(h_u, "Hessian")
-    sandwich_u = h_inv @ opg_u @ h_inv
-    to_theta = np.outer(s, s)
-    d = scores.shape[1]
-    return _embed(bhhh_u * to_theta, free, d), _embed(sandwich_u * to_theta, free, d)
 
 
 def std_errors(
