@@ -25,6 +25,7 @@ from hydra.errors import InstantiationException
 from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue
 
 from gac.checkpoint import CheckpointError, atomic_write_text
 from gac.errors import DivergenceError, UserError
@@ -39,7 +40,15 @@ USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 # Errors that mean the request was wrong when raised while a run is being set up (reading
 # configs, files and demonstrations, building the env and the algorithm); during training the
 # same types are bugs and keep their traceback.
-SETUP_ERRORS = (UserError, CheckpointError, ValueError, TypeError, FileNotFoundError, KeyError)
+SETUP_ERRORS = (
+    UserError,
+    CheckpointError,
+    ValueError,
+    TypeError,
+    FileNotFoundError,
+    KeyError,
+    MissingMandatoryValue,
+)
 
 
 def fail(message: str, code: int = USER_ERROR_EXIT) -> None:
@@ -74,7 +83,16 @@ def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
     except expected as exc:
         if _debug():
             raise
-        fail(str(exc) if not isinstance(exc, KeyError) else f"missing key {exc}")
+        fail(_describe(exc))
+
+
+def _describe(exc: BaseException) -> str:
+    """One line for a user error: a missing config value names its key."""
+    if isinstance(exc, MissingMandatoryValue):
+        return (
+            f"the config value {exc.full_key} is missing (`???`): give it, e.g. {exc.full_key}=..."
+        )
+    return str(exc) if not isinstance(exc, KeyError) else f"missing key {exc}"
 
 
 # ----- gac-train ----------------------------------------------------------------------------

@@ -6,6 +6,7 @@ tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   optimizer: adam         # adam | sgd
   l2: 0.0                 # optional ridge penalty on theta
   form: q_gradient        # q_gradient (Eq. 7) | occupancy (Eq. 8): the same gradient, two routes
+  std_errors: true        # sandwich standard errors in theta.json (gac.tabular.inference)
 kw:                       # Keane-Wolpin (gac.algos.kw.estimators): Theorem 2, exact gradients
   _target_: gac.algos.kw.build.gac   # the estimator's builder (gac/algos/kw/build.py)
   form: occupancy         # occupancy (Eq. 8, one forward pass; default, faster) | q_gradient (Eq. 7 with exact Q-gradients)

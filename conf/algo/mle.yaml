@@ -7,7 +7,10 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators.mle_objective)
   lr: 0.05                # Adam step size (only with optimizer: adam)
   optimizer: lbfgs        # lbfgs (num_steps = iterations) | adam
   l2: 0.0
-tabular:                  # gridworld: gradient ascent on the sampled demonstrations' likelihood
+tabular:                  # tabular MDPs: gradient ascent on the sampled demonstrations' likelihood
   lr: 0.1
   optimizer: adam
   l2: 0.0
+  discounted: true        # the paper's discounted objective; false: the plain likelihood of the
+                          # decisions (the econometric MLE; then BHHH standard errors apply too)
+  std_errors: true        # sandwich (and, for the plain likelihood, BHHH) standard errors in theta.json

@@ -8,23 +8,13 @@ by a uniformly random one of the five. Moves into walls stay put.
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 import scipy.sparse as sp
 
 from gac.tabular import LinearReward, TabularMDP
+from gac.tabular.problem import TabularProblem, make_problem
 
 MOVES = np.array([(-1, 0), (1, 0), (0, -1), (0, 1), (0, 0)])  # up, down, left, right, stay
-
-
-class Gridworld(NamedTuple):
-    """The MDP, its reward model and the true parameters."""
-
-    mdp: TabularMDP
-    reward: LinearReward
-    theta_true: np.ndarray  # (num_colors + 1,)
-    colors: np.ndarray  # (size, size) terrain type per cell
 
 
 def make_gridworld(
@@ -35,8 +25,9 @@ def make_gridworld(
     horizon: int | None = None,
     theta_true: list[float] | None = None,
     seed: int = 0,
-) -> Gridworld:
-    """Build the gridworld. Start: uniform over the left column; goal: bottom-right corner."""
+) -> TabularProblem:
+    """Build the gridworld. Start: uniform over the left column; goal: bottom-right corner.
+    Parameters: `color_0`, ..., `color_<num_colors - 1>`, `goal`."""
     if size < 2:
         raise ValueError(f"size must be >= 2, got {size}")
     if not 0.0 <= slip <= 1.0:
@@ -72,4 +63,5 @@ def make_gridworld(
         if theta.shape != (num_colors + 1,):
             raise ValueError(f"theta_true must have {num_colors + 1} entries, got {theta.shape}")
     mdp = TabularMDP(P, initial, gamma, horizon)
-    return Gridworld(mdp, LinearReward(features), theta, colors)
+    names = [f"color_{c}" for c in range(num_colors)] + ["goal"]
+    return make_problem(mdp, LinearReward(features), names, theta)

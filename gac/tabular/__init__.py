@@ -20,6 +20,12 @@ from gac.tabular.irl import (
 )
 from gac.tabular.mdp import TabularMDP
 from gac.tabular.occupancy import conditional_occupancy, occupancy, state_marginals
+from gac.tabular.problem import (
+    TabularProblem,
+    load_tabular_problem,
+    make_problem,
+    save_tabular_problem,
+)
 from gac.tabular.rewards import LinearReward, ModuleReward, Reward, TorchReward, tabular_reward
 from gac.tabular.score import (
     bellman_score,
@@ -47,6 +53,7 @@ __all__ = [
     "ModuleReward",
     "Reward",
     "TabularMDP",
+    "TabularProblem",
     "TorchReward",
     "bellman_score",
     "compare_counterfactual",
@@ -56,13 +63,16 @@ __all__ = [
     "expected_log_likelihood",
     "fit_maxent_irl",
     "likelihood_gradient",
+    "load_tabular_problem",
     "log_soft_policy",
+    "make_problem",
     "maxent_irl_gradient",
     "occupancy",
     "policy_q_gradient",
     "q_gradient",
     "reward_mse_after_shift",
     "sample_demonstrations",
+    "save_tabular_problem",
     "score_from_q_gradient",
     "score_operator",
     "soft_bellman",

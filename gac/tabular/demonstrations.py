@@ -1,12 +1,17 @@
-"""Tabular demonstrations: trajectories of (state, action) indices, sampling and log-likelihood."""
+"""Tabular demonstrations: trajectories of (state, action) indices, their files (.npz, .csv),
+sampling and log-likelihood."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from gac.tabular.mdp import TabularMDP
+
+CSV_COLUMNS = ("trajectory", "step", "state", "action")  # one row per decision
 
 
 @dataclass(frozen=True)
@@ -47,16 +52,72 @@ class Demonstrations:
                 f"finite-horizon demonstrations need length T+1={mdp.horizon + 1}, got {self.length}"
             )
 
-    def save(self, path) -> None:
-        np.savez(path, states=self.states, actions=self.actions)
+    def save(self, path: str | os.PathLike) -> None:
+        """Write `.npz` (states, actions) or, for a `.csv` path, one row per decision with the
+        columns `CSV_COLUMNS`; atomically (a temporary file renamed)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
+        if path.suffix == ".csv":
+            n, length = self.states.shape
+            rows = np.stack(
+                [np.repeat(np.arange(n), length), np.tile(np.arange(length), n),
+                 self.states.reshape(-1), self.actions.reshape(-1)], axis=1,
+            )  # fmt: skip
+            np.savetxt(
+                tmp, rows, fmt="%d", delimiter=",", header=",".join(CSV_COLUMNS), comments=""
+            )
+        else:
+            with open(tmp, "wb") as f:
+                np.savez(f, states=self.states, actions=self.actions)
+        os.replace(tmp, path)
 
     @classmethod
-    def load(cls, path) -> Demonstrations:
+    def load(cls, path: str | os.PathLike) -> Demonstrations:
+        """Read `.npz` (states, actions: (N, L) integer arrays) or `.csv` (a header naming
+        `CSV_COLUMNS`, one row per decision; every trajectory has steps 0..L-1, the same L);
+        ValueError naming the file and the problem."""
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"tabular demonstrations file {path} not found")
         try:
-            with np.load(path) as data:
+            if path.suffix == ".csv":
+                return cls._from_csv(path)
+            with np.load(path, allow_pickle=False) as data:
                 return cls(states=data["states"], actions=data["actions"])
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, EOFError) as exc:
             raise ValueError(f"cannot read tabular demonstrations from {path}: {exc}") from exc
+
+    @classmethod
+    def _from_csv(cls, path: Path) -> Demonstrations:
+        lines = path.read_text().splitlines()
+        header = [c.strip() for c in lines[0].split(",")] if lines else []
+        missing = [c for c in CSV_COLUMNS if c not in header]
+        if missing:
+            raise ValueError(f"the header lacks the column(s) {missing} (it has {header})")
+        rows = [line for line in lines[1:] if line.strip()]
+        if not rows:
+            raise ValueError("no rows")
+        columns = [header.index(c) for c in CSV_COLUMNS]  # other columns are ignored
+        table = np.loadtxt(rows, delimiter=",", ndmin=2, usecols=columns)
+        if not np.all(table == np.round(table)):
+            raise ValueError(f"the columns {list(CSV_COLUMNS)} must hold integers")
+        traj, step, state, action = table.astype(np.int64).T
+        ids, inverse = np.unique(traj, return_inverse=True)
+        counts = np.bincount(inverse)
+        if counts.min() != counts.max():
+            short = ids[np.argmin(counts)]
+            raise ValueError(
+                f"trajectories must have equal lengths: trajectory {short} has {counts.min()} "
+                f"rows, another {counts.max()}"
+            )
+        length = int(counts[0])
+        order = np.lexsort((step, inverse))  # by trajectory, then step
+        steps = step[order].reshape(len(ids), length)
+        if not np.all(steps == np.arange(length)):
+            bad = ids[np.flatnonzero(np.any(steps != np.arange(length), axis=1))[0]]
+            raise ValueError(f"trajectory {bad}: steps must be 0..{length - 1}, each once")
+        shape = (len(ids), length)
+        return cls(states=state[order].reshape(shape), actions=action[order].reshape(shape))
 
 
 def sample_demonstrations(

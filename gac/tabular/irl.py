@@ -45,18 +45,36 @@ def _initial_policy(mdp: TabularMDP, policy: np.ndarray) -> np.ndarray:
     return policy[mdp.horizon] if mdp.finite else policy
 
 
+def expert_contributions(mdp: TabularMDP, jac: np.ndarray, demos: Demonstrations) -> np.ndarray:
+    """sum_k gamma^k grad r(x_k, a_k) per demonstration, (N, d): Eq. 8's empirical occupancy
+    term, which is also Eq. 7's Monte Carlo expert Q-gradient at each (x_0, a_0)."""
+    demos.validate(mdp)
+    w = discount_weights(mdp, demos.length)
+    return np.einsum("k,nkd->nd", w, jac[demos.states, demos.actions])
+
+
+def likelihood_contributions(
+    mdp: TabularMDP,
+    jac: np.ndarray,
+    policy: np.ndarray,
+    demos: Demonstrations,
+    discounted: bool = True,
+) -> np.ndarray:
+    """sum_k w_k s_{T-k}(x_k, a_k) per demonstration, (N, d): the gradient of each trajectory's
+    (discounted, or with `discounted=False` plain) log-likelihood by its Bellman scores."""
+    demos.validate(mdp)
+    score = score_from_q_gradient(policy_q_gradient(mdp, jac, policy), policy)
+    w = discount_weights(mdp, demos.length, discounted)
+    return np.einsum("k,nkd->nd", w, along_demonstrations(mdp, score, demos))
+
+
 def expert_term(mdp: TabularMDP, jac: np.ndarray, expert: Expert, form: str) -> np.ndarray:
     """The expert half of Theorem 2, (d,).
 
     "occupancy" (Eq. 8): E_{rho_{pi*}}[grad r]; "q_gradient" (Eq. 7): E_{x~P0, a~pi*}[grad Q_{pi*}(x, a)].
     """
     if isinstance(expert, Demonstrations):
-        expert.validate(mdp)
-        w = discount_weights(mdp, expert.length)
-        # Eq. 8's empirical occupancy term, which is also Eq. 7's Monte Carlo expert Q-gradient
-        # sum_k gamma^k grad r(x_k, a_k) at each demonstration's (x_0, a_0), averaged
-        per_traj = np.einsum("k,nkd->nd", w, jac[expert.states, expert.actions])
-        return per_traj.mean(axis=0)
+        return expert_contributions(mdp, jac, expert).mean(axis=0)
     policy = np.asarray(expert, dtype=np.float64)
     if form == "occupancy":
         return np.einsum("sa,sad->d", occupancy(mdp, policy), jac)
@@ -84,6 +102,7 @@ def maxent_irl_gradient(
     expert: Expert,
     form: str = "q_gradient",
     q: np.ndarray | None = None,
+    discounted: bool = True,
 ) -> np.ndarray:
     """Theorem 2: the gradient of the MaxEnt IRL objective (Eq. 6) at theta, shape (d,).
 
@@ -94,6 +113,7 @@ def maxent_irl_gradient(
             "likelihood": the exact gradient of the *sampled* demonstrations' discounted
             log-likelihood, sum_k gamma^k s_{T-k}(x_k, a_k) (equal to the others in expectation).
         q: the soft-optimal Q-values of r_theta if the caller has them (skips one soft VI).
+        discounted: form="likelihood" only; False gives the plain (undiscounted) likelihood's.
     """
     if form not in ("q_gradient", "occupancy", "likelihood"):
         raise ValueError(f"unknown form {form!r}; choose 'q_gradient', 'occupancy' or 'likelihood'")
@@ -102,7 +122,7 @@ def maxent_irl_gradient(
     if form == "likelihood":
         if not isinstance(expert, Demonstrations):
             raise ValueError("form='likelihood' needs sampled Demonstrations")
-        return likelihood_gradient(mdp, jac, policy, expert)
+        return likelihood_gradient(mdp, jac, policy, expert, discounted)
     if not isinstance(expert, Demonstrations):
         check_policy(_initial_policy(mdp, np.asarray(expert)), mdp.num_states, mdp.num_actions)
     return expert_term(mdp, jac, expert, form) - learner_term(mdp, jac, policy, form)
@@ -116,11 +136,7 @@ def likelihood_gradient(
     discounted: bool = True,
 ) -> np.ndarray:
     """Gradient of `demo_log_likelihood`: mean_n sum_k w_k s_{T-k}(x_k, a_k) (Definition 1)."""
-    demos.validate(mdp)
-    score = score_from_q_gradient(policy_q_gradient(mdp, jac, policy), policy)
-    w = discount_weights(mdp, demos.length, discounted)
-    s = along_demonstrations(mdp, score, demos)
-    return np.einsum("k,nkd->d", w, s) / demos.num_trajectories
+    return likelihood_contributions(mdp, jac, policy, demos, discounted).mean(axis=0)
 
 
 def expected_log_likelihood(
@@ -144,6 +160,30 @@ def reward_mse_after_shift(
     to a shift): mean((d - mean d)^2), d = r_true - r_est at every visited (x, a)."""
     diff = r_true[states, actions] - r_est[states, actions]
     return float(np.mean((diff - diff.mean()) ** 2))
+
+
+def shift_directions(features: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal rows v (k, d) spanning the theta directions that move a linear reward
+    features . theta by a constant everywhere (features (S, A, d)): a shift the soft-optimal
+    policy ignores, so the data cannot identify it; k = 0 when every direction is identified."""
+    flat = np.asarray(features, dtype=np.float64).reshape(-1, features.shape[-1])
+    augmented = np.hstack([flat, np.ones((flat.shape[0], 1))])  # [phi, 1] (v, c) = 0
+    eigvals, eigvecs = np.linalg.eigh(augmented.T @ augmented)
+    null = eigvecs[:, eigvals <= rtol * max(eigvals.max(), 1.0)]
+    if null.shape[1] == 0:
+        return np.zeros((0, flat.shape[1]))
+    basis, _ = np.linalg.qr(null[:-1])  # the theta parts, orthonormalised
+    return basis.T[: null.shape[1]]
+
+
+def theta_error_after_shift(
+    theta: np.ndarray, theta_true: np.ndarray, features: np.ndarray
+) -> float:
+    """|| theta - theta_true || after removing the best constant reward shift: the norm of the
+    error's part orthogonal to `shift_directions` (the parameter error the data can see)."""
+    error = np.asarray(theta, dtype=np.float64) - np.asarray(theta_true, dtype=np.float64)
+    v = shift_directions(features)
+    return float(np.linalg.norm(error - v.T @ (v @ error)))
 
 
 @dataclass
@@ -203,14 +243,27 @@ def make_optimizer(name: str, lr: float) -> Adam | SGD:
 
 
 def irl_step(
-    mdp: TabularMDP, reward: Reward, theta: np.ndarray, expert: Expert, form: str, l2: float = 0.0
+    mdp: TabularMDP,
+    reward: Reward,
+    theta: np.ndarray,
+    expert: Expert,
+    form: str,
+    l2: float = 0.0,
+    discounted: bool = True,
+    free: np.ndarray | None = None,
 ) -> tuple[np.ndarray, dict[str, float]]:
-    """One exact evaluation: the ascent direction (Theorem 2 minus the ridge term) and metrics."""
+    """One exact evaluation: the ascent direction (Theorem 2 minus the ridge term; zero on the
+    coordinates outside the boolean mask `free`, which stay where they are) and metrics;
+    `discounted=False`: form="likelihood" ascends the plain likelihood of the decisions."""
     q = soft_q(mdp, reward, theta)  # one soft VI serves the gradient and the likelihood
-    grad = maxent_irl_gradient(mdp, reward, theta, expert, form=form, q=q) - l2 * theta
+    grad = maxent_irl_gradient(mdp, reward, theta, expert, form, q, discounted) - l2 * theta
+    if free is not None:
+        grad = grad * free
     metrics = {"train/grad_norm": float(np.linalg.norm(grad))}
     if isinstance(expert, Demonstrations):
-        metrics["train/log_likelihood"] = demo_log_likelihood(mdp, log_soft_policy(q), expert)
+        log_pi = log_soft_policy(q)
+        plain = form == "likelihood" and not discounted
+        metrics["train/log_likelihood"] = demo_log_likelihood(mdp, log_pi, expert, not plain)
     return grad, metrics
 
 

@@ -1,46 +1,45 @@
 """Workspace for tabular MDPs (family `tabular`): exact MaxEnt IRL (GAC with exact Q-gradients).
 
-Builds the environment, samples demonstrations from the soft-optimal policy of the true reward,
-runs gradient ascent on Eq. 6 along Theorem 2's gradient, and reports the identification metric
-(Section 5.1), log-likelihoods and the first-order counterfactual error (Eq. 9).
+Builds the problem (`env.problem`, a `_target_` returning a `TabularProblem`: the gridworld, or a
+user's model from a file), takes demonstrations from `env.demos` or samples them from the soft-optimal
+policy of the true reward, runs gradient ascent on Eq. 6 along Theorem 2's gradient, and reports the
+log-likelihood, the identification metric (Section 5.1) where the truth is known, the first-order
+counterfactual error (Eq. 9), and theta.json: the estimate with sandwich (and, for the plain
+likelihood, BHHH) standard errors.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from gac import tabular as gt
-from gac.envs.gridworld import make_gridworld
+from gac.checkpoint import atomic_write_text
 from gac.guard import check_metrics
-from gac.tabular.irl import irl_step, make_optimizer
+from gac.tabular.inference import fixed_mask, std_errors
+from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
+from gac.tabular.problem import TabularProblem
 from gac.workspace import NotAvailableError, Workspace
 
 # Which form of Theorem 2 each algorithm ascends (override with algo.tabular.form):
 # gac: Eq. 7 (exact learner Q-gradients, Monte Carlo expert Q-gradients from the demonstrations);
-# mle: the exact gradient of the sampled demonstrations' discounted log-likelihood.
+# mle: the exact gradient of the sampled demonstrations' (discounted) log-likelihood.
 FORMS = {"gac": "q_gradient", "mle": "likelihood"}
+THETA_FILE = "theta.json"
 
 
 class TabularWorkspace(Workspace):
-    """`gac-train env=gridworld algo=gac score=exact`."""
+    """`gac-train env=gridworld algo=gac score=exact` (or `env=tabular_file env.path=<file>`)."""
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
         super().__init__(cfg, run_dir)
         env = cfg.env
-        self.world = make_gridworld(
-            size=env.size,
-            slip=env.slip,
-            num_colors=env.num_colors,
-            gamma=env.gamma,
-            horizon=env.horizon,
-            theta_true=None if env.theta_true is None else list(env.theta_true),
-            seed=env.layout_seed,
-        )
         if cfg.algo.name not in FORMS:
             raise NotAvailableError(
                 f"algo={cfg.algo.name} is not available for tabular envs; choose from {sorted(FORMS)}"
@@ -49,34 +48,55 @@ class TabularWorkspace(Workspace):
             raise NotAvailableError(
                 "tabular envs use score=exact (score=learned runs on DMC and KW environments)"
             )
+        missing = [f"env.{key}" for key in env if OmegaConf.is_missing(env, key)]
+        if missing:
+            raise ValueError(f"env={env.name} needs {', '.join(k + '=<value>' for k in missing)}")
+        self.problem: TabularProblem = instantiate(env.problem)
         self.algo_cfg = cfg.algo.tabular
         self.form = self.algo_cfg.get("form", FORMS[cfg.algo.name])
-        mdp, reward = self.world.mdp, self.world.reward
-        self.true_policy = gt.soft_policy(gt.soft_q(mdp, reward, self.world.theta_true))
+        self.discounted = bool(self.algo_cfg.get("discounted", True))
+        self.fixed = list(env.get("fixed_params") or [])
+        self.free = ~fixed_mask(self.problem.feature_names, self.fixed)
+        mdp, reward, theta_true = self.problem.mdp, self.problem.reward, self.problem.theta_true
         if env.get("demos"):
             self.demos = gt.Demonstrations.load(env.demos)
             self.demos.validate(mdp)
+        elif theta_true is None:
+            raise ValueError(
+                f"env={env.name}: no demonstrations: give env.demos=<file> (.npz or .csv), or a "
+                "problem with theta_true to sample them from"
+            )
         else:
+            true_policy = gt.soft_policy(gt.soft_q(mdp, reward, theta_true))
             self.demos = gt.sample_demonstrations(
-                mdp, self.true_policy, env.num_demos, self.rng, length=env.demo_length
+                mdp, true_policy, env.num_demos, self.rng, length=env.demo_length
             )
         self.theta = np.zeros(reward.dim)
         self.opt = make_optimizer(self.algo_cfg.optimizer, float(self.algo_cfg.lr))
 
     def _metrics(self, theta: np.ndarray) -> dict[str, float]:
-        mdp, reward, demos = self.world.mdp, self.world.reward, self.demos
-        r_true = reward.values(self.world.theta_true)
+        mdp, reward, demos = self.problem.mdp, self.problem.reward, self.demos
         log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, theta))
-        return {
-            "eval/reward_mse": gt.reward_mse_after_shift(
-                r_true, reward.values(theta), demos.states, demos.actions
-            ),
-            "eval/log_likelihood": gt.demo_log_likelihood(mdp, log_pi, demos),
-        }
+        metrics = {"eval/log_likelihood": gt.demo_log_likelihood(mdp, log_pi, demos)}
+        if self.problem.theta_true is not None:
+            metrics["eval/reward_mse"] = gt.reward_mse_after_shift(
+                reward.values(self.problem.theta_true),
+                reward.values(theta),
+                demos.states,
+                demos.actions,
+            )
+        return dict(sorted(metrics.items(), key=lambda kv: kv[0] != "eval/reward_mse"))
 
     def _counterfactual_metrics(self, theta: np.ndarray) -> dict[str, float]:
+        if self.cfg.env.get("counterfactual_delta") is None:
+            return {}
         delta = np.asarray(self.cfg.env.counterfactual_delta, dtype=np.float64)
-        mdp, reward = self.world.mdp, self.world.reward
+        mdp, reward = self.problem.mdp, self.problem.reward
+        if delta.shape != (reward.dim,):
+            raise ValueError(
+                f"env.counterfactual_delta must have {reward.dim} entries "
+                f"({list(self.problem.feature_names)}), got {delta.shape}"
+            )
         cmp = gt.compare_counterfactual(mdp, reward, theta, theta + delta)
         unchanged = gt.log_soft_policy(gt.soft_q(mdp, reward, theta))
         return {
@@ -87,6 +107,37 @@ class TabularWorkspace(Workspace):
                 np.max(np.abs(unchanged - cmp.exact_log_policy))
             ),
         }
+
+    def _write_theta(self, theta: np.ndarray) -> None:
+        """theta.json: the estimate by parameter name, the truth where known, the fixed
+        coordinates, and (with `algo.tabular.std_errors`) its standard errors."""
+        truth = self.problem.theta_true
+        record: dict[str, Any] = {
+            "names": list(self.problem.feature_names),
+            "theta_hat": theta.tolist(),
+            "theta_true": None if truth is None else truth.tolist(),
+            "fixed": [str(name) for name in self.fixed],
+            "form": self.form,
+        }
+        if bool(self.algo_cfg.get("std_errors", True)):
+            contrasts = self.cfg.env.get("contrasts")
+            contrasts = OmegaConf.to_container(contrasts) if contrasts is not None else {}
+            try:
+                se = std_errors(
+                    self.problem,
+                    theta,
+                    self.demos,
+                    self.form,
+                    float(self.algo_cfg.l2),
+                    self.discounted,
+                    self.fixed,
+                    contrasts,
+                )
+            except ValueError as exc:  # a free direction is not identified: say so, keep theta
+                record["std_errors"] = f"not computed: {exc}"
+            else:
+                record.update(se)
+        atomic_write_text(self.run_dir / THETA_FILE, json.dumps(record, indent=1) + "\n")
 
     # ----- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
@@ -103,13 +154,20 @@ class TabularWorkspace(Workspace):
 
     # ----- the loop -------------------------------------------------------------------------
     def train_loop(self) -> dict[str, Any]:
-        mdp, reward = self.world.mdp, self.world.reward
+        mdp, reward, theta_true = self.problem.mdp, self.problem.reward, self.problem.theta_true
         cfg, env = self.cfg, self.cfg.env
         num_steps = int(cfg.num_steps)
         bar = tqdm(range(self.step, num_steps), desc="exact MaxEnt IRL", disable=not cfg.progress)
         for step in bar:
             grad, metrics = irl_step(
-                mdp, reward, self.theta, self.demos, self.form, self.algo_cfg.l2
+                mdp,
+                reward,
+                self.theta,
+                self.demos,
+                self.form,
+                self.algo_cfg.l2,
+                self.discounted,
+                self.free,
             )
             self.theta = self.opt.step(self.theta, grad)
             self.step = step + 1
@@ -123,22 +181,18 @@ class TabularWorkspace(Workspace):
             )
         self.save_final()
         theta = self.theta
-        np.savez(self.run_dir / "reward.npz", theta=theta, theta_true=self.world.theta_true)
+        arrays = (
+            {"theta": theta} if theta_true is None else {"theta": theta, "theta_true": theta_true}
+        )
+        np.savez(self.run_dir / "reward.npz", **arrays)
+        self._write_theta(theta)
 
         final = {"step": num_steps, **self._metrics(theta), **self._counterfactual_metrics(theta)}
-        true_log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, self.world.theta_true))
-        final["eval/log_likelihood_true_reward"] = gt.demo_log_likelihood(
-            mdp, true_log_pi, self.demos
-        )
-        final["eval/theta_error"] = float(
-            np.linalg.norm(_centered(theta) - _centered(self.world.theta_true))
-        )
+        if theta_true is not None:
+            true_log_pi = gt.log_soft_policy(gt.soft_q(mdp, reward, theta_true))
+            final["eval/log_likelihood_true_reward"] = gt.demo_log_likelihood(
+                mdp, true_log_pi, self.demos
+            )
+            final["eval/theta_error"] = theta_error_after_shift(theta, theta_true, reward.features)
         check_metrics(final, num_steps)
         return final
-
-
-def _centered(theta: np.ndarray) -> np.ndarray:
-    """Theta with the colour coefficients' mean removed (a constant reward shift is unidentified)."""
-    out = np.array(theta, dtype=np.float64)
-    out[:-1] -= out[:-1].mean()
-    return out

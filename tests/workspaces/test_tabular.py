@@ -121,3 +121,92 @@ def test_num_threads_sets_torch_threads(tmp_path):
         assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(before)
+
+
+def test_main_job_writes_theta_with_standard_errors(tmp_path):
+    run(tmp_path, ["progress=false", "num_steps=100"])
+    record = json.loads((tmp_path / "theta.json").read_text())
+    assert record["names"] == ["color_0", "color_1", "color_2", "goal"]
+    assert record["fixed"] == ["color_0"] and record["theta_hat"][0] == 0.0  # held at 0
+    sandwich = np.array(record["std_err_sandwich"])
+    assert np.isnan(sandwich[0]) and np.all((sandwich[1:] > 0) & (sandwich[1:] < 1))
+    assert record["std_err_bhhh"] is None  # GAC's Eq. 7 is not a likelihood
+    assert record["contrasts"]["color_1_minus_color_2"]["std_err_sandwich"] > 0
+
+
+def test_plain_likelihood_mle_also_gets_bhhh(tmp_path):
+    run(tmp_path, ["progress=false", "num_steps=100", "algo=mle", "algo.tabular.discounted=false"])
+    record = json.loads((tmp_path / "theta.json").read_text())
+    bhhh, sandwich = (np.array(record[k][1:]) for k in ("std_err_bhhh", "std_err_sandwich"))
+    assert np.all(bhhh > 0) and np.all(sandwich > 0)
+    np.testing.assert_allclose(bhhh, sandwich, rtol=0.5)  # equal in the limit
+
+
+def test_without_a_normalisation_the_run_keeps_its_estimate_and_says_why(tmp_path):
+    final = run(tmp_path, ["progress=false", "num_steps=50", "env.fixed_params=[]"])
+    assert final["eval/theta_error"] < 1.0  # measured after the unidentified constant shift
+    record = json.loads((tmp_path / "theta.json").read_text())
+    assert (
+        record["std_errors"].startswith("not computed: the ") and "singular" in record["std_errors"]
+    )
+    assert len(record["theta_hat"]) == 4
+
+
+def test_a_problem_file_runs_like_the_gridworld_it_was_saved_from(tmp_path):
+    from gac.envs.gridworld import make_gridworld
+    from gac.tabular.problem import save_tabular_problem
+
+    path = save_tabular_problem(tmp_path / "model.npz", make_gridworld())
+    common = ["progress=false", "num_steps=40"]
+    grid = run(tmp_path / "grid", common)
+    from_file = run(
+        tmp_path / "file",
+        [
+            *common,
+            "env=tabular_file",
+            f"env.path={path}",
+            "env.fixed_params=[color_0]",
+            "env.counterfactual_delta=[0,0,0,0.2]",
+        ],
+    )
+    assert from_file == grid
+
+
+def test_a_users_problem_and_csv_choices_without_a_truth(tmp_path):
+    import gac.tabular as gt
+    from gac.envs.gridworld import make_gridworld
+    from gac.tabular.problem import make_problem, save_tabular_problem
+
+    world = make_gridworld()
+    policy = gt.soft_policy(gt.soft_q(world.mdp, world.reward, world.theta_true))
+    demos = gt.sample_demonstrations(world.mdp, policy, 80, np.random.default_rng(0), length=60)
+    demos.save(tmp_path / "choices.csv")
+    unknown = make_problem(world.mdp, world.reward, world.feature_names)  # no theta_true
+    path = save_tabular_problem(tmp_path / "model.npz", unknown)
+    overrides = ["progress=false", "num_steps=60", "algo=mle", "algo.tabular.discounted=false"]
+    overrides += ["env=tabular_file"]
+    overrides += [f"env.path={path}", f"env.demos={tmp_path / 'choices.csv'}"]
+    final = run(tmp_path / "run", [*overrides, "env.fixed_params=[color_0]"])
+    assert "eval/log_likelihood" in final and "eval/reward_mse" not in final
+    record = json.loads((tmp_path / "run" / "theta.json").read_text())
+    assert record["theta_true"] is None and np.all(np.array(record["std_err_bhhh"][1:]) > 0)
+    with pytest.raises(ValueError, match="no demonstrations: give env.demos"):
+        run(tmp_path / "nodemos", [*overrides[:-1], "env.fixed_params=[color_0]"])  # no demos
+    with pytest.raises(ValueError, match="'colour_9' is not one of"):
+        run(tmp_path / "badfixed", [*overrides, "env.fixed_params=[colour_9]"])
+
+
+def test_a_missing_problem_file_is_named(tmp_path):
+    with pytest.raises(Exception, match="no_such.npz not found"):
+        run(tmp_path, ["env=tabular_file", f"env.path={tmp_path / 'no_such.npz'}"])
+
+
+def test_a_problem_file_env_without_its_path_says_so(tmp_path, console_script):
+    out = subprocess.run(
+        [console_script("gac-train"), "env=tabular_file", f"hydra.run.dir={tmp_path}"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+        timeout=120,
+    )
+    assert out.returncode != 0 and "env=tabular_file needs env.path=<value>" in out.stderr
