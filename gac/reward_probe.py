@@ -1,0 +1,152 @@
+"""Is a learned reward safe to re-optimise? Its values beside the env's true reward on several
+behaviours: the expert's demonstrations, rollouts of a random and a do-nothing policy (and the
+shipped expert where there is one), and the replay buffers of runs that optimised it.
+
+    python -m gac.reward_probe --source <run with reward.pt> [--replay <run dir> ...] --out <json>
+
+A reward that gives a run's replay (what SAC found by maximising it) as much as the demonstrations
+while the true reward there is low has been exploited: re-optimising it from scratch (Table 3's
+transfer) finds behaviour it mis-rates. Each entry: the mean learned and true reward per step and
+their correlation over the steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from gac.algos.transfer import load_source_reward, source_config
+from gac.checkpoint import FINAL, LATEST, atomic_write_text, load_checkpoint
+from gac.data.demos import load_demonstrations
+from gac.envs.dmc import action_dim, make_env, obs_shape
+from gac.errors import UserError
+from gac.experts import load_expert_policy
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+def summary(learned: np.ndarray, true: np.ndarray) -> dict[str, float]:
+    """Mean learned and true reward per step and their Pearson correlation (NaN if constant)."""
+    learned, true = np.asarray(learned, np.float64), np.asarray(true, np.float64)
+    corr = (
+        float(np.corrcoef(learned, true)[0, 1]) if learned.std() > 0 < true.std() else float("nan")
+    )
+    return {
+        "learned": float(learned.mean()),
+        "true": float(true.mean()),
+        "corr": corr,
+        "num_steps": int(learned.size),
+    }
+
+
+def learned_reward(reward: nn.Module, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """r_theta(x, a) for rows of `obs` `[N, D]` and `action` `[N, A]`, `[N]`."""
+    with torch.no_grad():
+        out = reward(torch.as_tensor(obs, dtype=torch.float32), torch.as_tensor(action).float())
+    return out.numpy()
+
+
+def rollout(env_cfg: dict[str, Any], policy: Policy, num_steps: int, seed: int):
+    """`(obs [T, D], action [T, A], reward [T])` of `policy` from one reset of the env."""
+    env = make_env(env_cfg["domain"], env_cfg["task"], seed, perturb=env_cfg.get("perturb"))
+    step = env.reset()
+    obs, actions, rewards = [], [], []
+    for _ in range(num_steps):
+        if step.last():
+            step = env.reset()
+        action = policy(step.observation)
+        obs.append(step.observation)
+        actions.append(action)
+        step = env.step(action)
+        rewards.append(step.reward)
+    return np.stack(obs), np.stack(actions), np.asarray(rewards)
+
+
+def probe_policies(env_cfg: dict[str, Any], seed: int) -> dict[str, Policy]:
+    """The behaviours probed in the env: uniform random actions, zero actions, and the shipped
+    expert's mean action where the env has one."""
+    env = make_env(env_cfg["domain"], env_cfg["task"], seed)
+    num_actions = action_dim(env)
+    rng = np.random.default_rng(seed)
+    policies: dict[str, Policy] = {
+        "random": lambda obs: rng.uniform(-1.0, 1.0, num_actions),
+        "zero": lambda obs: np.zeros(num_actions),
+    }
+    try:
+        expert = load_expert_policy(env_cfg["name"])
+    except UserError:  # no shipped expert for this env
+        return policies
+    policies["shipped expert"] = expert.act
+    return policies
+
+
+def replay_transitions(run_dir: Path, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The last `last` transitions of a run's replay buffer (its final or latest checkpoint):
+    obs, action and the true reward the env gave."""
+    ckpt = run_dir / "checkpoints" / FINAL
+    ckpt = ckpt if ckpt.is_file() else run_dir / "checkpoints" / LATEST
+    replay = load_checkpoint(ckpt)["replay"]
+    size, nxt, capacity = int(replay["size"]), int(replay["next"]), int(replay["capacity"])
+    index = (nxt - 1 - np.arange(min(last, size))[::-1]) % capacity  # oldest first
+    pick = [np.asarray(replay[k])[index] for k in ("obs", "action", "reward")]
+    return pick[0], pick[1], pick[2].reshape(-1)
+
+
+def probe(
+    source: Path, replays: list[Path], num_steps: int = 1000, last: int = 5000, seed: int = 0
+) -> dict[str, Any]:
+    """The probe of `source`'s reward (see the module docstring) as a JSON-ready dict."""
+    cfg = source_config(source)
+    env_cfg = cfg["env"]
+    env = make_env(env_cfg["domain"], env_cfg["task"], seed)
+    reward = load_source_reward(source, obs_shape(env)[0], action_dim(env))
+    demos = load_demonstrations(cfg["demos"])
+    results = {
+        "demonstrations": summary(
+            learned_reward(reward, demos.obs.numpy(), demos.action.numpy()), demos.reward.numpy()
+        )
+    }
+    for name, policy in probe_policies(env_cfg, seed).items():
+        obs, action, true = rollout(env_cfg, policy, num_steps, seed)
+        results[f"{name} policy ({env_cfg['name']})"] = summary(
+            learned_reward(reward, obs, action), true
+        )
+    for run in replays:
+        obs, action, true = replay_transitions(run, last)
+        results[f"replay of {run}"] = summary(learned_reward(reward, obs, action), true)
+    return {
+        "source": str(source),
+        "source_algo": cfg["algo"]["name"],
+        "env": env_cfg["name"],
+        "protocol": {"rollout_steps": num_steps, "replay_last": last, "seed": seed},
+        "results": results,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--source", type=Path, nargs="+", required=True, help="runs with reward.pt")
+    parser.add_argument("--replay", type=Path, nargs="*", default=[], help="runs to read replay of")
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--rollout-steps", type=int, default=1000)
+    parser.add_argument("--replay-last", type=int, default=5000)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    doc = [probe(s, args.replay, args.rollout_steps, args.replay_last) for s in args.source]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
+    for entry in doc:
+        print(
+            entry["source_algo"], {k: round(v["learned"], 3) for k, v in entry["results"].items()}
+        )
+
+
+if __name__ == "__main__":
+    main()
