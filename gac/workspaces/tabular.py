@@ -60,7 +60,10 @@ class TabularWorkspace(Workspace):
         mdp, reward, theta_true = self.problem.mdp, self.problem.reward, self.problem.theta_true
         if env.get("demos"):
             self.demos = gt.Demonstrations.load(env.demos)
-            self.demos.validate(mdp)
+            try:
+                self.demos.validate(mdp)
+            except ValueError as exc:  # name the file: the indices are the user's
+                raise ValueError(f"demonstrations {env.demos} do not fit the model: {exc}") from exc
         elif theta_true is None:
             raise ValueError(
                 f"env={env.name}: no demonstrations: give env.demos=<file> (.npz or .csv), or a "

@@ -192,6 +192,11 @@ def test_a_users_problem_and_csv_choices_without_a_truth(tmp_path):
     assert record["theta_true"] is None and np.all(np.array(record["std_err_bhhh"][1:]) > 0)
     with pytest.raises(ValueError, match="no demonstrations: give env.demos"):
         run(tmp_path / "nodemos", [*overrides[:-1], "env.fixed_params=[color_0]"])  # no demos
+    bad = gt.Demonstrations(demos.states + 64, demos.actions)  # states beyond S = 64
+    bad.save(tmp_path / "bad.csv")
+    bad_overrides = [*overrides[:-1], f"env.demos={tmp_path / 'bad.csv'}"]
+    with pytest.raises(ValueError, match="bad.csv do not fit the model: demonstration states"):
+        run(tmp_path / "bad", [*bad_overrides, "env.fixed_params=[color_0]"])
     with pytest.raises(ValueError, match="'colour_9' is not one of"):
         run(tmp_path / "badfixed", [*overrides, "env.fixed_params=[colour_9]"])
 
