@@ -6,6 +6,8 @@ killed run never leaves a half-written `latest.pt`.
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -21,7 +23,10 @@ class CheckpointError(RuntimeError):
     """A checkpoint file is missing, corrupt or of the wrong kind."""
 
 
-def _atomic_write(path: Path, write) -> None:
+def atomic_write(path: str | Path, write) -> None:
+    """Call `write(f)` on a binary temporary file beside `path`, then rename it over `path`:
+    the file is replaced whole or not at all (a failed write leaves no temporary behind)."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -38,12 +43,30 @@ def _atomic_write(path: Path, write) -> None:
 
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write `text` to `path` atomically (temporary file + rename)."""
-    _atomic_write(Path(path), lambda f: f.write(text.encode("utf-8")))
+    atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+
+
+def strict_json(value: Any) -> Any:
+    """`value` with every NaN or infinite float replaced by None, so that `json.dumps` writes
+    standard JSON (null) that any parser (jq, R, JavaScript) reads."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict_json(v) for v in value]
+    return value
+
+
+def atomic_write_json(path: str | Path, value: Any, indent: int = 1) -> None:
+    """Write `value` as standard JSON (non-finite numbers as null) to `path` atomically."""
+    text = json.dumps(strict_json(value), indent=indent, allow_nan=False) + "\n"
+    atomic_write_text(path, text)
 
 
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
     """Save `state` (state_dicts, counters, RNG states, config) to `path` atomically."""
-    _atomic_write(Path(path), lambda f: torch.save(state, f))
+    atomic_write(path, lambda f: torch.save(state, f))
 
 
 def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict[str, Any]:

@@ -13,7 +13,6 @@ their correlation over the steps.
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,7 +22,7 @@ import torch
 from torch import nn
 
 from gac.algos.transfer import load_source_reward, source_config
-from gac.checkpoint import FINAL, LATEST, atomic_write_text, load_checkpoint
+from gac.checkpoint import FINAL, LATEST, atomic_write_json, load_checkpoint
 from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
@@ -141,7 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)
     doc = [probe(s, args.replay, args.rollout_steps, args.replay_last) for s in args.source]
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
+    atomic_write_json(args.out, doc)
     for entry in doc:
         print(
             entry["source_algo"], {k: round(v["learned"], 3) for k, v in entry["results"].items()}

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from gac.checkpoint import atomic_write_text
+from gac.checkpoint import atomic_write_json
 from gac.inference import central_difference_jacobian
 from gac.tabular.demonstrations import Demonstrations, sample_demonstrations
 from gac.tabular.inference import std_errors, trajectory_scores
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> None:
         "seconds": round(time.perf_counter() - start, 1),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.out, json.dumps(doc, indent=1) + "\n")
+    atomic_write_json(args.out, doc)
     print(json.dumps({s["form"]: s["coverage_sandwich"] for s in studies}))
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gac.checkpoint import atomic_write, atomic_write_text
 from gac.tabular.mdp import TabularMDP
 
 CSV_COLUMNS = ("trajectory", "step", "state", "action")  # one row per decision
@@ -56,20 +57,16 @@ class Demonstrations:
         """Write `.npz` (states, actions) or, for a `.csv` path, one row per decision with the
         columns `CSV_COLUMNS`; atomically (a temporary file renamed)."""
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-        if path.suffix == ".csv":
-            n, length = self.states.shape
-            rows = np.stack(
-                [np.repeat(np.arange(n), length), np.tile(np.arange(length), n),
-                 self.states.reshape(-1), self.actions.reshape(-1)], axis=1,
-            )  # fmt: skip
-            np.savetxt(
-                tmp, rows, fmt="%d", delimiter=",", header=",".join(CSV_COLUMNS), comments=""
-            )
-        else:
-            with open(tmp, "wb") as f:
-                np.savez(f, states=self.states, actions=self.actions)
-        os.replace(tmp, path)
+        if path.suffix != ".csv":
+            atomic_write(path, lambda f: np.savez(f, states=self.states, actions=self.actions))
+            return
+        n, length = self.states.shape
+        rows = np.stack(
+            [np.repeat(np.arange(n), length), np.tile(np.arange(length), n),
+             self.states.reshape(-1), self.actions.reshape(-1)], axis=1,
+        )  # fmt: skip
+        text = ",".join(CSV_COLUMNS) + "\n" + "".join(",".join(map(str, r)) + "\n" for r in rows)
+        atomic_write_text(path, text)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Demonstrations:

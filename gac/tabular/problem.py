@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
+from gac.checkpoint import atomic_write
 from gac.tabular.mdp import TabularMDP
 from gac.tabular.rewards import LinearReward
 
@@ -129,8 +130,5 @@ def save_tabular_problem(path: str | os.PathLike, problem: TabularProblem) -> Pa
     }
     if problem.theta_true is not None:
         arrays["theta_true"] = problem.theta_true
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    with open(tmp, "wb") as f:
-        np.savez(f, **arrays)
-    os.replace(tmp, path)
+    atomic_write(path, lambda f: np.savez(f, **arrays))
     return path

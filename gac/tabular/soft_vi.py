@@ -17,18 +17,21 @@ class ConvergenceError(RuntimeError):
     """An iterative solve did not reach its tolerance."""
 
 
-def _logsumexp(q: np.ndarray, keepdims: bool = False) -> np.ndarray:
-    """log sum_a exp q[..., a], stable (max-shifted); plain NumPy, since scipy.special's
-    array-API dispatch costs milliseconds per call on the small arrays of these loops."""
+def _shifted(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(peak, q - peak, log sum_a exp(q - peak)) with peak the row max: the stable pieces of
+    logsumexp and log-softmax. Plain NumPy: scipy.special's array-API dispatch costs
+    milliseconds per call on the small arrays of these loops. An all -inf row gives -inf; a
+    +inf entry gives NaN, so a diverged Q stays visibly non-finite."""
     peak = np.max(q, axis=-1, keepdims=True)
-    peak = np.where(np.isfinite(peak), peak, 0.0)
-    out = np.log(np.sum(np.exp(q - peak), axis=-1, keepdims=True)) + peak
-    return out if keepdims else out[..., 0]
+    peak = np.where(peak == -np.inf, 0.0, peak)
+    shifted = q - peak
+    return peak, shifted, np.log(np.sum(np.exp(shifted), axis=-1, keepdims=True))
 
 
 def soft_value(q: np.ndarray) -> np.ndarray:
     """V(x) = log sum_a exp Q(x, a); works on (..., S, A)."""
-    return _logsumexp(q)
+    peak, _, log_sum = _shifted(q)
+    return (peak + log_sum)[..., 0]
 
 
 def soft_policy(q: np.ndarray) -> np.ndarray:
@@ -37,8 +40,10 @@ def soft_policy(q: np.ndarray) -> np.ndarray:
 
 
 def log_soft_policy(q: np.ndarray) -> np.ndarray:
-    """log pi(a|x) = Q(x, a) - logsumexp_a Q(x, a)."""
-    return q - _logsumexp(q, keepdims=True)
+    """log pi(a|x) = Q(x, a) - logsumexp_a Q(x, a), computed as (Q - max) - log sum exp(Q - max)
+    so that huge Q-values keep their differences."""
+    _, shifted, log_sum = _shifted(q)
+    return shifted - log_sum
 
 
 def soft_bellman(mdp: TabularMDP, r: np.ndarray, q: np.ndarray) -> np.ndarray:

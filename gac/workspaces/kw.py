@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.algos.kw.build import EstimatorContext
 from gac.algos.kw.estimators import AdamState, KWProblem
-from gac.checkpoint import FINAL, atomic_write_text
+from gac.checkpoint import FINAL, atomic_write_json
 from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
@@ -198,7 +198,7 @@ class KWWorkspace(Workspace):
             else:
                 keys = ("std_err_bhhh", "std_err_sandwich", "contrasts", "num_agents")
                 record.update({k: se[k] for k in keys})
-        atomic_write_text(self.run_dir / THETA_FILE, json.dumps(record, indent=1) + "\n")
+        atomic_write_json(self.run_dir / THETA_FILE, record)  # NaN (a frozen parameter): null
 
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
         """Metrics of the run's estimate (theta.json) on its demonstrations, plus the mean

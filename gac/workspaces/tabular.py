@@ -10,7 +10,6 @@ likelihood, BHHH) standard errors.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +19,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from gac import tabular as gt
-from gac.checkpoint import atomic_write_text
+from gac.checkpoint import atomic_write_json
 from gac.guard import check_metrics
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
@@ -140,7 +139,7 @@ class TabularWorkspace(Workspace):
                 record["std_errors"] = f"not computed: {exc}"
             else:
                 record.update(se)
-        atomic_write_text(self.run_dir / THETA_FILE, json.dumps(record, indent=1) + "\n")
+        atomic_write_json(self.run_dir / THETA_FILE, record)  # NaN (a fixed parameter): null
 
     # ----- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
