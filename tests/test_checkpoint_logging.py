@@ -43,3 +43,15 @@ def test_logger_writes_jsonl_csv_summary_and_truncates_on_resume(tmp_path):
 def test_truncated_last_line_is_skipped(tmp_path):
     (tmp_path / "metrics.jsonl").write_text('{"step": 1, "a": 1}\n{"step": 2, "a"')
     assert read_metrics(tmp_path / "metrics.jsonl") == [{"step": 1, "a": 1}]
+
+
+def test_json_files_are_standard_json_with_null_for_non_finite_numbers(tmp_path) -> None:
+    from gac.checkpoint import atomic_write_json, strict_json
+
+    value = {"a": [1.0, float("nan"), float("inf")], "b": (2, {"c": -float("inf")}), "d": "x"}
+    assert strict_json(value) == {"a": [1.0, None, None], "b": [2, {"c": None}], "d": "x"}
+    atomic_write_json(tmp_path / "v.json", value)
+    text = (tmp_path / "v.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    assert json.loads(text)["a"] == [1.0, None, None]
+    assert [p.name for p in tmp_path.iterdir()] == ["v.json"]  # no temporary left

@@ -128,8 +128,10 @@ def test_main_job_writes_theta_with_standard_errors(tmp_path):
     record = json.loads((tmp_path / "theta.json").read_text())
     assert record["names"] == ["color_0", "color_1", "color_2", "goal"]
     assert record["fixed"] == ["color_0"] and record["theta_hat"][0] == 0.0  # held at 0
-    sandwich = np.array(record["std_err_sandwich"])
-    assert np.isnan(sandwich[0]) and np.all((sandwich[1:] > 0) & (sandwich[1:] < 1))
+    assert record["std_err_sandwich"][0] is None  # fixed: no standard error (JSON null)
+    assert record["cov_sandwich"][0] == [None] * 4
+    sandwich = np.array(record["std_err_sandwich"][1:])
+    assert np.all((sandwich > 0) & (sandwich < 1))
     assert record["std_err_bhhh"] is None  # GAC's Eq. 7 is not a likelihood
     assert record["contrasts"]["color_1_minus_color_2"]["std_err_sandwich"] > 0
 
