@@ -316,6 +316,29 @@ def source_entry(source: str) -> dict[str, Any]:
     return entry
 
 
+# Table 3's column order (the paper's: DIRECT, then the rewards, then the oracle); applied
+# when a report has transfer columns, other reports keep alphabetical columns.
+TRANSFER_COLUMN_ORDER = ("direct", "direct (expert)", "airl reward", "gcl reward", "gac reward")
+
+
+def ordered_columns(labels) -> list[str]:
+    """The column labels in display order: alphabetical, or (with a Table 3 column among them)
+    `TRANSFER_COLUMN_ORDER` first, each by its base label (before a ` (...)` variant), then the
+    rest (the SAC oracle) alphabetically."""
+    labels = sorted(set(labels))
+    if not any(label.startswith("direct") or label.split(" (")[0].endswith(" reward")
+               for label in labels):  # fmt: skip
+        return labels
+
+    def rank(label: str) -> int:
+        for i, name in enumerate(TRANSFER_COLUMN_ORDER):
+            if label == name or label.startswith(name + " ("):
+                return i
+        return len(TRANSFER_COLUMN_ORDER)
+
+    return sorted(labels, key=lambda label: (rank(label), label))
+
+
 def column_label(cfg) -> str:
     """Column name: the algo, GAC with its score learner (and its non-default reward states);
     a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`;
@@ -515,7 +538,7 @@ def format_cell(cell: Cell | None) -> str:
 def markdown_table(summary: Summary, metric_name: str) -> str:
     """The table: a row per env, a column per algo (and the expert column when present)."""
     envs = sorted({e for e, _ in summary.cells} | set(summary.expert))
-    algos = sorted({a for _, a in summary.cells})
+    algos = ordered_columns({a for _, a in summary.cells})
     columns = algos + ([EXPERT_LABEL] if summary.expert else [])
     lines = [f"| {metric_name} | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for env in envs:
@@ -530,7 +553,7 @@ def markdown_table(summary: Summary, metric_name: str) -> str:
 def last3_markdown(summary: Summary) -> str:
     """A table of the mean over counted runs of each run's last-three-evaluations mean."""
     envs = sorted({env for env, _ in summary.last3})
-    algos = sorted({algo for _, algo in summary.last3})
+    algos = ordered_columns({algo for _, algo in summary.last3})
     if not envs:
         return ""
     lines = [
@@ -688,7 +711,7 @@ def aggregate_doc(summary: Summary) -> dict[str, Any]:
     module docstring); an algo's aggregate covers the envs where it has counted runs."""
     normalized = normalized_scores(summary)
     envs = sorted({env for env, _ in summary.cells})
-    algos = sorted({algo for _, algo in summary.cells})
+    algos = ordered_columns({algo for _, algo in summary.cells})
     iqms = {}
     for algo in algos:
         scores = {env: cells[algo] for env, cells in normalized.items() if cells.get(algo)}
@@ -734,7 +757,7 @@ def improvement_entry(summary: Summary, x_algo: str, y_algo: str) -> dict[str, A
 
 def improvement_doc(summary: Summary) -> dict[str, dict[str, dict[str, Any]]]:
     """`{gac column: {other column: improvement_entry}}` for the columns named `gac...`."""
-    algos = sorted({algo for _, algo in summary.cells})
+    algos = ordered_columns({algo for _, algo in summary.cells})
     return {
         gac: {other: improvement_entry(summary, gac, other) for other in algos if other != gac}
         for gac in algos
@@ -766,7 +789,7 @@ def format_interval(entry: dict[str, Any], key: str = "iqm", notes: str = "") ->
 def iqm_markdown(summary: Summary, stats: dict[str, Any]) -> str:
     """The second table: IQM [95% CI] per cell, and the normalised aggregate row over envs."""
     envs = sorted({e for e, _ in summary.cells})
-    algos = sorted({a for _, a in summary.cells})
+    algos = ordered_columns({a for _, a in summary.cells})
     level = f"{CI_LEVEL:.0%}"
     lines = [
         f"Interquartile mean (IQM: mean of the middle 50% of the counted runs' final values) "

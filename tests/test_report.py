@@ -375,3 +375,21 @@ def test_an_envs_runs_under_several_perturbations_get_a_cell_per_perturbation(tm
         "sac (surface_friction x0.05)",
         "sac (surface_friction x0.2)",
     }
+
+
+def test_table3_columns_come_in_the_papers_order_and_others_stay_alphabetical() -> None:
+    from gac.report import ordered_columns
+
+    table3 = ["sac", "gac reward", "direct (expert)", "airl reward", "direct", "gcl reward"]
+    assert ordered_columns(table3) == [
+        "direct",
+        "direct (expert)",
+        "airl reward",
+        "gcl reward",
+        "gac reward",
+        "sac",
+    ]
+    variants = ["sac (T = 5)", "gac reward (T = 5)", "direct (T = 5)"]
+    assert ordered_columns(variants) == ["direct (T = 5)", "gac reward (T = 5)", "sac (T = 5)"]
+    table2 = ["sac", "gac (learned)", "bc", "airl"]
+    assert ordered_columns(table2) == ["airl", "bc", "gac (learned)", "sac"]
