@@ -31,18 +31,23 @@ from gac.experts import load_expert_policy
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
-def summary(learned: np.ndarray, true: np.ndarray) -> dict[str, float]:
-    """Mean learned and true reward per step and their Pearson correlation (NaN if constant)."""
+def summary(learned: np.ndarray, true: np.ndarray, obs: np.ndarray | None = None) -> dict[str, Any]:
+    """Mean learned and true reward per step, their Pearson correlation (NaN if constant) and,
+    given `obs` `[N, D]`, the mean observation (where the behaviour is: e.g. the walker's torso
+    height is its observation 14)."""
     learned, true = np.asarray(learned, np.float64), np.asarray(true, np.float64)
     corr = (
         float(np.corrcoef(learned, true)[0, 1]) if learned.std() > 0 < true.std() else float("nan")
     )
-    return {
+    out: dict[str, Any] = {
         "learned": float(learned.mean()),
         "true": float(true.mean()),
         "corr": corr,
         "num_steps": int(learned.size),
     }
+    if obs is not None:
+        out["obs_mean"] = np.asarray(obs, np.float64).mean(axis=0).round(4).tolist()
+    return out
 
 
 def learned_reward(reward: nn.Module, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
@@ -109,17 +114,19 @@ def probe(
     demos = load_demonstrations(cfg["demos"])
     results = {
         "demonstrations": summary(
-            learned_reward(reward, demos.obs.numpy(), demos.action.numpy()), demos.reward.numpy()
+            learned_reward(reward, demos.obs.numpy(), demos.action.numpy()),
+            demos.reward.numpy(),
+            demos.obs.numpy(),
         )
     }
     for name, policy in probe_policies(env_cfg, seed).items():
         obs, action, true = rollout(env_cfg, policy, num_steps, seed)
         results[f"{name} policy ({env_cfg['name']})"] = summary(
-            learned_reward(reward, obs, action), true
+            learned_reward(reward, obs, action), true, obs
         )
     for run in replays:
         obs, action, true = replay_transitions(run, last)
-        results[f"replay of {run}"] = summary(learned_reward(reward, obs, action), true)
+        results[f"replay of {run}"] = summary(learned_reward(reward, obs, action), true, obs)
     return {
         "source": str(source),
         "source_algo": cfg["algo"]["name"],

@@ -37,6 +37,7 @@ def test_the_probe_reports_each_behaviour_and_the_runs_replay(gac_run, tmp_path)
     state = load_checkpoint(gac_run / "checkpoints" / "final.pt")["replay"]
     np.testing.assert_array_equal(obs[-1], np.asarray(state["obs"])[int(state["next"]) - 1])
     assert replay["true"] == pytest.approx(float(np.mean(true)))
+    np.testing.assert_allclose(replay["obs_mean"], obs.mean(axis=0), atol=1e-4)
     from gac.algos.transfer import load_source_reward
 
     net = load_source_reward(gac_run, obs.shape[1], action.shape[1])
