@@ -73,6 +73,12 @@ class TabularWorkspace(Workspace):
             self.demos = gt.sample_demonstrations(
                 mdp, true_policy, env.num_demos, self.rng, length=env.demo_length
             )
+        delta = env.get("counterfactual_delta")
+        if delta is not None and len(delta) != reward.dim:  # checked before any training
+            raise ValueError(
+                f"env.counterfactual_delta must have {reward.dim} entries "
+                f"({list(self.problem.feature_names)}), got {len(delta)}"
+            )
         self.theta = np.zeros(reward.dim)
         self.opt = make_optimizer(self.algo_cfg.optimizer, float(self.algo_cfg.lr))
 
@@ -94,11 +100,6 @@ class TabularWorkspace(Workspace):
             return {}
         delta = np.asarray(self.cfg.env.counterfactual_delta, dtype=np.float64)
         mdp, reward = self.problem.mdp, self.problem.reward
-        if delta.shape != (reward.dim,):
-            raise ValueError(
-                f"env.counterfactual_delta must have {reward.dim} entries "
-                f"({list(self.problem.feature_names)}), got {delta.shape}"
-            )
         cmp = gt.compare_counterfactual(mdp, reward, theta, theta + delta)
         unchanged = gt.log_soft_policy(gt.soft_q(mdp, reward, theta))
         return {

@@ -203,6 +203,11 @@ def test_a_users_problem_and_csv_choices_without_a_truth(tmp_path):
         run(tmp_path / "badfixed", [*overrides, "env.fixed_params=[colour_9]"])
 
 
+def test_a_counterfactual_delta_of_the_wrong_length_is_refused_before_training(tmp_path):
+    with pytest.raises(ValueError, match="counterfactual_delta must have 4 entries"):
+        make_workspace(compose_train(["env.counterfactual_delta=[0.1,0.2]"]), tmp_path)
+
+
 def test_a_missing_problem_file_is_named(tmp_path):
     with pytest.raises(Exception, match="no_such.npz not found"):
         run(tmp_path, ["env=tabular_file", f"env.path={tmp_path / 'no_such.npz'}"])
