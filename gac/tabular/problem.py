@@ -63,24 +63,21 @@ def make_problem(
     return TabularProblem(mdp, reward, names, theta_true)
 
 
-def _transitions(data, path: Path, num_states: int, num_actions: int):
+def _transitions(data, num_states: int, num_actions: int):
+    """The file's transitions: the dense array, or a CSR matrix from the COO keys."""
     if "transitions" in data:
         return data["transitions"]
     if all(k in data for k in SPARSE_KEYS):
         rows, cols, probs = (np.asarray(data[k]) for k in SPARSE_KEYS)
         if not (rows.shape == cols.shape == probs.shape and rows.ndim == 1):
-            raise ValueError(f"{path}: {', '.join(SPARSE_KEYS)} must be 1-D arrays of one length")
+            raise ValueError(f"{', '.join(SPARSE_KEYS)} must be 1-D arrays of one length")
         if rows.size and (rows.min() < 0 or rows.max() >= num_states * num_actions):
-            raise ValueError(
-                f"{path}: transition_rows must lie in [0, S*A={num_states * num_actions})"
-            )
+            raise ValueError(f"transition_rows must lie in [0, S*A={num_states * num_actions})")
         if cols.size and (cols.min() < 0 or cols.max() >= num_states):
-            raise ValueError(f"{path}: transition_cols must lie in [0, S={num_states})")
+            raise ValueError(f"transition_cols must lie in [0, S={num_states})")
         shape = (num_states * num_actions, num_states)
         return sp.csr_matrix((probs.astype(np.float64), (rows, cols)), shape=shape)
-    raise ValueError(
-        f"{path}: no transitions: give `transitions` (S, A, S) or {', '.join(SPARSE_KEYS)}"
-    )
+    raise ValueError(f"no transitions: give `transitions` (S, A, S) or {', '.join(SPARSE_KEYS)}")
 
 
 def load_tabular_problem(path: str | os.PathLike) -> TabularProblem:
@@ -101,7 +98,7 @@ def load_tabular_problem(path: str | os.PathLike) -> TabularProblem:
         if features.ndim != 3:
             raise ValueError(f"features must have shape (S, A, d), got {features.shape}")
         initial = np.asarray(data["initial"], dtype=np.float64)
-        transitions = _transitions(data, path, initial.shape[0], features.shape[1])
+        transitions = _transitions(data, initial.shape[0], features.shape[1])
         horizon = int(data["horizon"]) if "horizon" in data else -1
         mdp = TabularMDP(
             transitions, initial, float(data["gamma"]), None if horizon < 0 else horizon
