@@ -420,13 +420,18 @@ def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
     )
 
 
+# gac-transfer's modes and the algo config each runs: the reward re-optimised from scratch, the
+# same from the source's own SAC, or DIRECT (the source's policy, no training).
+TRANSFER_MODES = {"reward": "transfer", "finetune": "transfer_finetune", "direct": "direct"}
+
+
 def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
     """The `gac-train` overrides of a transfer run (see `transfer`)."""
     from gac.algos.transfer import source_config
     from gac.experts import expert_info, expert_source_env
 
-    if args.mode not in ("reward", "direct"):
-        raise UserError(f"mode must be reward or direct; got {args.mode!r}")
+    if args.mode not in TRANSFER_MODES:
+        raise UserError(f"mode must be one of {', '.join(TRANSFER_MODES)}; got {args.mode!r}")
     if (expert_env := expert_source_env(args.run)) is not None:  # DIRECT from a shipped expert
         if args.mode != "direct":
             raise UserError(
@@ -447,7 +452,7 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
         raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
     if OmegaConf.load(target).get("family") != "dmc":
         raise UserError(f"transfer target {args.env!r} is not a DMC env")
-    algo = "transfer" if args.mode == "reward" else "direct"
+    algo = TRANSFER_MODES[args.mode]
     overrides = [
         f"env={args.env}",
         f"algo={algo}",
@@ -468,10 +473,12 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
 
 
 def transfer() -> None:
-    """`gac-transfer run=<source run> env=<target env> [num_steps=N] [seed=k] [mode=reward|direct]
-    [gac-train overrides]`: a new run in `outputs/transfer/<target>/<source algo>/<time>_<id>`
-    that trains SAC from scratch on the source run's frozen learned reward in the target env
-    (`algo=transfer`; num_steps defaults to the source's), or with `mode=direct` evaluates the
+    """`gac-transfer run=<source run> env=<target env> [num_steps=N] [seed=k]
+    [mode=reward|finetune|direct] [gac-train overrides]`: a new run in
+    `outputs/transfer/<target>/<source algo>/<time>_<id>` that trains SAC from scratch on the
+    source run's frozen learned reward in the target env (`algo=transfer`; num_steps defaults to
+    the source's), with `mode=finetune` the same from the source's own SAC
+    (`algo=transfer_finetune`), or with `mode=direct` evaluates the
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
     shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
     gac-evaluate and gac-report treat it as any run."""

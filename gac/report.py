@@ -345,7 +345,9 @@ def column_label(cfg) -> str:
     DIRECT from a shipped expert (`algo.source=expert:<env>`) `direct (expert)`."""
     algo = cfg.algo.name
     if algo == "transfer":
-        return f"{transfer_source_algo(cfg) or 'transfer'} reward"
+        start = OmegaConf.select(cfg, "algo.dmc.start", default="scratch")
+        suffix = " (from its policy)" if start == "source" else ""
+        return f"{transfer_source_algo(cfg) or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
         return "direct (expert)"
     if algo == "gac" and cfg.get("score") is not None:

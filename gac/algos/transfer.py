@@ -96,6 +96,20 @@ def source_sac_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     return dict(dmc.get("sac", dmc))
 
 
+def source_agent_state(source: str | Path) -> dict[str, Any]:
+    """The agent state of a source run's final (else latest) checkpoint."""
+    for name in (FINAL, LATEST):
+        path = Path(source) / "checkpoints" / name
+        if path.is_file():
+            return load_checkpoint(path)["agent"]
+    raise UserError(f"transfer source {source} has no checkpoint")
+
+
+# What a warm start (`start="source"`) copies of the source's SAC: its networks and temperature,
+# not its optimizer moments or noise generator (each transfer seed draws its own noise).
+WARM_START_KEYS = ("encoder", "encoder_target", "actor", "critic", "critic_target")
+
+
 def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Actor:
     """The source run's SAC actor (any DMC agent built on SAC, or BC), from final/latest.pt;
     `expert:<env>`: the env's shipped expert actor."""
@@ -106,13 +120,7 @@ def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Acto
         check_shapes(dims, obs_dim, action_dim, f"the shipped expert of {expert_env}")
         return actor.requires_grad_(False)
     sac_cfg = source_sac_config(source_config(source))
-    for name in (FINAL, LATEST):
-        path = Path(source) / "checkpoints" / name
-        if path.is_file():
-            agent = load_checkpoint(path)["agent"]
-            break
-    else:
-        raise UserError(f"transfer source {source} has no checkpoint")
+    agent = source_agent_state(source)
     actor_state = agent["sac"]["actor"] if "sac" in agent else agent.get("actor")
     if actor_state is None:
         raise UserError(f"transfer source {source} holds no SAC actor")
@@ -129,13 +137,17 @@ def load_source_actor(source: str | Path, obs_dim: int, action_dim: int) -> Acto
 
 
 class FrozenRewardSAC(Agent):
-    """SAC trained from scratch on a source run's frozen learned reward.
+    """SAC trained on a source run's frozen learned reward, from scratch (Table 3) or from the
+    source's own SAC.
 
     Args:
         obs_shape: `(D,)`; action_dim: A; source: the source run directory;
         sac: SAC's keyword arguments (from the rl preset); `init_temperature: None` takes the
             source run's, so each reward is re-optimised at the temperature it was learned
             with (GAC's sigmoid reward spreads little: experiment=table2_cpu learns it at 0.01);
+        start: "scratch" (fresh networks), or "source": the source's SAC networks and
+            temperature (`WARM_START_KEYS`; the same architecture), re-optimised from the
+            policy that learned the reward (`algo=transfer_finetune`);
         device, seed.
     """
 
@@ -147,9 +159,12 @@ class FrozenRewardSAC(Agent):
         action_dim: int,
         source: str,
         sac: Mapping[str, Any],
+        start: str = "scratch",
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
+        if start not in ("scratch", "source"):
+            raise UserError(f"start must be scratch or source; got {start!r}")
         obs_dim = check_state_observations(obs_shape, self.name)
         self.source = str(source)
         self.device = torch.device(device)
@@ -159,6 +174,25 @@ class FrozenRewardSAC(Agent):
             sac["init_temperature"] = source_sac_config(source_config(source))["init_temperature"]
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         self.sac.reward_fn = self.policy_reward
+        if start == "source":
+            self.start_from_source()
+
+    def start_from_source(self) -> None:
+        """Copy the source's SAC networks and temperature into this SAC (UserError if the
+        architectures differ, e.g. another rl preset)."""
+        state = source_agent_state(self.source).get("sac")
+        if state is None:
+            raise UserError(f"transfer source {self.source} holds no SAC to start from")
+        try:
+            for key in WARM_START_KEYS:
+                getattr(self.sac, key).load_state_dict(state[key])
+        except RuntimeError as exc:  # shape mismatch
+            raise UserError(
+                f"the SAC of {self.source} does not fit this run's (use the source's rl preset): "
+                f"{str(exc).splitlines()[0]}"
+            ) from None
+        with torch.no_grad():
+            self.sac.log_alpha.copy_(state["log_alpha"])
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """r_theta(x, a) `[B, 1]` of the frozen source reward."""

@@ -141,7 +141,7 @@ def test_gac_transfer_command(tmp_path, sources, console_script) -> None:
         ([f"run={sources['gac']}", "env=gridworld"], "is not a DMC env"),
         ([f"run={sources['gac']}", "env=no_such_env"], "unknown env 'no_such_env'"),
         ([f"run={tmp_path}", "env=mock_reach"], "not a gac run directory"),
-        ([f"run={sources['gac']}", "env=mock_reach", "mode=both"], "mode must be reward or direct"),
+        ([f"run={sources['gac']}", "env=mock_reach", "mode=both"], "mode must be one of reward"),
         (["run=expert:walker_walk", "env=walker_walk_slippery"], "no learned reward to transfer"),
         (["run=expert:no_such_env", "env=mock_reach", "mode=direct"], "no shipped expert"),
     ]:
@@ -232,3 +232,39 @@ def test_table3_protocols_compose(experiment, algo, steps) -> None:
     else:
         assert cfg.env.perturb.surface_friction == 0.2
         assert cfg.rl.name == ("paper" if "paper" in experiment else "cpu")
+
+
+def test_finetune_starts_from_the_source_sac_and_keeps_the_reward_frozen(tmp_path, sources) -> None:
+    from gac.report import column_label
+
+    overrides = [*TRANSFER, "algo=transfer_finetune", f"algo.source={sources['gac']}"]
+    cfg = compose_train(overrides)
+    ws = make_workspace(cfg, tmp_path / "ft")
+    source = load_checkpoint(sources["gac"] / "checkpoints" / "final.pt")["agent"]["sac"]
+    for key in ("actor", "critic", "critic_target"):
+        for k, v in getattr(ws.agent.sac, key).state_dict().items():
+            torch.testing.assert_close(v, source[key][k], rtol=0, atol=0)
+    assert ws.agent.sac.log_alpha.item() == pytest.approx(float(source["log_alpha"]))
+    reward_before, actor_before = _flat(ws.agent.reward_net), _flat(ws.agent.sac.actor)
+    ws.train()
+    assert torch.equal(_flat(ws.agent.reward_net), reward_before)
+    assert not torch.equal(_flat(ws.agent.sac.actor), actor_before)
+    assert column_label(cfg) == "gac reward (from its policy)"
+    assert column_label(compose_train([*TRANSFER, "algo=transfer", "algo.source=x"])) == (
+        "transfer reward"  # an unreadable source: the label says so
+    )
+    with pytest.raises(UserError, match="does not fit this run's"):
+        make_workspace(compose_train([*overrides, "rl.hidden_dim=16"]), tmp_path / "x")
+
+
+def test_gac_transfer_modes_pick_their_algo(sources) -> None:
+    from omegaconf import OmegaConf
+
+    from gac.cli import transfer_overrides
+
+    for mode, algo in (("reward", "transfer"), ("finetune", "transfer_finetune")):
+        args = OmegaConf.create(
+            {"run": str(sources["gac"]), "env": "mock_reach", "mode": mode, "num_steps": None,
+             "seed": None}
+        )  # fmt: skip
+        assert f"algo={algo}" in transfer_overrides(args, [])
