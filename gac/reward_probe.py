@@ -73,18 +73,16 @@ def rollout(env_cfg: dict[str, Any], policy: Policy, num_steps: int, seed: int):
     return np.stack(obs), np.stack(actions), np.asarray(rewards)
 
 
-def probe_policies(env_cfg: dict[str, Any], seed: int) -> dict[str, Policy]:
+def probe_policies(env_name: str, num_actions: int, seed: int) -> dict[str, Policy]:
     """The behaviours probed in the env: uniform random actions, zero actions, and the shipped
     expert's mean action where the env has one."""
-    env = make_env(env_cfg["domain"], env_cfg["task"], seed)
-    num_actions = action_dim(env)
     rng = np.random.default_rng(seed)
     policies: dict[str, Policy] = {
         "random": lambda obs: rng.uniform(-1.0, 1.0, num_actions),
         "zero": lambda obs: np.zeros(num_actions),
     }
     try:
-        expert = load_expert_policy(env_cfg["name"])
+        expert = load_expert_policy(env_name)
     except UserError:  # no shipped expert for this env
         return policies
     policies["shipped expert"] = expert.act
@@ -119,7 +117,7 @@ def probe(
             demos.obs.numpy(),
         )
     }
-    for name, policy in probe_policies(env_cfg, seed).items():
+    for name, policy in probe_policies(env_cfg["name"], action_dim(env), seed).items():
         obs, action, true = rollout(env_cfg, policy, num_steps, seed)
         results[f"{name} policy ({env_cfg['name']})"] = summary(
             learned_reward(reward, obs, action), true, obs
