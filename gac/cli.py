@@ -501,17 +501,23 @@ def transfer() -> None:
 
 
 def report() -> None:
-    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>]`: Markdown tables of the final
-    `metric` over seeds (default: eval/reward_mse or eval/episode_reward by family): mean ± std,
-    IQM with stratified-bootstrap 95% intervals, probability of improvement; a `.json` twin and
-    PNG curves; a metric no run reports exits 2 with `error: ...`, writing nothing."""
+    """`gac-report <sweep dir> [out=<file.md>] [metric=<key>] [include=<report.json>,...]`:
+    Markdown tables of the final `metric` over seeds (default: eval/reward_mse or
+    eval/episode_reward by family): mean ± std, IQM with stratified-bootstrap 95% intervals,
+    probability of improvement; a `.json` twin and PNG curves; `include` adds the cells of earlier
+    reports (whose run directories are gone) to the sweep's. A metric no run reports, or an
+    included file that cannot be merged, exits 2 with `error: ...`, writing nothing."""
     from gac.report import write_report
+
+    usage = "usage: gac-report <sweep dir> [out=<file.md>] [metric=<key>] [include=<a.json>,...]"
 
     def main(argv: list[str]) -> None:
         if not argv or "=" in argv[0]:
-            raise UserError("usage: gac-report <sweep dir> [out=<file.md>] [metric=<key>]")
-        args = parse_args(argv[1:], (), {"out": None, "metric": None})
-        path = write_report(Path(argv[0]), Path(args.out) if args.out else None, args.metric)
+            raise UserError(usage)
+        args = parse_args(argv[1:], (), {"out": None, "metric": None, "include": None})
+        include = [Path(p) for p in str(args.include).split(",") if p] if args.include else []
+        out = Path(args.out) if args.out else None
+        path = write_report(Path(argv[0]), out, args.metric, include)
         print(path.read_text())
 
     _run_command(main)

@@ -28,7 +28,9 @@ runs' means of their last three evaluations, null with fewer},
 only when there is an expert, `probability_of_improvement` only with a `gac...` column beside
 another, `source` only with transfer or DIRECT runs: `{env: {algo: [{"run", "env", "algo",
 "num_demos", "return"}]}}`, the source runs each such cell re-used and their own final return,
-also a Markdown table).
+also a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
+`expert`) and `included` (only with `include=`: the earlier report JSONs whose cells were merged
+in, `gac.report_include`).
 The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories. Curves (one PNG per env)
@@ -72,6 +74,7 @@ from __future__ import annotations
 
 import json
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -80,10 +83,11 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from gac import report_stats
+from gac.algos.transfer import SOURCE_FILE, describe_source
 from gac.checkpoint import atomic_write_text
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
-from gac.experts import expert_info, expert_source_env
+from gac.experts import expert_source_env
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
 
 EXPERT_LABEL = "expert (demos)"
@@ -121,6 +125,7 @@ class Run:
     status: str
     final: dict[str, Any]
     records: list[dict[str, Any]]
+    source: dict[str, Any] | None = None  # source.json of a transfer or DIRECT run
 
     @property
     def env(self) -> str:
@@ -128,7 +133,7 @@ class Run:
 
     @property
     def label(self) -> str:
-        return column_label(self.cfg)
+        return column_label(self.cfg, (self.source or {}).get("algo"))
 
 
 @dataclass
@@ -160,7 +165,7 @@ class Summary:
     protocol: dict[str, Any] = field(default_factory=dict)
     # (env, algo) -> {number of demonstrations: final values}, when the runs use several
     by_demos: dict[tuple[str, str], dict[int, list[float]]] = field(default_factory=dict)
-    # (env, algo) -> {source run dir: source_entry}, for runs built from a source run (Table 3)
+    # (env, algo) -> {source run dir: describe_source}, for runs built from a source run (Table 3)
     sources: dict[tuple[str, str], dict[str, dict[str, Any]]] = field(
         default_factory=lambda: defaultdict(dict)
     )
@@ -286,6 +291,7 @@ def load_run(run_dir: Path) -> Run:
         status=run_status(final),
         final=final or {},
         records=read_metrics(run_dir / METRICS_JSONL),
+        source=_read_source(run_dir),
     )
 
 
@@ -298,22 +304,13 @@ def transfer_source_algo(cfg) -> str | None:
     return str(OmegaConf.load(path).algo.name)
 
 
-def source_entry(source: str) -> dict[str, Any]:
-    """What a transfer or DIRECT run was built from: `{"run", "env", "algo", "num_demos",
-    "return"}` (the source run's own final `eval/episode_reward`; null fields when unreadable)."""
-    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
-    if (expert_env := expert_source_env(source)) is not None:  # DIRECT from a shipped expert
-        info = expert_info(expert_env)
-        entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
-        entry["return"] = info.get("eval_return")
-        return entry
-    path = Path(source)
-    if (path / "config.yaml").is_file():
-        cfg = OmegaConf.load(path / "config.yaml")
-        entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
-    final = _read_final(path) or {}
-    entry["return"] = final.get("eval/episode_reward")
-    return entry
+def _read_source(run_dir: Path) -> dict[str, Any] | None:
+    """The run's `source.json` (what a transfer or DIRECT run was built from), None without."""
+    try:
+        entry = json.loads((run_dir / SOURCE_FILE).read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    return entry if isinstance(entry, dict) else None
 
 
 # Table 3's column order (the paper's: DIRECT, then the rewards, then the oracle); applied
@@ -339,15 +336,16 @@ def ordered_columns(labels) -> list[str]:
     return sorted(labels, key=lambda label: (rank(label), label))
 
 
-def column_label(cfg) -> str:
+def column_label(cfg, source_algo: str | None = None) -> str:
     """Column name: the algo, GAC with its score learner (and its non-default reward states);
-    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`;
-    DIRECT from a shipped expert (`algo.source=expert:<env>`) `direct (expert)`."""
+    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`
+    (`source_algo`, from the run's source.json, else read from the source run); DIRECT from a
+    shipped expert (`algo.source=expert:<env>`) `direct (expert)`."""
     algo = cfg.algo.name
     if algo == "transfer":
         start = OmegaConf.select(cfg, "algo.dmc.start", default="scratch")
         suffix = " (from its policy)" if start == "source" else ""
-        return f"{transfer_source_algo(cfg) or 'transfer'} reward{suffix}"
+        return f"{source_algo or transfer_source_algo(cfg) or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
         return "direct (expert)"
     if algo == "gac" and cfg.get("score") is not None:
@@ -489,7 +487,7 @@ def _add_run(
         summary.curves[(run.env, label)].append(curve)
     source = OmegaConf.select(run.cfg, "algo.source", default=None)
     if source and str(source) not in summary.sources[(run.env, label)]:
-        summary.sources[(run.env, label)][str(source)] = source_entry(str(source))
+        summary.sources[(run.env, label)][str(source)] = run.source or describe_source(str(source))
 
 
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
@@ -894,7 +892,8 @@ def report_json(
     }
     if summary.expert:
         doc["expert"] = {env: float(np.mean(r)) for env, r in sorted(summary.expert.items())}
-    if summary.sources:  # {env: {algo: [source_entry per source run]}} (Table 3's rows)
+        doc["expert_returns"] = {env: list(r) for env, r in sorted(summary.expert.items())}
+    if summary.sources:  # {env: {algo: [describe_source per source run]}} (Table 3's rows)
         sources: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
         for (env, algo), entries in sorted(summary.sources.items()):
             sources[env][algo] = [entries[run] for run in sorted(entries)]
@@ -1034,22 +1033,35 @@ def json_path_for(out: Path) -> Path:
     return path
 
 
-def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = None) -> Path:
+def write_report(
+    sweep_dir: Path,
+    out: Path | None = None,
+    metric: str | None = None,
+    include: Sequence[Path] = (),
+) -> Path:
     """Write `<sweep>/report.md` (or `out`), its `.json` twin and curve PNGs beside it; returns
-    the Markdown path. Raises ValueError (writing nothing) for a `metric` no run reports."""
+    the Markdown path. `include`: earlier report JSONs whose cells join the sweep's
+    (`gac.report_include`). Raises ValueError (writing nothing) for a `metric` no run reports,
+    UserError (writing nothing) for an included file that cannot be merged."""
+    from gac.report_include import include_report, included_markdown
+
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise UserError(f"not a directory: {sweep_dir}")
     paths = find_runs(sweep_dir)
-    if not paths:
+    if not paths and not include:
         raise UserError(f"no runs (folders with config.yaml) under {sweep_dir}")
     out = Path(out) if out else sweep_dir / "report.md"
     json_out = json_path_for(out)
     runs = [load_run(p) for p in paths]
     check_metric(runs, metric)
     summary = collect(runs, metric, sweep_dir)
+    included = [include_report(summary, Path(path)) for path in include]
     name = metric or "final metric (mean ± std (seeds))"
-    text = f"# Report for {sweep_dir}\n\n{runs_line(summary)}\n\n" + markdown_table(summary, name)
+    text = f"# Report for {sweep_dir}\n\n{runs_line(summary)}\n\n"
+    if included:
+        text += included_markdown(included) + "\n"
+    text += markdown_table(summary, name)
     stats = report_statistics(summary)
     text += "\n" + iqm_markdown(summary, stats)
     if improvement := improvement_markdown(stats, summary):
@@ -1075,6 +1087,8 @@ def write_report(sweep_dir: Path, out: Path | None = None, metric: str | None = 
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
     doc = report_json(summary, sweep_dir, stats)
+    if included:
+        doc["included"] = included
     atomic_write_text(json_out, json.dumps(doc, indent=2) + "\n")
     atomic_write_text(out, text)
     return out

@@ -9,6 +9,9 @@ Two agents the DMC Workspace trains like any other, built from a *source run* di
   `source=expert:<env>` the env's shipped expert (`gac.experts`), acting deterministically in
   the target env, never updated.
 
+Each such run records what it was built from in `source.json` (`describe_source`: the source's
+env, algorithm, demonstrations and final return), so its report needs no copy of the source run.
+
 `check_source` refuses what cannot be transferred: a run without a learned reward (bc, dac,
 sac: DAC's logit is a discriminator, not a reward), and observation / action shapes that
 differ from the target env's.
@@ -16,6 +19,7 @@ differ from the target env's.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -37,10 +41,34 @@ from gac.algos.sac import Actor, mean_action
 from gac.checkpoint import FINAL, LATEST, load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.errors import UserError
-from gac.experts import expert_source_env, load_expert_actor
+from gac.experts import expert_info, expert_source_env, load_expert_actor
+from gac.logging import METRICS_FINAL
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
+SOURCE_FILE = "source.json"  # in a transfer or DIRECT run: describe_source of its source
+
+
+def describe_source(source: str) -> dict[str, Any]:
+    """What a transfer or DIRECT run is built from: `{"run", "env", "algo", "num_demos",
+    "return"}` (the source run's own final `eval/episode_reward`; null fields when unreadable),
+    for a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and return."""
+    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
+    if (expert_env := expert_source_env(source)) is not None:
+        info = expert_info(expert_env)
+        entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
+        entry["return"] = info.get("eval_return")
+        return entry
+    path = Path(source)
+    if (path / "config.yaml").is_file():
+        cfg = OmegaConf.load(path / "config.yaml")
+        entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
+    try:
+        final = json.loads((path / METRICS_FINAL).read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        final = {}
+    entry["return"] = final.get("eval/episode_reward") if isinstance(final, dict) else None
+    return entry
 
 
 def source_config(source: str | Path) -> dict[str, Any]:

@@ -28,7 +28,8 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from gac.checkpoint import FINAL, CheckpointError, load_checkpoint
+from gac.algos.transfer import SOURCE_FILE, describe_source
+from gac.checkpoint import FINAL, CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.data.replay import ReplayBuffer
@@ -79,6 +80,16 @@ class DMCWorkspace(Workspace):
             image_size=int(e.get("image_size", 84)),
             perturb=OmegaConf.to_container(e.perturb, resolve=True) if e.get("perturb") else None,
         )
+
+    def prepare(self) -> None:
+        """The base's `prepare`, then a transfer or DIRECT run writes what it is built from to
+        `source.json`, once (kept when the source run is later moved or deleted; gac-report
+        reads it)."""
+        super().prepare()
+        source = self.cfg.algo.get("source")
+        path = self.run_dir / SOURCE_FILE
+        if source is not None and not path.exists():
+            atomic_write_json(path, describe_source(str(source)))
 
     def make_agent(self) -> Any:
         """Instantiate `cfg.algo.dmc` with runtime shapes (and demonstrations if it asks)."""

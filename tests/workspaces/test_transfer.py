@@ -4,11 +4,13 @@ frozen reward, DIRECT, resume, the gac-transfer command and its refusals."""
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 from pathlib import Path
 
 import pytest
 import torch
+from omegaconf import OmegaConf
 
 from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
@@ -209,6 +211,19 @@ def test_the_report_labels_transfer_columns_by_their_source(tmp_path, sources) -
         assert (entry["env"], entry["num_demos"]) == ("mock_reach", 1)
         assert entry["return"] == source_final["eval/episode_reward"]
     assert str(sources["gac"]) in (tmp_path / "sweep" / "report.md").read_text()
+    # the summary files alone (a source run since deleted) report the same: source.json
+    for algo in ("transfer", "direct"):
+        copy = tmp_path / "kept" / algo
+        copy.mkdir(parents=True)
+        for name in ("metrics.json", "metrics.jsonl", "source.json"):
+            shutil.copy(tmp_path / "sweep" / algo / name, copy / name)
+        cfg = OmegaConf.load(tmp_path / "sweep" / algo / "config.yaml")
+        cfg.algo.source = str(tmp_path / "deleted")
+        OmegaConf.save(cfg, copy / "config.yaml")
+    write_report(tmp_path / "kept")
+    kept = json.loads((tmp_path / "kept" / "report.json").read_text())
+    assert kept["results"] == doc["results"]
+    assert kept["source"]["mock_reach"]["gac reward"] == doc["source"]["mock_reach"]["gac reward"]
 
 
 @pytest.mark.parametrize(
