@@ -132,3 +132,35 @@ def test_the_console_script_takes_a_comma_separated_include(tmp_path, console_sc
     )
     assert out.returncode == 0, out.stderr
     assert "700 ± 2e+02 (n=3)" in out.stdout
+
+
+def test_included_diagnostics_and_experts_join_the_sweeps(tmp_path) -> None:
+    """GCL's effective sample size per run (Table 1's diagnostic) and an imitation report's
+    expert column come through an include as they were written."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    for sweep, seed, ess in ((first, 0, (4.0, 2.0)), (second, 1, (8.0, 6.0))):
+        run = sweep / f"gcl_{seed}"
+        run.mkdir(parents=True)
+        cfg = {"env": {"name": "kw_edu", "family": "kw"}, "algo": {"name": "gcl"}, "seed": seed}
+        OmegaConf.save(cfg, run / "config.yaml")
+        records = [{"step": i, "train/effective_sample_size": v} for i, v in enumerate(ess)]
+        (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+        (run / "metrics.json").write_text(json.dumps({"eval/reward_mse": 0.1 * (seed + 1)}))
+    write_report(first, out=tmp_path / "first.md")
+    write_report(second, out=tmp_path / "merged.md", include=[tmp_path / "first.json"])
+    doc = json.loads((tmp_path / "merged.json").read_text())
+    assert doc["results"] == {"kw_edu": {"gcl": [0.1, 0.2]}}
+    assert doc["diagnostics"]["train/effective_sample_size"]["kw_edu"]["gcl"] == {
+        "mean": [3.0, 7.0],
+        "min": [2.0, 6.0],
+        "last": [2.0, 6.0],
+    }
+    report = json.loads((tmp_path / "first.json").read_text())
+    report["expert"] = {"kw_edu": 1.0}  # an expert column without its returns (older files)
+    (tmp_path / "old.json").write_text(json.dumps(report))
+    with pytest.raises(UserError, match="expert column for kw_edu without the demonstrations"):
+        write_report(second, include=[tmp_path / "old.json"])
+    report["expert_returns"] = {"kw_edu": [0.5, 1.5]}
+    (tmp_path / "old.json").write_text(json.dumps(report))
+    write_report(second, out=tmp_path / "merged.md", include=[tmp_path / "old.json"])
+    assert json.loads((tmp_path / "merged.json").read_text())["expert"] == {"kw_edu": 1.0}
