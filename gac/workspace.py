@@ -40,6 +40,7 @@ from gac.errors import ConfigMismatchError, DivergenceError, UserError
 from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 from gac.preemption import Preempted, PreemptionGuard
+from gac.provenance import record_start
 
 RESOLVED_CONFIG = "config.yaml"
 # Config keys that may differ between a checkpoint and the run that resumes it: a larger
@@ -140,7 +141,9 @@ class Workspace(ABC):
 
     # ----- the run directory ------------------------------------------------------------------
     def prepare(self) -> None:
-        """Check and load `latest.pt` if present, then write `config.yaml`; idempotent.
+        """Check and load `latest.pt` if present, then write `config.yaml` and append this
+        start to `environment.json` (`gac.provenance`: the step and the library versions);
+        idempotent.
 
         Raises ConfigMismatchError (nothing written) when the checkpoint's config differs from
         the requested one outside `RESUMABLE_KEYS`, or when num_steps is below its step.
@@ -160,6 +163,7 @@ class Workspace(ABC):
             self.load_state_dict(state)
             self.resumed_from = self.step
             print(f"resuming {self.run_dir} from step {self.step} of {int(self.cfg.num_steps)}")
+        record_start(self.run_dir, self.step)
         self._prepared = True
 
     def check_resumable(self, state: Mapping[str, Any]) -> None:

@@ -1,0 +1,85 @@
+"""What software a run was trained with: `environment.json` in its run directory.
+
+Two runs of one config on one seed give the same metrics only with the same builds of the
+libraries under them (a MuJoCo or torch release changes the floating-point path, and with it
+every later step of an RL run). So each time a run starts or resumes, the Workspace appends an
+entry to `environment.json`: `{"starts": [{"step", "time", "python", "platform", "packages":
+{name: version or null}, "gac_commit", "gac_dirty"}]}` (`step`: 0 for a fresh start, else the
+checkpoint's step; the git fields null outside a git checkout). A run resumed under other
+versions shows it there; gac-report does not read it.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from gac.checkpoint import atomic_write_json
+
+ENVIRONMENT_FILE = "environment.json"
+# The distributions whose builds decide a run's numbers.
+PACKAGES = ("gac", "torch", "numpy", "mujoco", "dm-control", "hydra-core", "omegaconf")
+
+
+def package_versions(names: tuple[str, ...] = PACKAGES) -> dict[str, str | None]:
+    """`{distribution: installed version}`, None for one that is not installed."""
+    versions: dict[str, str | None] = {}
+    for name in names:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def _git(repo: Path, *args: str) -> str:
+    out = subprocess.run(
+        ["git", *args], cwd=repo, capture_output=True, text=True, check=True, timeout=10
+    )
+    return out.stdout.strip()
+
+
+def git_state(repo: Path) -> tuple[str | None, bool | None]:
+    """(HEAD commit, whether tracked files differ from it) when `repo` is the top of a git
+    checkout, else (None, None) (also without git, or for a package installed elsewhere)."""
+    try:
+        if Path(_git(repo, "rev-parse", "--show-toplevel")).resolve() != repo.resolve():
+            return None, None
+        commit = _git(repo, "rev-parse", "HEAD")
+        dirty = bool(_git(repo, "status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    return commit, dirty
+
+
+def environment_entry(step: int) -> dict[str, Any]:
+    """One `starts` entry: the step the run (re)starts at and the software it runs on."""
+    commit, dirty = git_state(Path(__file__).resolve().parents[1])  # the checkout holding gac/
+    return {
+        "step": int(step),
+        "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "packages": package_versions(),
+        "gac_commit": commit,
+        "gac_dirty": dirty,
+    }
+
+
+def record_start(run_dir: Path, step: int) -> None:
+    """Append this start's entry to `<run_dir>/environment.json` (atomically; an unreadable
+    earlier file is replaced by this one entry rather than stopping the run)."""
+    path = Path(run_dir) / ENVIRONMENT_FILE
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        starts = list(doc["starts"])
+    except (FileNotFoundError, json.JSONDecodeError, KeyError, TypeError):
+        starts = []
+    starts.append(environment_entry(step))
+    atomic_write_json(path, {"starts": starts})
