@@ -33,7 +33,8 @@ also a Markdown table), `expert_returns` (`{env: [true return per demonstration]
 in, `gac.report_include`).
 The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
-runs without it. Values are in the sorted order of the run directories. Curves (one PNG per env)
+runs without it. Values are in the sorted order of the run directories (after those of
+included reports). Curves (one PNG per env)
 are drawn from finished and incomplete runs, each run over the steps it reached: the mean over
 the runs that reached a step, its band a 95% bootstrap interval of that mean. Figures go beside
 the Markdown, named after it unless it is `report.md` (`out=docs/results/table2_cpu.md`:
