@@ -1057,7 +1057,7 @@ def write_report(
     runs = [load_run(p) for p in paths]
     check_metric(runs, metric)
     summary = collect(runs, metric, sweep_dir)
-    included = [include_report(summary, Path(path)) for path in include]
+    included = [include_report(summary, Path(path), paths) for path in include]
     name = metric or "final metric (mean ± std (seeds))"
     text = f"# Report for {sweep_dir}\n\n{runs_line(summary)}\n\n"
     if included:

@@ -6,7 +6,10 @@ of the last three evaluations, run counts, exclusions, sources, diagnostics) joi
 sweep's runs, each value kept as it was written, so the table is still computed from real runs.
 The included values come first in each cell, then the sweep's (in their run order); curves are
 drawn from the sweep's runs only (an included report stores none), and the merged JSON lists
-each included file under `"included"`: `[{"report", "sweep", "runs": {env: {algo: n}}}]`.
+each included file under `"included"`: `[{"report", "sweep", "runs": {env: {algo: n}},
+"superseded"}]`. An included run that was incomplete there and is a run directory of the sweep
+(killed then, resumed or rerun since) is the same run: only the sweep's copy counts, and
+`superseded` lists it.
 
 Refused, naming the file (`UserError`): a file that is missing or not a gac-report JSON, one
 with per-demonstrations cells (`by_num_demos`, Figure 2), a protocol setting or an env's metric
@@ -19,11 +22,12 @@ the same seed reproduces its value exactly, another seed does not).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from gac.errors import UserError
-from gac.report import COUNT_KEYS, Summary
+from gac.report import COUNT_KEYS, INCOMPLETE, Summary
 
 # Protocol entries that may differ between the parts (they are merged) rather than must agree.
 _PER_ENV_SETTINGS = ("num_steps", "eval_every_steps")
@@ -191,18 +195,38 @@ def _merge_diagnostics(summary: Summary, doc: dict[str, Any]) -> None:
                 summary.diagnostics[(trace, env, algo)][:0] = per_run
 
 
-def _merge_excluded(summary: Summary, doc: dict[str, Any], path: Path) -> None:
+def superseded_runs(doc: dict[str, Any], sweep_runs: Sequence[Path]) -> list[dict[str, Any]]:
+    """The included report's incomplete runs whose run directory is one of the sweep's: the
+    same run, killed when that report was written and since resumed or rerun, so only the
+    sweep's copy counts."""
+    ours = {Path(p).resolve() for p in sweep_runs}
+    sweep = Path(doc.get("sweep", "?"))
+    return [
+        entry
+        for entry in doc.get("excluded", [])
+        if entry.get("status") == INCOMPLETE and (sweep / entry["run"]).resolve() in ours
+    ]
+
+
+def _merge_excluded(
+    summary: Summary, doc: dict[str, Any], path: Path, superseded: list[dict[str, Any]]
+) -> None:
     sweep = doc.get("sweep", "?")
     summary.excluded[:0] = [
         {**entry, "run": f"{sweep}/{entry['run']}", "report": str(path)}
         for entry in doc.get("excluded", [])
+        if entry not in superseded
     ]
+    for entry in superseded:
+        summary.cells[(entry["env"], entry["algo"])].counts[INCOMPLETE] -= 1
 
 
-def include_report(summary: Summary, path: Path) -> dict[str, Any]:
+def include_report(summary: Summary, path: Path, sweep_runs: Sequence[Path] = ()) -> dict[str, Any]:
     """Merge the report JSON at `path` into `summary` (see the module docstring); returns its
-    `"included"` entry. Checks everything before changing `summary`."""
+    `"included"` entry. `sweep_runs`: the sweep's run directories (an included incomplete run
+    among them is superseded). Checks everything before changing `summary`."""
     doc = load_report(path)
+    superseded = superseded_runs(doc, sweep_runs)
     our_columns: dict[str, list[str]] = {}
     for env, algo in summary.cells:
         our_columns.setdefault(env, []).append(algo)
@@ -217,14 +241,19 @@ def include_report(summary: Summary, path: Path) -> dict[str, Any]:
     _merge_cells(summary, doc)
     _merge_sources(summary, doc, path)
     _merge_diagnostics(summary, doc)
-    _merge_excluded(summary, doc, path)
+    _merge_excluded(summary, doc, path, superseded)
     runs = {
         env: {
             algo: sum(int(counts.get(k, 0)) for k in COUNT_KEYS) for algo, counts in cells.items()
         }
         for env, cells in doc["runs"].items()
     }
-    return {"report": str(path), "sweep": doc.get("sweep"), "runs": runs}
+    for entry in superseded:
+        runs[entry["env"]][entry["algo"]] -= 1
+    included = {"report": str(path), "sweep": doc.get("sweep"), "runs": runs}
+    if superseded:
+        included["superseded"] = [f"{doc.get('sweep')}/{e['run']}" for e in superseded]
+    return included
 
 
 def included_markdown(included: list[dict[str, Any]]) -> str:

@@ -164,3 +164,20 @@ def test_included_diagnostics_and_experts_join_the_sweeps(tmp_path) -> None:
     (tmp_path / "old.json").write_text(json.dumps(report))
     write_report(second, out=tmp_path / "merged.md", include=[tmp_path / "old.json"])
     assert json.loads((tmp_path / "merged.json").read_text())["expert"] == {"kw_edu": 1.0}
+
+
+def test_a_run_incomplete_in_the_included_report_and_finished_in_the_sweep_counts_once(
+    tmp_path,
+) -> None:
+    """direct_1 was killed when the first report was written; rerun in the same directory, it
+    is the same run: its value counts, the old incomplete entry does not."""
+    included = earlier_report(tmp_path)
+    save_run(tmp_path / "first" / "direct_1", "direct", 1, 945.0)
+    write_report(tmp_path / "first", out=tmp_path / "merged.md", include=[included])
+    doc = json.loads((tmp_path / "merged.json").read_text())
+    assert doc["results"]["walker_walk_slippery"]["direct"] == [950.0, 945.0]
+    assert doc["runs"]["walker_walk_slippery"]["direct"]["incomplete"] == 0
+    assert doc["excluded"] == []
+    (entry,) = doc["included"]
+    assert entry["superseded"] == [f"{tmp_path / 'first'}/direct_1"]
+    assert entry["runs"]["walker_walk_slippery"] == {"direct": 1, "sac": 2}
