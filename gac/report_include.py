@@ -15,8 +15,8 @@ Refused, naming the file (`UserError`): a file that is missing or not a gac-repo
 with per-demonstrations cells (`by_num_demos`, Figure 2), a protocol setting or an env's metric
 that differs from the sweep's (or from another included file's), an expert column without its
 demonstration returns (`expert_returns`, written since this option exists), and a run of the
-sweep whose final value is already in the included cell (the same run counted twice: a rerun of
-the same seed reproduces its value exactly, another seed does not).
+sweep whose final value is already in the included cell (the same run counted twice: two
+different runs all but never end on the same float).
 """
 
 from __future__ import annotations
