@@ -64,6 +64,16 @@ def atomic_write_json(path: str | Path, value: Any, indent: int = 1) -> None:
     atomic_write_text(path, text)
 
 
+def read_json_object(path: str | Path) -> dict[str, Any] | None:
+    """The JSON object in `path`, or None when the file is absent, unreadable or not an object
+    (a summary file of a run that is still being written, or of another kind)."""
+    try:
+        value = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
     """Save `state` (state_dicts, counters, RNG states, config) to `path` atomically."""
     atomic_write(path, lambda f: torch.save(state, f))

@@ -11,7 +11,6 @@ versions shows it there; gac-report does not read it.
 
 from __future__ import annotations
 
-import json
 import platform
 import subprocess
 import sys
@@ -20,7 +19,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from gac.checkpoint import atomic_write_json
+from gac.checkpoint import atomic_write_json, read_json_object
 
 ENVIRONMENT_FILE = "environment.json"
 # The distributions whose builds decide a run's numbers.
@@ -76,10 +75,7 @@ def record_start(run_dir: Path, step: int) -> None:
     """Append this start's entry to `<run_dir>/environment.json` (atomically; an unreadable
     earlier file is replaced by this one entry rather than stopping the run)."""
     path = Path(run_dir) / ENVIRONMENT_FILE
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        starts = list(doc["starts"])
-    except (FileNotFoundError, json.JSONDecodeError, KeyError, TypeError):
-        starts = []
+    starts = (read_json_object(path) or {}).get("starts")
+    starts = list(starts) if isinstance(starts, list) else []
     starts.append(environment_entry(step))
     atomic_write_json(path, {"starts": starts})

@@ -85,7 +85,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac import report_stats
 from gac.algos.transfer import SOURCE_FILE, describe_source
-from gac.checkpoint import atomic_write_text
+from gac.checkpoint import atomic_write_text, read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.experts import expert_source_env
@@ -269,11 +269,7 @@ def find_runs(sweep_dir: Path) -> list[Path]:
 
 def _read_final(run_dir: Path) -> dict[str, Any] | None:
     """The run's `metrics.json`, or None when absent or unreadable (a run still being written)."""
-    try:
-        final = json.loads((run_dir / METRICS_FINAL).read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    return final if isinstance(final, dict) else None
+    return read_json_object(run_dir / METRICS_FINAL)
 
 
 def run_status(final: dict[str, Any] | None) -> str:
@@ -307,11 +303,7 @@ def transfer_source_algo(cfg) -> str | None:
 
 def _read_source(run_dir: Path) -> dict[str, Any] | None:
     """The run's `source.json` (what a transfer or DIRECT run was built from), None without."""
-    try:
-        entry = json.loads((run_dir / SOURCE_FILE).read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    return entry if isinstance(entry, dict) else None
+    return read_json_object(run_dir / SOURCE_FILE)
 
 
 # Table 3's column order (the paper's: DIRECT, then the rewards, then the oracle); applied

@@ -19,7 +19,6 @@ differ from the target env's.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,7 @@ from gac.algos.imitation import (
     reward_for_critic,
 )
 from gac.algos.sac import Actor, mean_action
-from gac.checkpoint import FINAL, LATEST, load_checkpoint
+from gac.checkpoint import FINAL, LATEST, load_checkpoint, read_json_object
 from gac.data.batches import TransitionBatch
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env, load_expert_actor
@@ -63,11 +62,7 @@ def describe_source(source: str) -> dict[str, Any]:
     if (path / "config.yaml").is_file():
         cfg = OmegaConf.load(path / "config.yaml")
         entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
-    try:
-        final = json.loads((path / METRICS_FINAL).read_text(encoding="utf-8"))
-    except (FileNotFoundError, json.JSONDecodeError):
-        final = {}
-    entry["return"] = final.get("eval/episode_reward") if isinstance(final, dict) else None
+    entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
     return entry
 
 
