@@ -55,10 +55,6 @@ def load_report(path: Path) -> dict[str, Any]:
     return doc
 
 
-def _columns(results: dict[str, dict[str, Any]], env: str) -> list[str]:
-    return sorted(results.get(env, {}))
-
-
 def _per_column(value: Any, columns: list[str]) -> dict[str, Any]:
     """A per-env setting as `{column: value}` (a shared value applies to every column)."""
     if isinstance(value, dict):
@@ -230,7 +226,7 @@ def include_report(summary: Summary, path: Path, sweep_runs: Sequence[Path] = ()
     our_columns: dict[str, list[str]] = {}
     for env, algo in summary.cells:
         our_columns.setdefault(env, []).append(algo)
-    their_columns = {env: _columns(doc["runs"], env) for env in doc["runs"]}
+    their_columns = {env: sorted(cells) for env, cells in doc["runs"].items()}
     protocol = merge_protocols(summary.protocol, our_columns, doc["protocol"], their_columns, path)
     _check_not_counted_twice(summary, doc, path)
     _check_metrics(summary, doc, path)
