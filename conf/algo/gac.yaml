@@ -13,6 +13,8 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators): Theorem 2, e
   lr: 0.1                 # Adam step size on u = (theta - theta_init) / scale
   optimizer: adam         # adam | lbfgs
   l2: 0.0                 # ridge on u (a prior toward theta_init)
+  std_errors: true        # score=exact: sandwich standard errors of the discounted-likelihood
+                          # estimate in theta.json (Hessian by 2 x 63 gradient passes; l2 = 0)
   learned:                # score=learned (gac.algos.kw.learned): g_E, g_L learned by Eq. 4;
                           # network sizes, lr, alpha_g, batch_size come from the score group
     num_score_steps: 60   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step (Table 1:

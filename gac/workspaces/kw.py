@@ -180,9 +180,8 @@ class KWWorkspace(Workspace):
         return {**init_metrics, **final_eval, "train/steps": self.step}
 
     def _write_theta(self, theta: np.ndarray) -> None:
-        """theta.json: the estimate beside the truth and the start; for `mle` with
-        `algo.kw.std_errors` also BHHH and sandwich standard errors (gac.envs.kw.inference),
-        per parameter and for the reported reward contrasts."""
+        """theta.json: the estimate beside the truth and the start; with `algo.kw.std_errors`
+        also its standard errors (`_std_errors`)."""
         names = self.model.params.names
         record = {
             "names": list(names),
@@ -190,15 +189,32 @@ class KWWorkspace(Workspace):
             "theta_true": self.theta_true.tolist(),
             "theta_init": self.problem.theta_init.tolist(),
         }
-        if self.algo_name == "mle" and bool(self.algo_cfg.get("std_errors", False)):
-            try:
-                se = std_errors(self.model, np.asarray(theta), self.demos, scale=self.problem.scale)
-            except ValueError as exc:  # unidentified parameters: say so, keep the estimate
-                record["std_errors"] = f"not computed: {exc}"
-            else:
-                keys = ("std_err_bhhh", "std_err_sandwich", "contrasts", "num_agents")
-                record.update({k: se[k] for k in keys})
+        if bool(self.algo_cfg.get("std_errors", False)):
+            record.update(self._std_errors(np.asarray(theta)))
         atomic_write_json(self.run_dir / THETA_FILE, record)  # NaN (a frozen parameter): null
+
+    def _std_errors(self, theta: np.ndarray) -> dict[str, Any]:
+        """Standard errors (gac.envs.kw.inference) per parameter and for the reported reward
+        contrasts, for the estimators whose objective the exact engine differentiates: `mle`
+        (the likelihood: BHHH and sandwich) and exact `gac` (the discounted likelihood: the
+        sandwich); {} for the others, a `std_errors` reason where they cannot be computed."""
+        if self.algo_name == "mle":
+            discounted = False
+        elif self.algo_name == "gac" and str(self.cfg.score.name) == "exact":
+            discounted = True
+        else:
+            return {}
+        if float(self.algo_cfg.get("l2", 0.0)) != 0.0:
+            return {"std_errors": "not computed: l2 > 0 puts a prior on theta; these standard "
+                    "errors are those of the unpenalised objective"}  # fmt: skip
+        try:
+            se = std_errors(
+                self.model, theta, self.demos, scale=self.problem.scale, discounted=discounted
+            )
+        except ValueError as exc:  # unidentified parameters: say so, keep the estimate
+            return {"std_errors": f"not computed: {exc}"}
+        keys = ("std_err_bhhh", "std_err_sandwich", "contrasts", "num_agents")
+        return {k: se[k] for k in keys + (("std_err_bhhh_note",) if discounted else ())}
 
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
         """Metrics of the run's estimate (theta.json) on its demonstrations, plus the mean

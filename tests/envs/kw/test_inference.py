@@ -1,13 +1,14 @@
-"""Standard errors of the exact MLE: per-agent Bellman scores, the finite-difference Hessian,
-BHHH and sandwich covariances, contrasts, and 95% coverage of the truth by simulation."""
+"""Standard errors of the exact MLE and of exact GAC: per-agent Bellman scores, the
+finite-difference Hessian, BHHH and sandwich covariances, contrasts, and 95% coverage of the truth by simulation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from gac.algos.kw.estimators import KWProblem, ascend, mle_objective
+from gac.algos.kw.estimators import KWProblem, ascend, gac_exact_objective, mle_objective
 from gac.envs.kw.inference import (
+    CONTRASTS,
     contrast_std_error,
     contrast_vector,
     log_likelihood_hessian,
@@ -139,3 +140,90 @@ def test_95_percent_intervals_cover_the_truth(tiny):
         coverage = float(np.mean(hits[method]))
         assert 0.85 <= coverage <= 1.0, (method, coverage)
         assert np.mean(contrast_hits[method]) >= 0.8, method
+
+
+# ----- exact GAC: the discounted log-likelihood's maximiser (sandwich only) -----------------------
+def test_discounted_scores_and_hessian_are_those_of_gacs_objective(tiny):
+    model, theta, sol = tiny
+    demos = simulate(model, sol, 50, np.random.default_rng(3))
+    scores = score_contributions(model, theta, demos, discounted=True)
+    problem = KWProblem(model, demos, PathRewards(model, demos), theta, parameter_scale(
+        model.params.names))  # fmt: skip
+    for form in ("q_gradient", "occupancy"):
+        grad = gac_exact_objective(problem, form=form)(theta).grad
+        np.testing.assert_allclose(scores.mean(axis=0), grad, rtol=1e-9, atol=1e-12)
+    scale = _masked_scale(model)
+    free = scale > 0
+    hess = log_likelihood_hessian(model, theta, demos, scale, discounted=True)
+    v = np.where(free, np.random.default_rng(4).normal(size=63) * scale, 0.0)
+    eps = 1e-2
+
+    def total(th):
+        return demos.num_agents * log_likelihood(solve(model, th), demos, discount=model.delta)
+
+    second = (total(theta + eps * v) - 2 * total(theta) + total(theta - eps * v)) / eps**2
+    assert v[free] @ hess[np.ix_(free, free)] @ v[free] == pytest.approx(second, rel=1e-4)
+    plain = log_likelihood_hessian(model, theta, demos, scale)
+    assert not np.allclose(hess[np.ix_(free, free)], plain[np.ix_(free, free)])
+
+
+def test_gac_std_errors_are_sandwich_only_and_cover_the_truth(tiny):
+    """60 replications as in the MLE check, the estimate now exact GAC's (the discounted
+    log-likelihood's maximiser, L-BFGS from the truth): BHHH is not reported (None, with a
+    note), the sandwich's 95% intervals cover the truth 0.960 of the time over the 5 FREE
+    parameters (measured; per parameter 0.93-0.97). About 5 s."""
+    model, truth, sol = tiny
+    scale = _masked_scale(model)
+    free = scale > 0
+    hits = []
+    for rep in range(60):
+        demos = simulate(model, sol, 200, np.random.default_rng(1000 + rep))
+        problem = KWProblem(model, demos, PathRewards(model, demos), truth, scale)
+        path = list(ascend(gac_exact_objective(problem, form="occupancy"), truth, scale, 50, 0.0,
+                           "lbfgs"))  # fmt: skip
+        theta_hat = path[-1][1] if path else truth
+        out = std_errors(model, theta_hat, demos, scale=scale, discounted=True)
+        assert out["std_err_bhhh"] is None and out["cov_bhhh"] is None
+        assert "BHHH" in out["std_err_bhhh_note"]
+        assert all(c["std_err_bhhh"] is None for c in out["contrasts"].values())
+        se = np.array(out["std_err_sandwich"])[free]
+        hits.append(np.abs(theta_hat - truth)[free] <= 1.96 * se)
+    coverage = float(np.mean(hits))
+    assert 0.85 <= coverage <= 1.0, coverage
+
+
+@pytest.mark.parametrize(
+    ("overrides", "expected"),
+    [
+        (["algo=mle"], "bhhh+sandwich"),
+        (["algo=gac", "score=exact"], "sandwich"),
+        (["algo=gac", "score=exact", "algo.kw.l2=0.01"], "reason"),
+        (["algo=gac", "score=learned"], "none"),
+        (["algo=gcl"], "none"),
+    ],
+)
+def test_the_workspace_writes_the_standard_errors_each_estimator_has(overrides, expected):
+    """Through the real configs (the tiny model, its 5 FREE parameters): mle gets BHHH and
+    sandwich, exact gac the sandwich (BHHH None, with the note), a ridge prior a reason, the
+    others none."""
+    from gac.workspaces.kw import KWWorkspace
+    from tests.conftest import compose_train
+
+    cfg = compose_train(["env=kw_mil", "env.horizon=3", "env.exp_caps=2", "env.num_demos=200",
+                         "progress=false", *overrides])  # fmt: skip
+    ws = KWWorkspace(cfg, "/nonexistent")  # nothing is written: _std_errors only computes
+    ws.problem = ws.problem._replace(scale=_masked_scale(ws.model))
+    out = ws._std_errors(ws.theta_true)
+    free = ws.problem.scale > 0
+    if expected == "none":
+        assert out == {}
+    elif expected == "reason":
+        assert set(out) == {"std_errors"} and "l2" in out["std_errors"]
+    else:
+        assert np.all(np.array(out["std_err_sandwich"])[free] > 0)
+        assert out["num_agents"] == 200 and set(out["contrasts"]) == set(CONTRASTS)
+        if expected == "sandwich":
+            assert out["std_err_bhhh"] is None and "BHHH" in out["std_err_bhhh_note"]
+        else:
+            assert np.all(np.array(out["std_err_bhhh"])[free] > 0)
+            assert "std_err_bhhh_note" not in out

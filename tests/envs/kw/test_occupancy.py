@@ -108,9 +108,8 @@ def test_the_two_forms_agree_through_the_real_configs(tmp_path, algo) -> None:
     from tests.conftest import compose_train
 
     base = ["env=kw_edu", "env.horizon=4", "env.exp_caps=2", "env.num_demos=50", "num_steps=3",
-            f"algo={algo}", "algo.kw.optimizer=adam", "progress=false"]  # fmt: skip
-    if algo == "mle":
-        base.append("algo.kw.std_errors=false")
+            f"algo={algo}", "algo.kw.optimizer=adam", "algo.kw.std_errors=false",
+            "progress=false"]  # fmt: skip
     thetas = {}
     for form in ("occupancy", "q_gradient"):
         ws = make_workspace(compose_train([*base, f"algo.kw.form={form}"]), tmp_path / form)
