@@ -47,6 +47,18 @@ def _masked_scale(model, free=FREE) -> np.ndarray:
     return scale * keep
 
 
+def _replicate(model, sol, scale, rep, make_objective):
+    """Replication `rep` of a coverage check: 200 agents simulated at the truth, then the
+    estimate of `make_objective` over the free parameters (L-BFGS from the truth, <= 50
+    iterations, occupancy-route gradient); returns (demos, theta_hat)."""
+    truth = model.params.theta
+    demos = simulate(model, sol, 200, np.random.default_rng(1000 + rep))
+    problem = KWProblem(model, demos, PathRewards(model, demos), truth, scale)
+    objective = make_objective(problem, form="occupancy")
+    path = list(ascend(objective, truth, scale, 50, 0.0, "lbfgs"))
+    return demos, (path[-1][1] if path else truth)
+
+
 def test_agent_scores_sum_to_the_likelihood_gradient(tiny):
     model, theta, sol = tiny
     demos = simulate(model, sol, 50, np.random.default_rng(0))
@@ -123,11 +135,7 @@ def test_95_percent_intervals_cover_the_truth(tiny):
     hits = {"bhhh": [], "sandwich": []}
     contrast_hits = {"bhhh": [], "sandwich": []}
     for rep in range(60):
-        demos = simulate(model, sol, 200, np.random.default_rng(1000 + rep))
-        problem = KWProblem(model, demos, PathRewards(model, demos), truth, scale)
-        path = list(ascend(mle_objective(problem, form="occupancy"), truth, scale, 50, 0.0,
-                           "lbfgs"))  # fmt: skip
-        theta_hat = path[-1][1] if path else truth
+        demos, theta_hat = _replicate(model, sol, scale, rep, mle_objective)
         out = std_errors(model, theta_hat, demos, scale=scale)
         for method in hits:
             se = np.array(out[f"std_err_{method}"])[free]
@@ -177,11 +185,7 @@ def test_gac_std_errors_are_sandwich_only_and_cover_the_truth(tiny):
     free = scale > 0
     hits = []
     for rep in range(60):
-        demos = simulate(model, sol, 200, np.random.default_rng(1000 + rep))
-        problem = KWProblem(model, demos, PathRewards(model, demos), truth, scale)
-        path = list(ascend(gac_exact_objective(problem, form="occupancy"), truth, scale, 50, 0.0,
-                           "lbfgs"))  # fmt: skip
-        theta_hat = path[-1][1] if path else truth
+        demos, theta_hat = _replicate(model, sol, scale, rep, gac_exact_objective)
         out = std_errors(model, theta_hat, demos, scale=scale, discounted=True)
         assert out["std_err_bhhh"] is None and out["cov_bhhh"] is None
         assert "BHHH" in out["std_err_bhhh_note"]
