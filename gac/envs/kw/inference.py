@@ -120,8 +120,8 @@ def std_errors(
     """Standard errors of the MLE `theta` (model units) from `demos`, or with `discounted` of
     exact GAC's estimate (the discounted log-likelihood's maximiser: sandwich only).
 
-    hessian: (d, d) Hessian of the total log-likelihood in model units (default: central
-    differences, `log_likelihood_hessian`). scale: per-parameter scale, 0 freezes a parameter
+    hessian: (d, d) Hessian of the total (discounted) log-likelihood in model units (default:
+    central differences, `log_likelihood_hessian`). scale: per-parameter scale, 0 freezes a parameter
     (default: all 63 free). Returns a JSON-ready dict: `names`, `free` (bool per parameter),
     `std_err_bhhh` and `std_err_sandwich` (per parameter, NaN for frozen ones), `cov_bhhh` and
     `cov_sandwich` (nested lists), `num_agents`, and `contrasts`: per name its `weights`,
