@@ -78,3 +78,52 @@ def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, cons
     )
     assert rerun.returncode == 0, rerun.stderr
     assert f"resuming {run} from step {step} of {step + 10}" in rerun.stdout
+
+
+KW_STEPWISE = {  # estimators whose optimizer (scipy's) runs whole unless gac.optim.stepwise pauses it
+    "mle": ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec", "num_steps=200"],
+    "msm": ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20", "num_steps=40"],
+}
+
+
+@pytest.mark.parametrize("algo", sorted(KW_STEPWISE))
+def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, algo) -> None:
+    """The bug this guards: L-BFGS (mle) and Powell (msm) ran whole inside scipy and only then
+    handed over their iterates, so a long run wrote no checkpoint and ignored SIGTERM."""
+    cfg = compose_train(
+        ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
+        + KW_STEPWISE[algo]
+    )
+    full = make_workspace(cfg, tmp_path / "full").train()
+    run = tmp_path / "run"
+    ws = make_workspace(cfg, run)
+    seen: dict[str, int] = {}
+
+    def signal_at_the_first_checkpoint(evaluate):
+        def wrapped(theta):
+            ckpt = run / "checkpoints" / "latest.pt"
+            if ckpt.exists() and not seen:  # written mid-run, while the optimizer waits
+                seen["step"] = load_checkpoint(ckpt)["step"]
+                signal.raise_signal(signal.SIGTERM)
+            return evaluate(theta)
+
+        return wrapped
+
+    if algo == "mle":
+        ws.estimator.objective = signal_at_the_first_checkpoint(ws.estimator.objective)
+    else:
+        ws.estimator.msm.criterion = signal_at_the_first_checkpoint(ws.estimator.msm.criterion)
+    with pytest.raises(Preempted) as exc:
+        ws.train()
+    assert seen["step"] >= 2 and exc.value.step in (seen["step"], seen["step"] + 1)
+    assert exc.value.step < full["train/steps"]  # stopped at the next iterate, not the end
+    assert load_checkpoint(run / "checkpoints" / "latest.pt")["step"] == exc.value.step
+    assert json.loads((run / "metrics.json").read_text())["status"] == "preempted"
+    resumed = make_workspace(cfg, run).train()  # the optimizer restarts from the checkpoint
+    steps = [r["step"] for r in read_metrics(run / "metrics.jsonl")]
+    assert steps == sorted(set(steps)) and steps[-1] == resumed["train/steps"]
+    assert json.loads((run / "metrics.json").read_text())["status"] == "finished"
+    if algo == "mle":  # the restarted L-BFGS reaches the same optimum
+        assert resumed["eval/log_likelihood"] == pytest.approx(full["eval/log_likelihood"], 1e-4)
+    else:
+        assert resumed["train/steps"] == full["train/steps"] == 40  # the budget, in steps

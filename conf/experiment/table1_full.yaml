@@ -2,9 +2,9 @@
 # Table 1 at the full life cycle (T = 50, ages 16-65, 59.3M states): kw_edu and kw_mil, the exact
 # estimators (gac with score=exact by the occupancy route, mle, gcl, msm) over three seeds:
 #   gac-train -m experiment=table1_full hydra.sweep.dir=outputs/table1_full
-# GAC with learned Q-gradients (a separate sweep: the score group differs), at T = 30:
+# GAC with learned Q-gradients (a separate sweep: the score group differs), at T = 30, by Adam:
 #   gac-train -m experiment=table1_full algo=gac score=learned protocol.horizons.gac=30 \
-#     hydra.sweep.dir=outputs/table1_full/learned
+#     protocol.optimizers.gac=adam hydra.sweep.dir=outputs/table1_full/learned
 # GCL's importance weights against the horizon (train/effective_sample_size), T = 10 and 30:
 #   gac-train -m experiment=table1_full algo=gcl protocol.horizons.gcl=10,30 \
 #     hydra.sweep.dir=outputs/table1_full/gcl_horizons
@@ -21,6 +21,16 @@ protocol:
     mle: 50
     gcl: 50
     msm: 30
+  optimizers:               # per algorithm (algo.kw.optimizer): the exact likelihood methods by
+    gac: lbfgs              # L-BFGS, since at T = 50 Adam's 200 steps at lr 0.1 stop far from the
+    mle: lbfgs              # optimum (exact GAC, seed 0: log-likelihood per agent -23.1 against
+    gcl: adam               # -9.06 at the truth, still rising; docs/results/runs/table1_full_adam/);
+    msm: powell             # GCL's gradient is stochastic, so Adam; MSM is derivative-free
+algo:
+  kw:
+    optimizer: ${oc.select:protocol.optimizers.${algo.name},adam}
+    std_errors: false       # at T = 50 they cost ~35 min a run (126 gradient passes): add
+                            # algo.kw.std_errors=true for them (mle and exact gac)
 env:
   horizon: ${oc.select:protocol.horizons.${algo.name},${protocol.horizon}}
 progress: false

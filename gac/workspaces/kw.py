@@ -7,7 +7,8 @@ steps (gradient steps, L-BFGS iterations, or MSM function evaluations) and write
 theta.json. `algo=gac score=learned` learns the Q-gradients by score-learning
 (gac.algos.kw.learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds
 checkpoints/latest.pt resumes from its theta, Adam state and the estimator's own state (GCL's
-samples and RNG, the learned Q-gradient networks), so it continues as an uninterrupted run would.
+samples and RNG, the learned Q-gradient networks), so it continues as an uninterrupted run would;
+L-BFGS and MSM (scipy's optimizers, paused at each iterate) restart from the checkpointed theta.
 """
 
 from __future__ import annotations
@@ -171,8 +172,7 @@ class KWWorkspace(Workspace):
             self.log(metrics, step=step)  # the final step once, with its evaluation
             if step % eval_every == 0:
                 self.save()
-            if self.estimator.uses_adam:  # L-BFGS / MSM restart from theta: no point to stop at
-                self.preemption_point()
+            self.preemption_point()  # L-BFGS and MSM wait between steps (gac.optim.stepwise)
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
         self.save(FINAL)

@@ -67,6 +67,17 @@ class GradientEstimator:
             self.objective.load_state_dict(state)
 
 
+def _require_adam(settings: Mapping[str, Any], who: str) -> None:
+    """Stochastic gradients (sampled, or from networks still learning) break L-BFGS's line
+    search and curvature pairs: refuse it with the reason."""
+    optimizer = str(settings.get("optimizer", "adam"))
+    if optimizer != "adam":
+        raise ValueError(
+            f"{who} needs algo.kw.optimizer=adam (got {optimizer!r}): its gradient is a "
+            "stochastic estimate, which L-BFGS cannot use"
+        )
+
+
 def gac(
     problem: KWProblem, settings: Mapping[str, Any], context: EstimatorContext
 ) -> GradientEstimator:
@@ -76,6 +87,7 @@ def gac(
     if score == "exact":
         objective = gac_exact_objective(problem, form=str(settings.get("form", "occupancy")))
     elif score == "learned":
+        _require_adam(settings, "gac with score=learned")
         objective = learned_objective(problem, settings.get("learned") or {}, context)
     else:
         raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
@@ -124,6 +136,7 @@ def gcl(
     problem: KWProblem, settings: Mapping[str, Any], context: EstimatorContext
 ) -> GradientEstimator:
     """GCL: importance-weighted Monte Carlo Eq. 8."""
+    _require_adam(settings, "gcl")
     objective = GCLObjective(
         problem, int(settings["num_samples"]), int(settings["resample_every"]), context.rng
     )
@@ -132,7 +145,8 @@ def gcl(
 
 class MSMEstimator:
     """The Method of Simulated Moments (`gac.algos.kw.msm.MSM`): one step = `evals_per_step`
-    objective evaluations; it restarts from theta on resume (no state of its own)."""
+    objective evaluations, theta the best point so far; it restarts the optimizer from theta
+    on resume (no state of its own)."""
 
     uses_adam = False
 
@@ -155,7 +169,13 @@ class MSMEstimator:
     def iterate(
         self, num_steps: int, theta_start: np.ndarray | None, adam: AdamState | None
     ) -> Iterator[Item]:
-        fit = self.msm.fit(num_steps * self.evals_per_step, self.optimizer, theta_start, self.bound)
+        fit = self.msm.fit(
+            num_steps * self.evals_per_step,
+            self.optimizer,
+            theta_start,
+            self.bound,
+            self.evals_per_step,
+        )
         for i, theta, metrics in fit:
             yield i, theta, metrics, None
 

@@ -21,6 +21,7 @@ parameters; `l2` is a ridge on u (a prior toward theta_init).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Iterator
 from typing import NamedTuple
 
@@ -32,7 +33,7 @@ from gac.envs.kw.occupancy import log_likelihood_gradient
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, backward_pass, solve
-from gac.optim import adam_ascent_step
+from gac.optim import adam_ascent_step, stepwise
 
 
 class KWProblem(NamedTuple):
@@ -227,7 +228,8 @@ def ascend(
     """Maximise objective(theta) - (l2 / 2) |u|^2 over u = (theta - theta_init) / scale.
 
     Yields (step, theta, metrics, adam_state) after every step (`adam`) or every L-BFGS iteration
-    (`lbfgs`, which stops early at convergence). `theta_start` / `adam_state` resume a run.
+    (`lbfgs`, which stops early at convergence; scipy's L-BFGS-B, paused at each iterate by
+    `gac.optim.stepwise`). `theta_start` / `adam_state` resume a run.
     """
     if optimizer not in ("adam", "lbfgs"):
         raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
@@ -257,31 +259,30 @@ def ascend(
             }
             yield i + 1, theta_init + scale * u, metrics, state
         return
-    history: list[tuple[np.ndarray, dict[str, float]]] = []
+    recent: deque[tuple[np.ndarray, dict[str, float]]] = deque(maxlen=32)  # latest evaluations
 
     def fun(u_: np.ndarray) -> tuple[float, np.ndarray]:
         step, grad_u = evaluate(u_)
-        history.append(
-            (
-                u_.copy(),
-                {
-                    **step.metrics,
-                    "train/objective": step.value,
-                    "train/grad_norm": float(np.linalg.norm(grad_u)),
-                },
-            )
-        )
+        metrics = {
+            **step.metrics,
+            "train/objective": step.value,
+            "train/grad_norm": float(np.linalg.norm(grad_u)),
+        }
+        recent.append((u_.copy(), metrics))
         return -(step.value - 0.5 * l2 * float(u_ @ u_)), -grad_u
 
-    iterates: list[np.ndarray] = []
-    minimize(
-        fun,
-        u,
-        jac=True,
-        method="L-BFGS-B",
-        callback=lambda x: iterates.append(x.copy()),
-        options={"maxiter": num_steps, "gtol": 1e-8, "ftol": 1e-12},
-    )
-    for i, x in enumerate(iterates):
-        metrics = next((m for hu, m in reversed(history) if np.array_equal(hu, x)), {})
+    def run(report: Callable[[np.ndarray], None]) -> None:
+        minimize(
+            fun,
+            u,
+            jac=True,
+            method="L-BFGS-B",
+            callback=lambda x: report(x.copy()),
+            options={"maxiter": num_steps, "gtol": 1e-8, "ftol": 1e-12},
+        )
+
+    # One item per L-BFGS iteration, handed over before the next begins (gac.optim.stepwise),
+    # so the Workspace logs and checkpoints while L-BFGS runs.
+    for i, x in enumerate(stepwise(run)):
+        metrics = next((m for hu, m in reversed(recent) if np.array_equal(hu, x)), {})
         yield i + 1, theta_init + scale * x, metrics, None

@@ -23,6 +23,7 @@ from gac.envs.kw.params import NUM_ACTIONS, SCHOOL
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, solve
 from gac.envs.kw.states import LAG, SCHOOLING
+from gac.optim import stepwise
 
 
 def _band_of(horizon: int, bands: tuple[int, ...]) -> np.ndarray:
@@ -127,41 +128,62 @@ class MSM:
         method: str = "powell",
         theta_start: np.ndarray | None = None,
         bound: float | None = 50.0,
+        evals_per_step: int = 1,
     ) -> Iterator[tuple[int, np.ndarray, dict[str, float]]]:
         """Minimise the criterion with at most `max_evals` evaluations inside the box |u| <= bound
-        (Powell only; weakly identified directions otherwise run off); yields (iteration, theta,
-        metrics) after every optimizer iteration."""
+        (Powell only; weakly identified directions otherwise run off). Yields (step, theta,
+        metrics) after every `evals_per_step` evaluations (and after the last), theta the best
+        point evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
+        checkpoints between steps, and a resumed one restarts the optimizer from that point."""
         if method not in ("powell", "nelder-mead"):
             raise ValueError(f"MSM optimizer must be 'powell' or 'nelder-mead', got {method!r}")
+        if evals_per_step < 1:
+            raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
         p = self.problem
         free = p.scale > 0
         start = p.theta_init if theta_start is None else np.asarray(theta_start)
         u0 = ((start - p.theta_init) / np.where(free, p.scale, 1.0))[free]
-        evals = {"n": 0, "best": np.inf}
+        best = {"n": 0, "value": np.inf, "u": u0}
 
         def to_theta(u: np.ndarray) -> np.ndarray:
             theta = p.theta_init.copy()
             theta[free] += p.scale[free] * u
             return theta
 
-        def fun(u: np.ndarray) -> float:
-            evals["n"] += 1
-            value = self.criterion(to_theta(u)) + self.penalty * float(u @ u)
-            evals["best"] = min(evals["best"], value)
-            return value
+        def item() -> tuple[int, np.ndarray, dict[str, float]]:
+            n = best["n"]
+            metrics = {"train/msm_criterion": best["value"], "train/evaluations": n}
+            return -(-n // evals_per_step), to_theta(best["u"]), metrics
 
-        iterates: list[tuple[np.ndarray, int, float]] = []
-        options = {"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6}
-        bounds = None if bound is None or method != "powell" else [(-bound, bound)] * len(u0)
-        minimize(
-            fun,
-            u0,
-            method="Powell" if method == "powell" else "Nelder-Mead",
-            bounds=bounds,
-            callback=lambda x: iterates.append((x.copy(), evals["n"], evals["best"])),
-            options=options,
-        )
-        if not iterates:
-            iterates.append((u0, evals["n"], evals["best"]))
-        for i, (u, n, best) in enumerate(iterates):
-            yield i + 1, to_theta(u), {"train/msm_criterion": best, "train/evaluations": n}
+        def run(report) -> None:
+            def fun(u: np.ndarray) -> float:
+                if best["n"] >= max_evals:
+                    raise _BudgetSpent
+                value = self.criterion(to_theta(u)) + self.penalty * float(u @ u)
+                best["n"] += 1
+                if value < best["value"]:
+                    best["value"], best["u"] = value, u.copy()
+                if best["n"] % evals_per_step == 0:
+                    report(item())
+                return value
+
+            options = {"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6}
+            bounds = None if bound is None or method != "powell" else [(-bound, bound)] * len(u0)
+            try:
+                minimize(
+                    fun,
+                    u0,
+                    method="Powell" if method == "powell" else "Nelder-Mead",
+                    bounds=bounds,
+                    options=options,
+                )
+            except _BudgetSpent:
+                pass
+            if best["n"] % evals_per_step:  # a part step: converged early
+                report(item())
+
+        yield from stepwise(run)
+
+
+class _BudgetSpent(Exception):
+    """The evaluation budget is spent (scipy's `maxfev` is checked only between iterations)."""

@@ -139,3 +139,23 @@ def test_table1_full_composes_the_full_horizon() -> None:
             ["experiment=table1_full", "env=kw_edu", "algo=gcl", "protocol.horizons.gcl=10"],
         )
     assert msm.env.horizon == 30 and gcl10.env.horizon == 10  # horizons per algorithm
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        gac = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=gac"])
+        learned = compose(
+            "train",
+            ["experiment=table1_full", "env=kw_edu", "algo=gac", "score=learned",
+             "protocol.optimizers.gac=adam"],
+        )  # fmt: skip
+    optimizers = {c.algo.name: c.algo.kw.optimizer for c in (cfg, msm, gcl10, gac)}
+    assert optimizers == {"mle": "lbfgs", "msm": "powell", "gcl": "adam", "gac": "lbfgs"}
+    assert learned.algo.kw.optimizer == "adam" and not gac.algo.kw.std_errors
+
+
+@pytest.mark.parametrize("overrides", [["algo=gcl"], ["algo=gac", "score=learned"]])
+def test_stochastic_gradients_refuse_lbfgs(tmp_path, overrides) -> None:
+    from gac.workspace import make_workspace
+    from tests.conftest import compose_train
+
+    cfg = compose_train(["env=kw_edu", "env.horizon=3", *overrides, "algo.kw.optimizer=lbfgs"])
+    with pytest.raises(ValueError, match="needs algo.kw.optimizer=adam"):
+        make_workspace(cfg, tmp_path)
