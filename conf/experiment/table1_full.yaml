@@ -10,15 +10,18 @@
 #     hydra.sweep.dir=outputs/table1_full/gcl_horizons
 #   gac-report outputs/table1_full       # a cell per (algo, horizon) where an env has several,
 #                                        # and GCL's effective sample size per cell (diagnostics)
-# One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 4 GB for the cached
-# designs and the policy), so each estimator runs at T = 50 where 200 steps fit in about an hour
-# on one core, and MSM (2000 criterion evaluations, each a solve and the exact moments) at T = 30.
+# One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 6 GB for the cached
+# designs and the policy), ~25 s wall beside a second job, and an L-BFGS iteration 1-2 of them:
+# 200 iterations take ~1.5 h. So exact GAC (the paper's row) and GCL (cheap: a solve per 10 steps)
+# run at T = 50, the oracle MLE and MSM (2000 criterion evaluations, each a solve and the exact
+# moments) at T = 30 (~7x fewer states), which keeps three seeds of all of them near 8 hours of the
+# machine with two jobs at a time.
 protocol:
   name: table1_full
   horizon: 50               # any algorithm without an entry below
   horizons:                 # per algorithm (the horizon is stated per cell by gac-report)
     gac: 50
-    mle: 50
+    mle: 30
     gcl: 50
     msm: 30
   optimizers:               # per algorithm (algo.kw.optimizer): the exact likelihood methods by

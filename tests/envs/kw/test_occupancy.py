@@ -130,7 +130,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         cfg = compose("train", ["experiment=table1_full", "env=kw_mil", "algo=mle"],
                       return_hydra_config=True)  # fmt: skip
-    assert cfg.env.horizon == 50 and cfg.env.name == "kw_mil" and cfg.algo.kw.form == "occupancy"
+    assert cfg.env.horizon == 30 and cfg.env.name == "kw_mil" and cfg.algo.kw.form == "occupancy"
     assert cfg.hydra.sweeper.params.algo == "gac,mle,gcl,msm"
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         msm = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=msm"])
@@ -139,6 +139,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
             ["experiment=table1_full", "env=kw_edu", "algo=gcl", "protocol.horizons.gcl=10"],
         )
     assert msm.env.horizon == 30 and gcl10.env.horizon == 10  # horizons per algorithm
+    assert gcl10.protocol.horizons.gac == 50 and gcl10.protocol.horizons.gcl == 10
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         gac = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=gac"])
         learned = compose(
