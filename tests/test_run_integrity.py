@@ -224,6 +224,28 @@ def test_kw_resume_is_bit_identical_with_no_duplicated_records(tmp_path) -> None
     assert steps == [r["step"] for r in read_metrics(tmp_path / "full" / "metrics.jsonl")]
 
 
+@pytest.mark.parametrize(
+    "algo",
+    [
+        ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec"],
+        ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20"],
+    ],
+    ids=["mle", "msm"],
+)
+def test_a_finished_lbfgs_or_msm_run_rerun_changes_nothing_and_extends(tmp_path, algo) -> None:
+    """L-BFGS and MSM restart their optimizer on resume, so a finished run must not resume
+    one: rerun with the same budget it runs no step; with a larger one it continues."""
+    cfg = compose_train([*KW, "num_steps=9", *algo])
+    first = make_workspace(cfg, tmp_path).train()
+    theta = (tmp_path / "theta.json").read_text()
+    again = make_workspace(cfg, tmp_path).train()
+    assert again == first and (tmp_path / "theta.json").read_text() == theta
+    assert [r["step"] for r in read_metrics(tmp_path / "metrics.jsonl")][-1] == first["train/steps"]
+    longer = make_workspace(compose_train([*KW, "num_steps=12", *algo]), tmp_path).train()
+    steps = [r["step"] for r in read_metrics(tmp_path / "metrics.jsonl")]
+    assert steps == sorted(set(steps)) and first["train/steps"] < longer["train/steps"] <= 12
+
+
 def test_orphaned_tmp_files_are_removed_on_start(tmp_path) -> None:
     orphan = tmp_path / "checkpoints" / ".latest.pt.abc123.tmp"
     orphan.parent.mkdir(parents=True)

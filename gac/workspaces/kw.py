@@ -108,6 +108,9 @@ class KWWorkspace(Workspace):
             self.model, self.demos, PathRewards(self.model, self.demos), theta_init, scale
         )
         self.theta, self.adam = theta_init, None
+        # num_steps of the attempt whose optimizer ran to its end (budget or convergence): a
+        # rerun within that budget runs nothing (L-BFGS / MSM would otherwise restart)
+        self.finished_budget: int | None = None
         self.estimator = self.make_estimator()
 
     def _evaluate(self, theta: np.ndarray) -> dict[str, float]:
@@ -134,12 +137,14 @@ class KWWorkspace(Workspace):
             "theta": np.asarray(self.theta),
             "adam": self.adam._asdict() if self.adam is not None else None,
             "objective": self.estimator.state_dict(),
+            "finished_budget": self.finished_budget,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.theta = np.asarray(state["theta"])
         self.adam = AdamState(**state["adam"]) if state.get("adam") else None
         self.estimator.load_state_dict(state.get("objective"))
+        self.finished_budget = state.get("finished_budget")
 
     # ----- the loop -------------------------------------------------------------------------
     def train_loop(self) -> dict[str, Any]:
@@ -159,8 +164,15 @@ class KWWorkspace(Workspace):
             self.log(init_metrics, step=0)
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.
         resumed_adam = self.adam is not None
-        remaining = num_steps if resumed_adam or start == 0 else max(num_steps - start, 1)
-        iterator = self.estimator.iterate(remaining, self.theta if start else None, self.adam)
+        if self.finished_budget is not None and num_steps <= self.finished_budget:
+            remaining = 0  # a finished run rerun: its optimizer already stopped in this budget
+        else:
+            remaining = num_steps if resumed_adam or start == 0 else num_steps - start
+        iterator = (
+            self.estimator.iterate(remaining, self.theta if start else None, self.adam)
+            if remaining > 0
+            else iter(())
+        )
         final_eval: dict[str, float] | None = None
         last_adam_step = num_steps if self.estimator.uses_adam else None
         for (local_step, theta_k, metrics, adam_k), is_last in mark_last(iterator, last_adam_step):
@@ -175,6 +187,8 @@ class KWWorkspace(Workspace):
             self.preemption_point()  # L-BFGS and MSM wait between steps (gac.optim.stepwise)
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
+        self.finished_budget = num_steps
+        self.save()  # the end is the resume point: a rerun neither repeats nor adds steps
         self.save(FINAL)
         self._write_theta(self.theta)
         return {**init_metrics, **final_eval, "train/steps": self.step}
