@@ -275,18 +275,22 @@ def _run_command(main: Callable[[list[str]], None]) -> None:
 
 def evaluate() -> None:
     """`gac-evaluate run=<run dir> num_episodes=20 [q_gradient_rollouts=0] [video=true
-    video_episodes=1 video_frames=N]`: mean and std of the true return; for a GAC run with
-    `q_gradient_rollouts=k > 0` also its learned Eq. 7 direction against Monte Carlo on k
-    sampled episodes (`q_gradient_check`); `video=true` (DMC) writes an MP4 and a GIF of
-    evaluation episodes, named by their return."""
+    video_episodes=1 video_frames=N] [std_errors=true]`: mean and std of the true return; for a
+    GAC run with `q_gradient_rollouts=k > 0` also its learned Eq. 7 direction against Monte Carlo
+    on k sampled episodes (`q_gradient_check`); `video=true` (DMC) writes an MP4 and a GIF of
+    evaluation episodes, named by their return; `std_errors=true` (Keane-Wolpin mle and exact
+    gac) computes the estimate's standard errors and writes them into its theta.json."""
 
     def main(argv: list[str]) -> None:
         defaults = {"run": None, "num_episodes": 20, "q_gradient_rollouts": 0}
         defaults.update({"video": False, "video_episodes": 1, "video_frames": None})
+        defaults["std_errors"] = False
         args = parse_args(argv, ("run",), defaults)
         num_episodes = positive_int(args.num_episodes, "num_episodes")
         ws = load_run(args.run)
         result = ws.evaluate(num_episodes)
+        if args.std_errors:
+            result["std_errors"] = ws.add_std_errors()
         if int(args.q_gradient_rollouts) > 0:
             result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
         if args.video:

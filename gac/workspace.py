@@ -286,6 +286,12 @@ class Workspace(ABC):
             f"video=true is for DMC runs; this is a {self.cfg.env.family!r} run"
         )
 
+    def add_std_errors(self) -> dict[str, Any]:
+        """Standard errors of the run's estimate, written beside it (Keane-Wolpin)."""
+        raise NotAvailableError(
+            f"std_errors=true is for Keane-Wolpin runs; this is a {self.cfg.env.family!r} run"
+        )
+
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
         """Roll the run's policy out into a demonstrations file."""
         raise NotAvailableError(

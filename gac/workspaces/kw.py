@@ -24,7 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.algos.kw.build import EstimatorContext
 from gac.algos.kw.estimators import AdamState, KWProblem
-from gac.checkpoint import FINAL, atomic_write_json
+from gac.checkpoint import atomic_write_json
 from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
@@ -188,8 +188,7 @@ class KWWorkspace(Workspace):
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
         self.finished_budget = num_steps
-        self.save()  # the end is the resume point: a rerun neither repeats nor adds steps
-        self.save(FINAL)
+        self.save_final()  # latest.pt too: the end is where a rerun resumes, with no step to run
         self._write_theta(self.theta)
         return {**init_metrics, **final_eval, "train/steps": self.step}
 
@@ -229,6 +228,22 @@ class KWWorkspace(Workspace):
             return {"std_errors": f"not computed: {exc}"}
         keys = ("std_err_bhhh", "std_err_sandwich", "contrasts", "num_agents")
         return {k: se[k] for k in keys + (("std_err_bhhh_note",) if discounted else ())}
+
+    def add_std_errors(self) -> dict[str, Any]:
+        """Standard errors of the run's estimate (`_std_errors`), written into its theta.json:
+        for a run trained with `algo.kw.std_errors=false` (at T = 50 they cost ~35 min)."""
+        path = self.run_dir / THETA_FILE
+        if not path.is_file():
+            raise NotAvailableError(f"{path} not found: train the run first")
+        record = json.loads(path.read_text())
+        errors = self._std_errors(np.asarray(record["theta_hat"], dtype=np.float64))
+        if not errors:
+            raise NotAvailableError(
+                "standard errors are for the estimators the exact engine differentiates, mle and "
+                f"gac with score=exact; this run is {self.algo_name} (score={self.cfg.score.name})"
+            )
+        atomic_write_json(path, {**record, **errors})
+        return errors
 
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
         """Metrics of the run's estimate (theta.json) on its demonstrations, plus the mean

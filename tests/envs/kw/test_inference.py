@@ -231,3 +231,56 @@ def test_the_workspace_writes_the_standard_errors_each_estimator_has(overrides, 
         else:
             assert np.all(np.array(out["std_err_bhhh"])[free] > 0)
             assert "std_err_bhhh_note" not in out
+
+
+def test_std_errors_are_added_to_a_finished_runs_theta_json(tmp_path) -> None:
+    """`gac-evaluate std_errors=true`'s step (`KWWorkspace.add_std_errors`): a run trained
+    without them gets the same errors as one trained with them, the estimate kept as it was."""
+    import json
+
+    from gac.workspaces.kw import KWWorkspace
+    from tests.conftest import compose_train
+
+    base = ["env=kw_mil", "env.horizon=3", "env.exp_caps=2", "env.num_demos=200", "progress=false"]
+    runs = {}
+    for flag in ("true", "false"):
+        ws = KWWorkspace(compose_train([*base, f"algo.kw.std_errors={flag}"]), tmp_path / flag)
+        ws.problem = ws.problem._replace(scale=_masked_scale(ws.model))
+        ws.run_dir.mkdir()
+        ws._write_theta(ws.theta_true + 0.01 * ws.problem.scale)
+        runs[flag] = ws
+    before = json.loads((tmp_path / "false" / "theta.json").read_text())
+    assert "std_err_sandwich" not in before
+    added = runs["false"].add_std_errors()
+    after = json.loads((tmp_path / "false" / "theta.json").read_text())
+    trained = json.loads((tmp_path / "true" / "theta.json").read_text())
+    assert after == trained and set(after) == set(before) | set(added)
+    assert all(after[k] == v for k, v in before.items())  # the estimate, truth and start kept
+    assert added["std_err_bhhh"] is None and "BHHH" in added["std_err_bhhh_note"]  # exact gac
+
+
+def test_gac_evaluate_std_errors_through_the_cli(tmp_path, console_script) -> None:
+    """A trained mle run gets its errors (or their reason) in theta.json and evaluation.json;
+    a GCL run, which has none, gets one error line."""
+    import json
+    import subprocess
+
+    from gac.workspace import make_workspace
+    from tests.conftest import REPO, compose_train
+
+    base = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "progress=false", "num_steps=4"]
+    for algo in ("mle", "gcl"):
+        make_workspace(compose_train([*base, f"algo={algo}", "++algo.kw.std_errors=false"]),
+                       tmp_path / algo).train()  # fmt: skip
+    command = [console_script("gac-evaluate"), "num_episodes=5", "std_errors=true"]
+    out = subprocess.run([*command, f"run={tmp_path / 'mle'}"], capture_output=True, text=True,
+                         cwd=REPO, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    theta = json.loads((tmp_path / "mle" / "theta.json").read_text())
+    evaluation = json.loads((tmp_path / "mle" / "evaluation.json").read_text())
+    assert evaluation["std_errors"] and set(evaluation["std_errors"]) <= set(theta)
+    out = subprocess.run([*command, f"run={tmp_path / 'gcl'}"], capture_output=True, text=True,
+                         cwd=REPO, timeout=300)  # fmt: skip
+    assert out.returncode != 0 and "Traceback" not in out.stderr
+    errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "mle and gac with score=exact" in errors[0]
