@@ -2,7 +2,7 @@
 
 `gac-train env=kw_edu algo=<gac|gcl|msm|mle> [score=exact] seed=K` simulates the seeded
 demonstrations from the env's true theta, runs the estimator from theta_init for `num_steps`
-steps (gradient steps, L-BFGS iterations, or MSM function evaluations) and writes
+steps (gradient steps, L-BFGS iterations, or MSM steps of `evals_per_step` evaluations) and writes
 `eval/reward_mse`, `eval/param_mse`, `eval/log_likelihood` to metrics.json and the estimate to
 theta.json. `algo=gac score=learned` learns the Q-gradients by score-learning
 (gac.algos.kw.learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds

@@ -12,7 +12,7 @@ optimizer (Powell or Nelder-Mead) over u = (theta - theta_init) / scale.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 from scipy.optimize import minimize
@@ -155,7 +155,7 @@ class MSM:
             metrics = {"train/msm_criterion": best["value"], "train/evaluations": n}
             return -(-n // evals_per_step), to_theta(best["u"]), metrics
 
-        def run(report) -> None:
+        def run(report: Callable[[tuple[int, np.ndarray, dict[str, float]]], None]) -> None:
             def fun(u: np.ndarray) -> float:
                 if best["n"] >= max_evals:
                     raise _BudgetSpent
