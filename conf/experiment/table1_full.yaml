@@ -32,6 +32,12 @@ protocol:
 algo:
   kw:
     optimizer: ${oc.select:protocol.optimizers.${algo.name},adam}
+    l2: 0.0025              # a ridge prior toward theta_init matching the start's noise,
+                            # 1 / (init_noise^2 * num_demos) = 1 / (2^2 * 100), as in Table 1's
+                            # second T = 10 table: without it 100 life cycles do not pin 63
+                            # parameters down and the exact estimators' reward MSE grows as they
+                            # converge (exact GAC, L-BFGS, seed 0, kw_edu: 12.5 at step 90, 106
+                            # at step 200; docs/results/runs/table1_full_noprior/)
     std_errors: false       # at T = 50 they cost ~35 min a run (126 gradient passes): add
                             # algo.kw.std_errors=true for them (mle and exact gac)
 env:
