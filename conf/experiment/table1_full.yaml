@@ -38,8 +38,10 @@ algo:
                             # parameters down and the exact estimators' reward MSE grows as they
                             # converge (exact GAC, L-BFGS, seed 0, kw_edu: 12.5 at step 90, 106
                             # at step 200; docs/results/runs/table1_full_noprior/)
-    std_errors: false       # at T = 50 they cost ~35 min a run (126 gradient passes): add
-                            # algo.kw.std_errors=true for them (mle and exact gac)
+    std_errors: false       # at T = 50 they cost ~35 min a run (126 gradient passes), and with
+                            # the prior below they are not computed (they would be those of the
+                            # unpenalised objective); for a run with l2=0, `gac-evaluate
+                            # run=<dir> std_errors=true` adds them afterwards (mle, exact gac)
 env:
   horizon: ${oc.select:protocol.horizons.${algo.name},${protocol.horizon}}
 progress: false
