@@ -36,10 +36,10 @@ algo:
                             # 1 / (init_noise^2 * num_demos) = 1 / (2^2 * 100), as in Table 1's
                             # second T = 10 table: without it 100 life cycles do not pin 63
                             # parameters down and the exact estimators' reward MSE grows as they
-                            # converge (exact GAC, L-BFGS, seed 0, kw_edu: 12.5 at step 90, 106
+                            # converge (exact GAC, L-BFGS, seed 0, kw_edu: 9.3 at step 70, 106
                             # at step 200; docs/results/runs/table1_full_noprior/)
     std_errors: false       # at T = 50 they cost ~35 min a run (126 gradient passes), and with
-                            # the prior below they are not computed (they would be those of the
+                            # the prior above they are not computed (they would be those of the
                             # unpenalised objective); for a run with l2=0, `gac-evaluate
                             # run=<dir> std_errors=true` adds them afterwards (mle, exact gac)
 env:
