@@ -178,46 +178,70 @@ class Summary:
 
 # Settings a results file records as its protocol (values shared by all runs, else the list of
 # distinct values); `protocol` is an experiment config's own section (experiment=table2_cpu).
-PROTOCOL_KEYS = (
-    "protocol",
+PROTOCOL_KEYS = ("protocol", "num_demos")
+# Settings only some env families read (the others' configs carry them unused): the RL preset's
+# (DMC and any family without an entry in NON_RL_FAMILIES), Keane-Wolpin's data settings.
+RL_PROTOCOL_KEYS = (
     "rl.name",
-    "num_demos",
     "rl.num_eval_episodes",
     "rl.num_final_eval_episodes",
     "rl.seed_steps",
     "rl.batch_size",
     "rl.hidden_dim",
 )
+NON_RL_FAMILIES = ("kw", "tabular")
+FAMILY_PROTOCOL_KEYS = {
+    "kw": ("env.table", "env.sigma", "env.num_demos", "env.free", "env.init_noise")
+}
 # Per-step traces a report summarises per cell when runs log them (`diagnostics`): GCL's
 # effective sample size of its importance weights (Table 1's explanation of its error).
 DIAGNOSTIC_KEYS = ("train/effective_sample_size",)
-# Sections one algorithm reads (unused by the others): recorded per env from that algorithm's runs.
+# Sections one algorithm reads (unused by the others): recorded per env from that algorithm's runs;
+# on Keane-Wolpin every estimator's own `algo.kw` section (optimizer, lr, l2, ...).
 ALGO_PROTOCOL_KEYS = {"gac": "rl.gac"}
+FAMILY_ALGO_SECTIONS = {"kw": "algo.kw"}
+
+
+def _algo_name(run: Run) -> str:
+    return str(OmegaConf.select(run.cfg, "algo.name"))
+
+
+def _protocol_keys(run: Run) -> tuple[str, ...]:
+    family = run.cfg.env.get("family")
+    keys = PROTOCOL_KEYS + FAMILY_PROTOCOL_KEYS.get(family, ())
+    return keys if family in NON_RL_FAMILIES else keys + RL_PROTOCOL_KEYS
+
+
+def _algo_section(run: Run) -> str | None:
+    family = run.cfg.env.get("family")
+    if family in FAMILY_ALGO_SECTIONS:
+        return FAMILY_ALGO_SECTIONS[family]
+    return None if family in NON_RL_FAMILIES else ALGO_PROTOCOL_KEYS.get(_algo_name(run))
 
 
 def protocol_of(runs: list[Run]) -> dict[str, Any]:
-    """The settings behind a report: `PROTOCOL_KEYS` (shared value, or distinct values), each
-    algorithm's own section (`ALGO_PROTOCOL_KEYS`, per env from its runs, e.g. `{"gac":
-    {"<env>": {rl.gac}}}`), the seeds, and the budget and evaluation cadence per env."""
+    """The settings behind a report: `PROTOCOL_KEYS` and the run's family's keys (shared value,
+    or distinct values), each algorithm's own section (`ALGO_PROTOCOL_KEYS`, or the family's,
+    e.g. Keane-Wolpin's `algo.kw`; per env from its runs: `{"gac": {"<env>": {rl.gac}}}`), the
+    seeds, and the budget and evaluation cadence per env."""
     values: dict[str, list[Any]] = defaultdict(list)
+    sections: dict[str, dict[str, list[Any]]] = defaultdict(lambda: defaultdict(list))
     for run in runs:
-        for key in PROTOCOL_KEYS:
+        for key in _protocol_keys(run):
             value = OmegaConf.select(run.cfg, key, default=None)
             if isinstance(value, DictConfig):
                 value = OmegaConf.to_container(value, resolve=True)
             if value is not None and value not in values[key]:
                 values[key].append(value)
+        key = _algo_section(run)
+        section = OmegaConf.select(run.cfg, key, default=None) if key else None
+        if isinstance(section, DictConfig):
+            value = OmegaConf.to_container(section, resolve=True)
+            if value not in sections[_algo_name(run)][run.env]:
+                sections[_algo_name(run)][run.env].append(value)
     doc: dict[str, Any] = {k: v[0] if len(v) == 1 else v for k, v in values.items()}
-    for algo, key in ALGO_PROTOCOL_KEYS.items():
-        per_env: dict[str, list[Any]] = defaultdict(list)
-        for run in runs:
-            section = OmegaConf.select(run.cfg, key, default=None)
-            if OmegaConf.select(run.cfg, "algo.name") == algo and isinstance(section, DictConfig):
-                value = OmegaConf.to_container(section, resolve=True)
-                if value not in per_env[run.env]:
-                    per_env[run.env].append(value)
-        if per_env:
-            doc[algo] = {env: v[0] if len(v) == 1 else v for env, v in per_env.items()}
+    for algo, per_env in sections.items():
+        doc[algo] = {env: v[0] if len(v) == 1 else v for env, v in per_env.items()}
     doc["seeds"] = sorted({int(run.cfg.get("seed", 0)) for run in runs})
     doc["num_steps"] = per_env_setting(runs, "num_steps")
     doc["eval_every_steps"] = per_env_setting(runs, "rl.eval_every_steps")

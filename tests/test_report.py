@@ -294,6 +294,27 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
     assert "gac" not in protocol_of([run("a", "dac", 0.1)])
 
 
+def test_a_keane_wolpin_protocol_records_each_estimators_section_and_no_rl_preset() -> None:
+    """Table 1's report names what its numbers depend on (optimizer, l2, the data settings),
+    not the RL preset its configs carry unused."""
+    from gac.report import Run, protocol_of
+
+    def run(env: str, algo: str, l2: float) -> Run:
+        cfg = {
+            "env": {"name": env, "family": "kw", "num_demos": 100, "init_noise": 2.0},
+            "algo": {"name": algo, "kw": {"optimizer": "lbfgs", "l2": l2}},
+            "rl": {"name": "cpu", "gac": {"alpha_g": 0.2}},
+            "seed": 0,
+        }
+        return Run(Path(env + algo), OmegaConf.create(cfg), "finished", {}, [])
+
+    doc = protocol_of([run("kw_edu", "gac", 0.0025), run("kw_edu", "mle", 0.0)])
+    assert doc["gac"] == {"kw_edu": {"optimizer": "lbfgs", "l2": 0.0025}}
+    assert doc["mle"] == {"kw_edu": {"optimizer": "lbfgs", "l2": 0.0}}
+    assert doc["env.num_demos"] == 100 and doc["env.init_noise"] == 2.0
+    assert not any(key.startswith("rl.") for key in doc)
+
+
 def test_protocol_gives_a_budget_per_column_where_an_envs_runs_differ_in_it() -> None:
     """Table 3: DIRECT's 1000 steps beside the 60k-step runs of the same target env."""
     from gac.report import Run, protocol_of
