@@ -15,6 +15,7 @@ from gac.logging import read_metrics
 from gac.preemption import PREEMPTED_EXIT, Preempted, PreemptionGuard
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train
+from tests.test_run_integrity import KW, KW_SCIPY
 from tests.workspaces.test_rl import SMOKE, _records
 
 
@@ -80,20 +81,14 @@ def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, cons
     assert f"resuming {run} from step {step} of {step + 10}" in rerun.stdout
 
 
-KW_STEPWISE = {  # estimators whose optimizer (scipy's) runs whole unless gac.optim.stepwise pauses it
-    "mle": ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec", "num_steps=200"],
-    "msm": ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20", "num_steps=40"],
-}
+KW_SCIPY_BUDGET = {"mle": 200, "msm": 40}  # mle converges before 200 L-BFGS iterations
 
 
-@pytest.mark.parametrize("algo", sorted(KW_STEPWISE))
+@pytest.mark.parametrize("algo", sorted(KW_SCIPY))
 def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, algo) -> None:
     """The bug this guards: L-BFGS (mle) and Powell (msm) ran whole inside scipy and only then
     handed over their iterates, so a long run wrote no checkpoint and ignored SIGTERM."""
-    cfg = compose_train(
-        ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
-        + KW_STEPWISE[algo]
-    )
+    cfg = compose_train([*KW, *KW_SCIPY[algo], f"num_steps={KW_SCIPY_BUDGET[algo]}"])
     full = make_workspace(cfg, tmp_path / "full").train()
     run = tmp_path / "run"
     ws = make_workspace(cfg, run)

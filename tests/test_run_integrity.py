@@ -22,6 +22,11 @@ from tests.workspaces.test_rl import SMOKE
 
 GRID = ["progress=false", "num_steps=20", "env.log_every_steps=10", "env.checkpoint_every_steps=10"]
 KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
+# The estimators whose optimizer is scipy's (L-BFGS, Powell), paused by gac.optim.stepwise.
+KW_SCIPY = {
+    "mle": ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec"],
+    "msm": ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20"],
+}
 
 
 def _snapshot(run_dir: Path) -> dict[str, bytes]:
@@ -224,17 +229,11 @@ def test_kw_resume_is_bit_identical_with_no_duplicated_records(tmp_path) -> None
     assert steps == [r["step"] for r in read_metrics(tmp_path / "full" / "metrics.jsonl")]
 
 
-@pytest.mark.parametrize(
-    "algo",
-    [
-        ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec"],
-        ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20"],
-    ],
-    ids=["mle", "msm"],
-)
-def test_a_finished_lbfgs_or_msm_run_rerun_changes_nothing_and_extends(tmp_path, algo) -> None:
+@pytest.mark.parametrize("name", sorted(KW_SCIPY))
+def test_a_finished_lbfgs_or_msm_run_rerun_changes_nothing_and_extends(tmp_path, name) -> None:
     """L-BFGS and MSM restart their optimizer on resume, so a finished run must not resume
     one: rerun with the same budget it runs no step; with a larger one it continues."""
+    algo = KW_SCIPY[name]
     cfg = compose_train([*KW, "num_steps=9", *algo])
     first = make_workspace(cfg, tmp_path).train()
     theta = (tmp_path / "theta.json").read_text()
