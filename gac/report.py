@@ -213,10 +213,11 @@ def _protocol_keys(run: Run) -> tuple[str, ...]:
 
 
 def _algo_section(run: Run) -> str | None:
+    """The config section only this run's algorithm reads: its family's, else (RL) its own."""
     family = run.cfg.env.get("family")
-    if family in FAMILY_ALGO_SECTIONS:
-        return FAMILY_ALGO_SECTIONS[family]
-    return None if family in NON_RL_FAMILIES else ALGO_PROTOCOL_KEYS.get(_algo_name(run))
+    if family in NON_RL_FAMILIES:
+        return FAMILY_ALGO_SECTIONS.get(family)
+    return ALGO_PROTOCOL_KEYS.get(_algo_name(run))
 
 
 def protocol_of(runs: list[Run]) -> dict[str, Any]:
