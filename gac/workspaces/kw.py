@@ -166,13 +166,13 @@ class KWWorkspace(Workspace):
         resumed_adam = self.adam is not None
         if self.finished_budget is not None and num_steps <= self.finished_budget:
             remaining = 0  # a finished run rerun: its optimizer already stopped in this budget
+        elif resumed_adam or start == 0:
+            remaining = num_steps
         else:
-            remaining = num_steps if resumed_adam or start == 0 else num_steps - start
-        iterator = (
-            self.estimator.iterate(remaining, self.theta if start else None, self.adam)
-            if remaining > 0
-            else iter(())
-        )
+            remaining = num_steps - start
+        iterator = iter(())  # nothing left to run
+        if remaining > 0:
+            iterator = self.estimator.iterate(remaining, self.theta if start else None, self.adam)
         final_eval: dict[str, float] | None = None
         last_adam_step = num_steps if self.estimator.uses_adam else None
         for (local_step, theta_k, metrics, adam_k), is_last in mark_last(iterator, last_adam_step):
