@@ -12,7 +12,7 @@
 #                                        # and GCL's effective sample size per cell (diagnostics)
 # One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 6 GB for the cached
 # designs and the policy), ~25 s wall beside a second job, and an L-BFGS iteration 1-2 of them:
-# 200 iterations take ~1.5 h. So exact GAC (the paper's row) and GCL (cheap: a solve per 10 steps)
+# 200 iterations took ~1 h 45 min (seed 0). So exact GAC (the paper's row) and GCL (cheap: a solve per 10 steps)
 # run at T = 50, the oracle MLE and MSM (2000 criterion evaluations, each a solve and the exact
 # moments) at T = 30 (~7x fewer states), which keeps three seeds of all of them near 8 hours of the
 # machine with two jobs at a time.
