@@ -1057,8 +1057,8 @@ def write_report(
     metric: str | None = None,
     include: Sequence[Path] = (),
 ) -> Path:
-    """Write `<sweep>/report.md` (or `out`), its `.json` twin and curve PNGs beside it; returns
-    the Markdown path. `include`: earlier report JSONs whose cells join the sweep's
+    """Write `<sweep>/report.md` (or `out`, its folder created if missing), its `.json` twin and
+    curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells join the sweep's
     (`gac.report_include`). Raises ValueError (writing nothing) for a `metric` no run reports,
     UserError (writing nothing) for an included file that cannot be merged."""
     from gac.report_include import include_report, included_markdown
@@ -1091,6 +1091,7 @@ def write_report(
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
     text += "\n" + exclusions_markdown(summary)
+    out.parent.mkdir(parents=True, exist_ok=True)
     prefix = png_prefix(out)
     pngs = []
     if summary.curves:

@@ -177,7 +177,8 @@ def test_cell_statistics_are_over_finished_runs_and_count_the_rest(tmp_path) -> 
 
 def test_report_json_has_the_documented_shape(tmp_path) -> None:
     sweep = mixed_sweep(tmp_path / "sweep")
-    (tmp_path / "out").mkdir()
+    nested = tmp_path / "new" / "folder" / "table.md"  # out's folder is created
+    assert write_report(sweep, out=nested) == nested and nested.with_suffix(".json").exists()
     out = write_report(sweep, out=tmp_path / "out" / "table.md")
     assert out == tmp_path / "out" / "table.md"
     text = (tmp_path / "out" / "table.json").read_text()
