@@ -229,7 +229,9 @@ def ascend(
 
     Yields (step, theta, metrics, adam_state) after every step (`adam`) or every L-BFGS iteration
     (`lbfgs`, which stops early at convergence; scipy's L-BFGS-B, paused at each iterate by
-    `gac.optim.stepwise`). `theta_start` / `adam_state` resume a run.
+    `gac.optim.stepwise`). `theta_start` / `adam_state` resume a run. The metrics: the
+    objective's own (e.g. the log-likelihood), `train/objective` (the maximised one, penalty
+    included) and `train/grad_norm` (its gradient in u).
     """
     if optimizer not in ("adam", "lbfgs"):
         raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
@@ -239,37 +241,35 @@ def ascend(
     # scale 0 freezes a parameter (e.g. wage coefficients when only non-pecuniary ones are free)
     u = np.divide(start - theta_init, scale, out=np.zeros_like(scale), where=scale > 0)
 
-    def evaluate(u_: np.ndarray) -> tuple[Step, np.ndarray]:
+    def evaluate(u_: np.ndarray) -> tuple[float, np.ndarray, dict[str, float]]:
+        """The maximised objective (the estimator's value less the ridge penalty), its gradient
+        in u and the step's metrics."""
         step = objective(theta_init + scale * u_)
+        value = step.value - 0.5 * l2 * float(u_ @ u_)
         grad_u = step.grad * scale - l2 * u_
-        return step, grad_u
+        metrics = {
+            **step.metrics,
+            "train/objective": value,
+            "train/grad_norm": float(np.linalg.norm(grad_u)),
+        }
+        return value, grad_u, metrics
 
     if optimizer == "adam":
         state = adam_state or AdamState(np.zeros_like(u), np.zeros_like(u), 0)
         if state.u is not None:
             u = np.array(state.u, dtype=np.float64)
         for i in range(state.step, num_steps):
-            step, grad_u = evaluate(u)
+            _, grad_u, metrics = evaluate(u)
             u, state = adam_update(u, grad_u, state, lr)
             state = state._replace(u=u.copy())
-            metrics = {
-                **step.metrics,
-                "train/objective": step.value,
-                "train/grad_norm": float(np.linalg.norm(grad_u)),
-            }
             yield i + 1, theta_init + scale * u, metrics, state
         return
     recent: deque[tuple[np.ndarray, dict[str, float]]] = deque(maxlen=32)  # latest evaluations
 
     def fun(u_: np.ndarray) -> tuple[float, np.ndarray]:
-        step, grad_u = evaluate(u_)
-        metrics = {
-            **step.metrics,
-            "train/objective": step.value,
-            "train/grad_norm": float(np.linalg.norm(grad_u)),
-        }
+        value, grad_u, metrics = evaluate(u_)
         recent.append((u_.copy(), metrics))
-        return -(step.value - 0.5 * l2 * float(u_ @ u_)), -grad_u
+        return -value, -grad_u
 
     def run(report: Callable[[np.ndarray], None]) -> None:
         minimize(

@@ -47,6 +47,29 @@ def test_adam_ascent_maximises_a_quadratic():
     np.testing.assert_allclose(theta, target, atol=1e-6)
 
 
+def test_the_ridge_prior_moves_both_optimizers_to_the_map_and_is_in_the_logged_objective():
+    from gac.algos.kw.estimators import Step
+
+    target, l2 = np.array([1.0, -2.0, 0.5]), 0.5
+
+    def objective(theta):
+        value = -float(np.sum((theta - target) ** 2))
+        return Step(value, -2 * (theta - target), {"train/fit": value})
+
+    map_theta = 2 * target / (2 + l2)  # argmax of -|theta - target|^2 - (l2 / 2) |theta|^2
+    for optimizer, steps, atol in (("adam", 2000, 1e-3), ("lbfgs", 50, 1e-6)):
+        *_, (_, theta, metrics, _) = ascend(
+            objective, np.zeros(3), np.ones(3), steps, 0.02, optimizer, l2=l2
+        )
+        np.testing.assert_allclose(theta, map_theta, atol=atol)
+        # the maximised objective, penalty included, beside the objective's own metric
+        penalty = 0.5 * l2 * float(np.sum(theta**2))
+        assert metrics["train/objective"] == pytest.approx(
+            metrics["train/fit"] - penalty, abs=1e-2 if optimizer == "adam" else 1e-9
+        )
+        assert metrics["train/objective"] < metrics["train/fit"]
+
+
 def test_eq7_gradient_is_the_discounted_likelihood_gradient(model4):
     # Theorem 2 with exact Q-gradients vs finite differences of sum_k delta^k log pi_k.
     problem = _problem(model4)
