@@ -65,6 +65,11 @@ over the same counted runs as mean ± std (runs left out stay counted in the cel
   horizon, `<algo> (T = <h>)`, so every cell states its horizon; DMC runs of one env with
   different `env.perturb` factors a cell per perturbation, `<algo> (surface_friction x0.05)`
   (`nominal` without factors).
+- `results_relative_to_start` (only when counted runs log their metric's start value,
+  `eval/init_<name>` beside `eval/<name>`, as Keane-Wolpin's do): `{env: {algo: [final / start
+  per such run]}}`, and a Markdown table; Keane-Wolpin's reward MSE grows with the horizon (the
+  start's is ~1.4 at T = 10, ~370 at T = 30, ~1700 at T = 50), so cells at different horizons
+  compare by this ratio.
 - `diagnostics` (only when counted runs log one of `DIAGNOSTIC_KEYS`, e.g. GCL's
   `train/effective_sample_size`): `{key: {env: {algo: {"mean", "min", "last": [per counted
   run]}}}}`, each run's mean, minimum and last logged value of the trace; a Markdown table
@@ -75,7 +80,7 @@ from __future__ import annotations
 
 import json
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -163,6 +168,8 @@ class Summary:
     metric_names: dict[str, str] = field(default_factory=dict)
     excluded: list[dict[str, Any]] = field(default_factory=list)
     last3: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
+    # (env, algo) -> per counted run that logs its start (`eval/init_<name>`): final / start
+    relative: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
     protocol: dict[str, Any] = field(default_factory=dict)
     # (env, algo) -> {number of demonstrations: final values}, when the runs use several
     by_demos: dict[tuple[str, str], dict[int, list[float]]] = field(default_factory=dict)
@@ -278,6 +285,22 @@ def last_evaluations_mean(run: Run, key: str, count: int = 3) -> float | None:
     """Mean of the run's last `count` logged values of `key` (None if it has fewer)."""
     values = [r[key] for r in run.records if r.get(key) is not None]
     return float(np.mean(values[-count:])) if len(values) >= count else None
+
+
+def start_key(key: str) -> str:
+    """The key of a metric's value at the start: `eval/reward_mse` -> `eval/init_reward_mse`."""
+    prefix, _, name = key.rpartition("/")
+    return f"{prefix}/init_{name}" if prefix else f"init_{name}"
+
+
+def relative_to_start(run: Run, key: str) -> float | None:
+    """The run's final `key` over its value at the start (`start_key`), None when the run does
+    not log a positive start (Keane-Wolpin runs do: their reward MSE's scale grows with the
+    horizon, so cells at different T compare by this ratio)."""
+    start, final = run.final.get(start_key(key)), run.final.get(key)
+    if start is None or final is None or not float(start) > 0:
+        return None
+    return float(final) / float(start)
 
 
 def find_runs(sweep_dir: Path) -> list[Path]:
@@ -491,6 +514,8 @@ def _add_run(
     if value is not None:
         cell.add(FINISHED, float(value))
         summary.last3[(run.env, label)].append(last_evaluations_mean(run, key))
+        if (ratio := relative_to_start(run, key)) is not None:
+            summary.relative[(run.env, label)].append(ratio)
         for trace in DIAGNOSTIC_KEYS:
             if (traced := trace_summary(run, trace)) is not None:
                 summary.diagnostics[(trace, run.env, label)].append(traced)
@@ -568,25 +593,38 @@ def markdown_table(summary: Summary, metric_name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def last3_markdown(summary: Summary) -> str:
-    """A table of the mean over counted runs of each run's last-three-evaluations mean."""
-    envs = sorted({env for env, _ in summary.last3})
-    algos = ordered_columns({algo for _, algo in summary.last3})
+def per_cell_markdown(title: str, values: Mapping[tuple[str, str], list[float | None]]) -> str:
+    """A table (env rows, algo columns) of mean ± std of per-run `values`, under `title`
+    ("" without values)."""
+    envs = sorted({env for env, _ in values})
+    algos = ordered_columns({algo for _, algo in values})
     if not envs:
         return ""
-    lines = [
-        "Mean of the last three evaluations (mean ± std over the same runs):",
-        "",
-        "| | " + " | ".join(algos) + " |",
-        "|---" * (len(algos) + 1) + "|",
-    ]
+    lines = [title, "", "| | " + " | ".join(algos) + " |", "|---" * (len(algos) + 1) + "|"]
     for env in envs:
         cells = []
         for algo in algos:
-            values = [v for v in summary.last3.get((env, algo), []) if v is not None]
-            cells.append(format_stats(values) if values else "-")
+            counted = [v for v in values.get((env, algo), []) if v is not None]
+            cells.append(format_stats(counted) if counted else "-")
         lines.append(f"| {env} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def last3_markdown(summary: Summary) -> str:
+    """A table of the mean over counted runs of each run's last-three-evaluations mean."""
+    title = "Mean of the last three evaluations (mean ± std over the same runs):"
+    return per_cell_markdown(title, summary.last3)
+
+
+def relative_markdown(summary: Summary) -> str:
+    """A table of the final metric over its value at the start, for runs that log the start."""
+    keys = sorted({summary.metric_names[env] for env, _ in summary.relative})
+    title = (
+        "Final metric relative to the start ("
+        + ", ".join(f"{k} / {start_key(k)}" for k in keys)
+        + "; mean ± std over the counted runs that log their start):"
+    )
+    return per_cell_markdown(title, summary.relative)
 
 
 def describe_exclusion(entry: dict[str, Any]) -> str:
@@ -908,6 +946,11 @@ def report_json(
         "runs": dict(runs),
         "excluded": summary.excluded,
     }
+    if summary.relative:  # {env: {algo: [final / start per counted run that logs its start]}}
+        relative: dict[str, dict[str, list[float]]] = defaultdict(dict)
+        for (env, algo), ratios in sorted(summary.relative.items()):
+            relative[env][algo] = ratios
+        doc["results_relative_to_start"] = dict(relative)
     if summary.expert:
         doc["expert"] = {env: float(np.mean(r)) for env, r in sorted(summary.expert.items())}
         doc["expert_returns"] = {env: list(r) for env, r in sorted(summary.expert.items())}
@@ -1086,6 +1129,8 @@ def write_report(
         text += "\n" + improvement
     if last3 := last3_markdown(summary):
         text += "\n" + last3
+    if relative := relative_markdown(summary):
+        text += "\n" + relative
     if sources := sources_markdown(summary):
         text += "\n" + sources
     if diagnostics := diagnostics_markdown(summary):

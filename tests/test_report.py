@@ -350,6 +350,40 @@ def test_an_envs_runs_at_several_horizons_get_a_cell_per_horizon(tmp_path) -> No
     }
 
 
+def test_runs_that_log_their_start_get_the_final_metric_relative_to_it(tmp_path) -> None:
+    """Keane-Wolpin's reward MSE grows with T: cells at several horizons compare by final / start."""
+    runs = {
+        ("gac", 50, 0): (4.0, 1600.0),
+        ("gac", 50, 1): (2.0, 400.0),
+        ("msm", 30, 0): (3.0, 300.0),
+    }
+    for (algo, horizon, seed), (mse, start) in runs.items():
+        run = tmp_path / "sweep" / f"{algo}_{seed}"
+        run.mkdir(parents=True)
+        cfg = {
+            "env": {"name": "kw_edu", "family": "kw", "horizon": horizon},
+            "algo": {"name": algo},
+        }
+        OmegaConf.save({**cfg, "seed": seed}, run / "config.yaml")
+        final = {"eval/reward_mse": mse, "eval/init_reward_mse": start}
+        (run / "metrics.json").write_text(json.dumps(final))
+        (run / "metrics.jsonl").write_text(json.dumps({"step": 1, "eval/reward_mse": mse}))
+    make_run(tmp_path / "sweep", "no_start", {"eval/reward_mse": 1.0}, env="gridworld")
+    out = write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert doc["results_relative_to_start"] == {  # runs without a logged start are left out
+        "kw_edu": {"gac (T = 50)": [0.0025, 0.005], "msm (T = 30)": [0.01]}
+    }
+    text = out.read_text()
+    assert "relative to the start (eval/reward_mse / eval/init_reward_mse" in text
+    assert "| kw_edu | 0.00375 ± 0.0018 (n=2) | 0.01 ± 0 (n=1) |" in text
+    make_run(tmp_path / "plain", "run0", {"eval/reward_mse": 1.0}, curve(1.0))
+    write_report(tmp_path / "plain")
+    assert "results_relative_to_start" not in json.loads(
+        (tmp_path / "plain" / "report.json").read_text()
+    )
+
+
 def test_diagnostic_traces_are_summarised_per_cell(tmp_path) -> None:
     """GCL's effective sample size per horizon: each counted run's mean / min / last."""
     ess = {10: [60.0, 30.0, 45.0], 50: [3.0, 1.0, 1.5]}
