@@ -1101,8 +1101,8 @@ def write_report(
     include: Sequence[Path] = (),
 ) -> Path:
     """Write `<sweep>/report.md` (or `out`, its folder created if missing), its `.json` twin and
-    curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells join the sweep's
-    (`gac.report_include`). Raises ValueError (writing nothing) for a `metric` no run reports,
+    curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells
+    join the sweep's (`gac.report_include`). Raises ValueError (writing nothing) for a `metric` no run reports,
     UserError (writing nothing) for an included file that cannot be merged."""
     from gac.report_include import include_report, included_markdown
 
