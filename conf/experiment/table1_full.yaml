@@ -12,10 +12,12 @@
 #                                        # and GCL's effective sample size per cell (diagnostics)
 # One exact gradient at T = 50 costs ~10 CPU s here (bench/results/kw.md; 6 GB for the cached
 # designs and the policy), ~25 s wall beside a second job, and an L-BFGS iteration 1-2 of them:
-# 200 iterations took ~1 h 45 min (seed 0). So exact GAC (the paper's row) and GCL (cheap: a solve per 10 steps)
-# run at T = 50, the oracle MLE and MSM (2000 criterion evaluations, each a solve and the exact
-# moments) at T = 30 (~7x fewer states), which keeps three seeds of all of them near 8 hours of the
-# machine with two jobs at a time.
+# 200 iterations took ~1 h 45 min (seed 0). So exact GAC (the paper's row) and GCL (cheap: a solve
+# per 10 steps, ~9 min a run) run at T = 50, the oracle MLE at T = 30 (~7x fewer states; 200
+# L-BFGS iterations took 8 min) and MSM at T = 20: its 2000 criterion evaluations (each a solve and
+# the exact moments) took 2.9 s each at T = 30 beside a second job (seed 0: 27 steps of 10 in
+# 12 min, ~1 h 36 min a run, 10 h for its six), ~6x fewer states at T = 20. That keeps three
+# seeds of all of them near 8 hours of the machine with two jobs at a time.
 protocol:
   name: table1_full
   horizon: 50               # any algorithm without an entry below
@@ -23,7 +25,7 @@ protocol:
     gac: 50
     mle: 30
     gcl: 50
-    msm: 30
+    msm: 20
   optimizers:               # per algorithm (algo.kw.optimizer): the exact likelihood methods by
     gac: lbfgs              # L-BFGS, since at T = 50 Adam's 200 steps at lr 0.1 stop far from the
     mle: lbfgs              # optimum (exact GAC, seed 0: log-likelihood per agent -23.1 against

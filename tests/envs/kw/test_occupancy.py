@@ -138,7 +138,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
             "train",
             ["experiment=table1_full", "env=kw_edu", "algo=gcl", "protocol.horizons.gcl=10"],
         )
-    assert msm.env.horizon == 30 and gcl10.env.horizon == 10  # horizons per algorithm
+    assert msm.env.horizon == 20 and gcl10.env.horizon == 10  # horizons per algorithm
     assert gcl10.protocol.horizons.gac == 50 and gcl10.protocol.horizons.gcl == 10
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         gac = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=gac"])
