@@ -160,6 +160,7 @@ class KWWorkspace(Workspace):
         init_metrics["eval/true_log_likelihood"] = self._evaluate(self.theta_true)[
             "eval/log_likelihood"
         ]
+        init_metrics.update(self.estimator.at_truth(self.theta_true))  # its own criterion there
         if self.resumed_from is None:
             self.log(init_metrics, step=0)
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.

@@ -2,9 +2,11 @@
 
 A builder is `(problem, settings, context) -> Estimator`: `settings` is the algo's `kw:`
 section as a plain dict, `context` what the run supplies (the score group, the estimator's RNG,
-seed, device). An `Estimator` yields `(step, theta, metrics, adam_state)` from `iterate` and
-carries the state a checkpoint needs (`state_dict` / `load_state_dict`), so the KW Workspace
-needs no if/elif on the algorithm's name: adding an estimator is a builder and a config.
+seed, device). An `Estimator` yields `(step, theta, metrics, adam_state)` from `iterate`,
+carries the state a checkpoint needs (`state_dict` / `load_state_dict`) and scores the true theta
+by its own criterion (`at_truth`: whether an estimate that misses the truth fits the data better
+than the truth, or the optimizer stopped short), so the KW Workspace needs no if/elif on the
+algorithm's name: adding an estimator is a builder and a config.
 """
 
 from __future__ import annotations
@@ -58,6 +60,10 @@ class GradientEstimator:
             self.objective, p.theta_init, p.scale, num_steps, self.lr, self.optimizer, self.l2,
             theta_start, adam,
         )  # fmt: skip
+
+    def at_truth(self, theta_true: np.ndarray) -> dict[str, float]:
+        """Nothing: the run logs the demonstrations' likelihood under the truth itself."""
+        return {}
 
     def state_dict(self) -> dict[str, Any] | None:
         return self.objective.state_dict() if hasattr(self.objective, "state_dict") else None
@@ -178,6 +184,11 @@ class MSMEstimator:
         )
         for i, theta, metrics in fit:
             yield i, theta, metrics, None
+
+    def at_truth(self, theta_true: np.ndarray) -> dict[str, float]:
+        """The minimised criterion (ridge included) at the true theta, beside
+        `train/msm_criterion`."""
+        return {"eval/true_msm_criterion": self.msm.objective(theta_true)}
 
     def state_dict(self) -> None:
         return None

@@ -122,6 +122,19 @@ class MSM:
         gap = gap - self.data
         return float(gap @ (self.weights * gap))
 
+    def u_of(self, theta: np.ndarray) -> np.ndarray:
+        """The free parameters' scaled offsets from theta_init (what the optimizer moves)."""
+        p = self.problem
+        free = p.scale > 0
+        return ((np.asarray(theta) - p.theta_init) / np.where(free, p.scale, 1.0))[free]
+
+    def objective(self, theta: np.ndarray) -> float:
+        """What `fit` minimises: the criterion plus the ridge `N * l2 * |u|^2`."""
+        return self._penalised(theta, self.u_of(theta))
+
+    def _penalised(self, theta: np.ndarray, u: np.ndarray) -> float:
+        return self.criterion(theta) + self.penalty * float(u @ u)
+
     def fit(
         self,
         max_evals: int,
@@ -141,8 +154,7 @@ class MSM:
             raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
         p = self.problem
         free = p.scale > 0
-        start = p.theta_init if theta_start is None else np.asarray(theta_start)
-        u0 = ((start - p.theta_init) / np.where(free, p.scale, 1.0))[free]
+        u0 = self.u_of(p.theta_init if theta_start is None else theta_start)
         best = {"n": 0, "value": np.inf, "u": u0}
 
         def to_theta(u: np.ndarray) -> np.ndarray:
@@ -159,7 +171,7 @@ class MSM:
             def fun(u: np.ndarray) -> float:
                 if best["n"] >= max_evals:
                     raise _BudgetSpent
-                value = self.criterion(to_theta(u)) + self.penalty * float(u @ u)
+                value = self._penalised(to_theta(u), u)
                 best["n"] += 1
                 if value < best["value"]:
                     best["value"], best["u"] = value, u.copy()

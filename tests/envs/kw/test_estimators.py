@@ -141,6 +141,23 @@ def test_expected_moments_match_simulated_moments(model4):
     np.testing.assert_allclose(sim, exact, atol=0.03)
 
 
+def test_msm_objective_is_its_criterion_plus_the_ridge_and_fit_starts_there(model4):
+    from gac.algos.kw.msm import MSM
+
+    problem = _problem(model4)
+    msm = MSM(problem, np.random.default_rng(0), (2,), 50, 1e-4, l2=0.01)
+    free = problem.scale > 0
+    theta = problem.theta_init + 0.5 * problem.scale
+    ridge = 0.01 * problem.demos.num_agents * 0.25 * int(free.sum())  # N * l2 * |u|^2, u = 0.5
+    assert msm.objective(theta) == pytest.approx(msm.criterion(theta) + ridge, rel=1e-12)
+    assert msm.objective(theta) > msm.criterion(theta) > 0
+    fit = msm.fit(5, evals_per_step=1)
+    step, start, metrics = next(fit)  # the first evaluation is at the start, u = 0
+    fit.close()
+    assert step == 1 and np.array_equal(start, problem.theta_init)
+    assert metrics["train/msm_criterion"] == msm.objective(problem.theta_init)
+
+
 def _cfg(algo: str, *overrides: str):
     return compose_train(
         ["env=kw_mil", f"algo={algo}", "env.horizon=5", "env.num_demos=2000",
@@ -165,6 +182,12 @@ def test_each_estimator_identifies_the_reward_on_a_small_problem(tmp_path, algo,
     for key in ("eval/reward_mse", "eval/param_mse", "eval/log_likelihood"):
         assert np.isfinite(saved[key])
     assert len(json.loads((tmp_path / "theta.json").read_text())["theta_hat"]) == 63
+    if algo == "msm":  # its criterion at the truth, logged at step 0; here the start is the truth
+        lines = (tmp_path / "metrics.jsonl").read_text().splitlines()
+        first, last = json.loads(lines[0]), json.loads(lines[-1])
+        assert first["step"] == 0 and first["eval/true_msm_criterion"] > 0
+        assert saved["eval/true_msm_criterion"] == first["eval/true_msm_criterion"]
+        assert last["train/msm_criterion"] <= first["eval/true_msm_criterion"]
 
 
 def test_same_seed_same_metrics_and_resume(tmp_path):
