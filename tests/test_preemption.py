@@ -81,12 +81,12 @@ def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, cons
     assert f"resuming {run} from step {step} of {step + 10}" in rerun.stdout
 
 
-KW_SCIPY_BUDGET = {"mle": 200, "msm": 40}  # mle converges before 200 L-BFGS iterations
+KW_SCIPY_BUDGET = {"mle": 200, "msm": 40, "msm_powell": 40}  # mle converges before 200
 
 
 @pytest.mark.parametrize("algo", sorted(KW_SCIPY))
 def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, algo) -> None:
-    """The bug this guards: L-BFGS (mle) and Powell (msm) ran whole inside scipy and only then
+    """The bug this guards: L-BFGS (mle) and MSM's optimizer ran whole inside scipy and only then
     handed over their iterates, so a long run wrote no checkpoint and ignored SIGTERM."""
     cfg = compose_train([*KW, *KW_SCIPY[algo], f"num_steps={KW_SCIPY_BUDGET[algo]}"])
     full = make_workspace(cfg, tmp_path / "full").train()
@@ -107,7 +107,8 @@ def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, alg
     if algo == "mle":
         ws.estimator.objective = signal_at_the_first_checkpoint(ws.estimator.objective)
     else:
-        ws.estimator.msm.criterion = signal_at_the_first_checkpoint(ws.estimator.msm.criterion)
+        msm = ws.estimator.msm  # every criterion evaluation goes through its weighted gaps
+        msm.weighted_gaps = signal_at_the_first_checkpoint(msm.weighted_gaps)
     with pytest.raises(Preempted) as exc:
         ws.train()
     assert seen["step"] >= 2 and exc.value.step in (seen["step"], seen["step"] + 1)

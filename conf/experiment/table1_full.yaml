@@ -30,7 +30,9 @@ protocol:
     gac: lbfgs              # L-BFGS, since at T = 50 Adam's 200 steps at lr 0.1 stop far from the
     mle: lbfgs              # optimum (exact GAC, seed 0: log-likelihood per agent -23.1 against
     gcl: adam               # -9.06 at the truth, still rising; docs/results/runs/table1_full_adam/);
-    msm: powell             # GCL's gradient is stochastic, so Adam; MSM is derivative-free
+    msm: least_squares      # GCL's gradient is stochastic, so Adam; MSM fits its moments by
+                            # least squares (Powell's 2000 evaluations at T = 20, seed 0, ended at
+                            # 3x / 6x the truth's criterion, reward MSE 34x / 3x the start's)
 algo:
   kw:
     optimizer: ${oc.select:protocol.optimizers.${algo.name},adam}

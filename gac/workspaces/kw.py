@@ -54,6 +54,7 @@ def mark_last(items: Iterable[Any], last_step: int | None) -> Iterator[tuple[Any
 
 
 _END = object()
+ERRORS = ("eval/reward_mse", "eval/param_mse")  # an estimate's distance from the truth
 
 
 def model_from_cfg(env: DictConfig) -> KWModel:
@@ -114,8 +115,11 @@ class KWWorkspace(Workspace):
         self.estimator = self.make_estimator()
 
     def _evaluate(self, theta: np.ndarray) -> dict[str, float]:
+        """The estimate's reward / parameter error and likelihood, and the estimator's own
+        criterion (e.g. MSM's `eval/msm_criterion`) at theta."""
         p = self.problem
-        return evaluate_estimate(self.model, self.demos, p.paths, self.theta_true, theta)
+        metrics = evaluate_estimate(self.model, self.demos, p.paths, self.theta_true, theta)
+        return {**metrics, **self.estimator.evaluate(theta)}
 
     def make_estimator(self) -> Any:
         """The estimator named by `algo.kw._target_` (a builder in gac.algos.kw.build)."""
@@ -156,11 +160,12 @@ class KWWorkspace(Workspace):
             k.replace("eval/", "eval/init_"): v
             for k, v in self._evaluate(self.problem.theta_init).items()
         }
-        # The demonstrations' log-likelihood under the true theta: what a perfect fit scores.
-        init_metrics["eval/true_log_likelihood"] = self._evaluate(self.theta_true)[
-            "eval/log_likelihood"
-        ]
-        init_metrics.update(self.estimator.at_truth(self.theta_true))  # its own criterion there
+        # What a perfect fit scores: the demonstrations' log-likelihood and the estimator's own
+        # criterion under the true theta (eval/true_*; the errors, 0 there, are left out).
+        truth = self._evaluate(self.theta_true)
+        init_metrics.update(
+            {k.replace("eval/", "eval/true_"): v for k, v in truth.items() if k not in ERRORS}
+        )
         if self.resumed_from is None:
             self.log(init_metrics, step=0)
         # Adam resumes its own step counter; L-BFGS and MSM restart from theta with what is left.

@@ -3,10 +3,11 @@
 A builder is `(problem, settings, context) -> Estimator`: `settings` is the algo's `kw:`
 section as a plain dict, `context` what the run supplies (the score group, the estimator's RNG,
 seed, device). An `Estimator` yields `(step, theta, metrics, adam_state)` from `iterate`,
-carries the state a checkpoint needs (`state_dict` / `load_state_dict`) and scores the true theta
-by its own criterion (`at_truth`: whether an estimate that misses the truth fits the data better
-than the truth, or the optimizer stopped short), so the KW Workspace needs no if/elif on the
-algorithm's name: adding an estimator is a builder and a config.
+carries the state a checkpoint needs (`state_dict` / `load_state_dict`) and scores any theta by
+its own fit criterion (`evaluate`, beside the run's evaluations: at the truth it says whether an
+estimate that misses the truth fits better than the truth, or the optimizer stopped short), so
+the KW Workspace needs no if/elif on the algorithm's name: adding an estimator is a builder and a
+config.
 """
 
 from __future__ import annotations
@@ -61,8 +62,8 @@ class GradientEstimator:
             theta_start, adam,
         )  # fmt: skip
 
-    def at_truth(self, theta_true: np.ndarray) -> dict[str, float]:
-        """Nothing: the run logs the demonstrations' likelihood under the truth itself."""
+    def evaluate(self, theta: np.ndarray) -> dict[str, float]:
+        """Nothing: the run's evaluations hold the demonstrations' likelihood already."""
         return {}
 
     def state_dict(self) -> dict[str, Any] | None:
@@ -185,10 +186,10 @@ class MSMEstimator:
         for i, theta, metrics in fit:
             yield i, theta, metrics, None
 
-    def at_truth(self, theta_true: np.ndarray) -> dict[str, float]:
-        """The minimised criterion (ridge included) at the true theta, beside
-        `train/msm_criterion`."""
-        return {"eval/true_msm_criterion": self.msm.objective(theta_true)}
+    def evaluate(self, theta: np.ndarray) -> dict[str, float]:
+        """The moment criterion at theta, without the ridge (`train/msm_criterion`, what the
+        optimizer minimises, includes it)."""
+        return {"eval/msm_criterion": self.msm.criterion(theta)}
 
     def state_dict(self) -> None:
         return None

@@ -6,8 +6,12 @@ at the start of each period (T x 4); the final schooling distribution (7..max_sc
 moments are the *exact* expectations from the forward occupancy recursion, started at the
 demonstrations' initial states (the smooth limit of simulation with common random numbers).
 The criterion is (m(theta) - m_data)' W (m(theta) - m_data) with W diagonal, the inverse bootstrap
-variances of the data moments over the demonstrations (floored), minimised by a derivative-free
-optimizer (Powell or Nelder-Mead) over u = (theta - theta_init) / scale.
+variances of the data moments over the demonstrations (floored), minimised over
+u = (theta - theta_init) / scale by a derivative-free optimizer: `least_squares` (the default:
+scipy's trust-region least squares on the weighted moment gaps, its Jacobian by forward
+differences, one criterion evaluation per column; the criterion is a sum of squares, so
+Gauss-Newton steps use its structure, as econometric MSM codes do), `powell` or `nelder-mead`
+(generic; in 63 dimensions 2000 evaluations give Powell one or two sweeps).
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import least_squares, minimize
 
 from gac.algos.kw.estimators import KWProblem
 from gac.envs.kw.occupancy import state_occupancy
@@ -115,12 +119,16 @@ class MSM:
         # (l2 / 2) |u|^2 per agent becomes N * l2 * |u|^2 here: the same prior.
         self.penalty = float(l2) * demos.num_agents
 
-    def criterion(self, theta: np.ndarray) -> float:
-        """(m(theta) - m_data)' W (m(theta) - m_data)."""
+    def weighted_gaps(self, theta: np.ndarray) -> np.ndarray:
+        """W^(1/2) (m(theta) - m_data), (M,): the criterion is their sum of squares."""
         sol = solve(self.problem.model, theta)
         gap = expected_moments(self.problem.model, sol.log_policy, self.initial, self.bands)
-        gap = gap - self.data
-        return float(gap @ (self.weights * gap))
+        return np.sqrt(self.weights) * (gap - self.data)
+
+    def criterion(self, theta: np.ndarray) -> float:
+        """(m(theta) - m_data)' W (m(theta) - m_data)."""
+        gaps = self.weighted_gaps(theta)
+        return float(gaps @ gaps)
 
     def u_of(self, theta: np.ndarray) -> np.ndarray:
         """The free parameters' scaled offsets from theta_init (what the optimizer moves)."""
@@ -130,26 +138,30 @@ class MSM:
 
     def objective(self, theta: np.ndarray) -> float:
         """What `fit` minimises: the criterion plus the ridge `N * l2 * |u|^2`."""
-        return self._penalised(theta, self.u_of(theta))
+        residuals = self.residuals(theta, self.u_of(theta))
+        return float(residuals @ residuals)
 
-    def _penalised(self, theta: np.ndarray, u: np.ndarray) -> float:
-        return self.criterion(theta) + self.penalty * float(u @ u)
+    def residuals(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The weighted gaps and the ridge's `sqrt(N * l2) * u`: `objective` is their sum of
+        squares (what `least_squares` fits)."""
+        return np.concatenate([self.weighted_gaps(theta), np.sqrt(self.penalty) * u])
 
     def fit(
         self,
         max_evals: int,
-        method: str = "powell",
+        method: str = "least_squares",
         theta_start: np.ndarray | None = None,
         bound: float | None = 50.0,
         evals_per_step: int = 1,
     ) -> Iterator[tuple[int, np.ndarray, dict[str, float]]]:
-        """Minimise the criterion with at most `max_evals` evaluations inside the box |u| <= bound
-        (Powell only; weakly identified directions otherwise run off). Yields (step, theta,
+        """Minimise the criterion with at most `max_evals` evaluations (those of the finite-difference
+        Jacobian included) inside the box |u| <= bound (least_squares and Powell; weakly
+        identified directions otherwise run off). Yields (step, theta,
         metrics) after every `evals_per_step` evaluations (and after the last), theta the best
         point evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
         checkpoints between steps, and a resumed one restarts the optimizer from that point."""
-        if method not in ("powell", "nelder-mead"):
-            raise ValueError(f"MSM optimizer must be 'powell' or 'nelder-mead', got {method!r}")
+        if method not in METHODS:
+            raise ValueError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")
         if evals_per_step < 1:
             raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
         p = self.problem
@@ -168,33 +180,44 @@ class MSM:
             return -(-n // evals_per_step), to_theta(best["u"]), metrics
 
         def run(report: Callable[[tuple[int, np.ndarray, dict[str, float]]], None]) -> None:
-            def fun(u: np.ndarray) -> float:
+            def residuals(u: np.ndarray) -> np.ndarray:
                 if best["n"] >= max_evals:
                     raise _BudgetSpent
-                value = self._penalised(to_theta(u), u)
+                r = self.residuals(to_theta(u), u)
+                value = float(r @ r)
                 best["n"] += 1
                 if value < best["value"]:
                     best["value"], best["u"] = value, u.copy()
                 if best["n"] % evals_per_step == 0:
                     report(item())
-                return value
+                return r
 
-            options = {"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6}
-            bounds = None if bound is None or method != "powell" else [(-bound, bound)] * len(u0)
+            box = None if bound is None else (-bound, bound)
             try:
-                minimize(
-                    fun,
-                    u0,
-                    method="Powell" if method == "powell" else "Nelder-Mead",
-                    bounds=bounds,
-                    options=options,
-                )
+                if method == "least_squares":
+                    lo, hi = box or (-np.inf, np.inf)
+                    start = np.clip(u0, lo, hi)
+                    least_squares(
+                        residuals, start, jac="2-point", method="trf", bounds=(lo, hi),
+                        max_nfev=max_evals, xtol=1e-8, ftol=1e-8, gtol=1e-8,
+                    )  # fmt: skip
+                else:
+                    minimize(
+                        lambda u: float(np.square(residuals(u)).sum()),
+                        u0,
+                        method="Powell" if method == "powell" else "Nelder-Mead",
+                        bounds=None if box is None or method != "powell" else [box] * len(u0),
+                        options={"maxfev": max_evals, "xtol": 1e-3, "ftol": 1e-6},
+                    )
             except _BudgetSpent:
                 pass
             if best["n"] % evals_per_step:  # a part step: converged early
                 report(item())
 
         yield from stepwise(run)
+
+
+METHODS = ("least_squares", "powell", "nelder-mead")
 
 
 class _BudgetSpent(Exception):

@@ -148,7 +148,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
              "protocol.optimizers.gac=adam"],
         )  # fmt: skip
     optimizers = {c.algo.name: c.algo.kw.optimizer for c in (cfg, msm, gcl10, gac)}
-    assert optimizers == {"mle": "lbfgs", "msm": "powell", "gcl": "adam", "gac": "lbfgs"}
+    assert optimizers == {"mle": "lbfgs", "msm": "least_squares", "gcl": "adam", "gac": "lbfgs"}
     assert learned.algo.kw.optimizer == "adam" and not gac.algo.kw.std_errors
     assert {c.algo.kw.l2 for c in (cfg, msm, gcl10, gac, learned)} == {0.0025}  # one prior
 
