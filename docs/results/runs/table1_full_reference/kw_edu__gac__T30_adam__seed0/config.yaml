@@ -1,19 +1,8 @@
 score:
-  name: learned
-  hidden_dim: 1024
-  hidden_depth: 2
-  lr_q_gradient: 0.0003
-  lr_score: 0.0003
-  alpha_g: 0.005
-  target_update_every: 1
-  num_q_updates: 1
-  batch_size: 256
-  use_score_net: false
-  num_indicators: 0
-  reward_grad: auto
-  discount: 0.99
+  name: exact
+  method: solve
 env:
-  name: kw_mil
+  name: kw_edu
   family: kw
   workspace: gac.workspaces.kw.KWWorkspace
   num_steps: 200
@@ -22,7 +11,10 @@ env:
   sigma: 2.5
   exp_caps: null
   theta_edits:
-    nonpec_military.not_any_exp_military: 5.0
+    nonpec_school.hs_graduate: 2.0748
+    nonpec_school.co_graduate: 3.5138
+    nonpec_school.returns_to_high_school: 11.6298
+    nonpec_school.returns_to_college: 5.346
   num_demos: 100
   free: all
   init_noise: 2.0
@@ -72,19 +64,8 @@ algo:
       - 2.0
       augment_pad: 0
     score:
-      name: learned
-      hidden_dim: 1024
-      hidden_depth: 2
-      lr_q_gradient: 0.0003
-      lr_score: 0.0003
-      alpha_g: 0.005
-      target_update_every: 1
-      num_q_updates: 1
-      batch_size: 256
-      use_score_net: false
-      num_indicators: 0
-      reward_grad: auto
-      discount: 0.99
+      name: exact
+      method: solve
     score_overrides:
       hidden_dim: 256
       batch_size: 128
@@ -159,7 +140,7 @@ protocol:
     gac: 30
     mle: 30
     gcl: 50
-    msm: 30
+    msm: 20
   optimizers:
     gac: adam
     mle: lbfgs
