@@ -154,11 +154,11 @@ class MSM:
         bound: float | None = 50.0,
         evals_per_step: int = 1,
     ) -> Iterator[tuple[int, np.ndarray, dict[str, float]]]:
-        """Minimise the criterion with at most `max_evals` evaluations (those of the finite-difference
-        Jacobian included) inside the box |u| <= bound (least_squares and Powell; weakly
-        identified directions otherwise run off). Yields (step, theta,
-        metrics) after every `evals_per_step` evaluations (and after the last), theta the best
-        point evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
+        """Minimise the criterion (ridge included) with at most `max_evals` evaluations, those of
+        the finite-difference Jacobian included, inside the box |u| <= bound (least_squares and
+        Powell; weakly identified directions otherwise run off). Yields (step, theta, metrics)
+        after every `evals_per_step` evaluations (and after the last), theta the best point
+        evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
         checkpoints between steps, and a resumed one restarts the optimizer from that point."""
         if method not in METHODS:
             raise ValueError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")
