@@ -1102,8 +1102,8 @@ def write_report(
 ) -> Path:
     """Write `<sweep>/report.md` (or `out`, its folder created if missing), its `.json` twin and
     curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells
-    join the sweep's (`gac.report_include`). Raises ValueError (writing nothing) for a `metric` no run reports,
-    UserError (writing nothing) for an included file that cannot be merged."""
+    join the sweep's (`gac.report_include`). Raises ValueError (writing nothing) for a `metric`
+    no run reports, UserError (writing nothing) for an included file that cannot be merged."""
     from gac.report_include import include_report, included_markdown
 
     sweep_dir = Path(sweep_dir)
