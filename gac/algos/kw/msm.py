@@ -136,6 +136,14 @@ class MSM:
         free = p.scale > 0
         return ((np.asarray(theta) - p.theta_init) / np.where(free, p.scale, 1.0))[free]
 
+    def theta_of(self, u: np.ndarray) -> np.ndarray:
+        """The inverse of `u_of`: theta_init moved by u along the free parameters."""
+        p = self.problem
+        free = p.scale > 0
+        theta = p.theta_init.copy()
+        theta[free] += p.scale[free] * u
+        return theta
+
     def objective(self, theta: np.ndarray) -> float:
         """What `fit` minimises: the criterion plus the ridge `N * l2 * |u|^2`."""
         residuals = self.residuals(theta, self.u_of(theta))
@@ -164,26 +172,19 @@ class MSM:
             raise ValueError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")
         if evals_per_step < 1:
             raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
-        p = self.problem
-        free = p.scale > 0
-        u0 = self.u_of(p.theta_init if theta_start is None else theta_start)
+        u0 = self.u_of(self.problem.theta_init if theta_start is None else theta_start)
         best = {"n": 0, "value": np.inf, "u": u0}
-
-        def to_theta(u: np.ndarray) -> np.ndarray:
-            theta = p.theta_init.copy()
-            theta[free] += p.scale[free] * u
-            return theta
 
         def item() -> tuple[int, np.ndarray, dict[str, float]]:
             n = best["n"]
             metrics = {"train/msm_criterion": best["value"], "train/evaluations": n}
-            return -(-n // evals_per_step), to_theta(best["u"]), metrics
+            return -(-n // evals_per_step), self.theta_of(best["u"]), metrics
 
         def run(report: Callable[[tuple[int, np.ndarray, dict[str, float]]], None]) -> None:
             def residuals(u: np.ndarray) -> np.ndarray:
                 if best["n"] >= max_evals:
                     raise _BudgetSpent
-                r = self.residuals(to_theta(u), u)
+                r = self.residuals(self.theta_of(u), u)
                 value = float(r @ r)
                 best["n"] += 1
                 if value < best["value"]:
