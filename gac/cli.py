@@ -29,6 +29,7 @@ from omegaconf.errors import MissingMandatoryValue
 
 from gac.checkpoint import CheckpointError, atomic_write_text
 from gac.errors import DivergenceError, UserError
+from gac.inference import THETA_FILE
 from gac.preemption import PREEMPTED_EXIT, Preempted
 from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
 
@@ -543,7 +544,7 @@ def run_counterfactual(cfg: DictConfig) -> None:
     if cfg.theta is True or str(cfg.theta).lower() == "true":
         theta = true_theta(model, cfg.env)
     else:
-        path = Path(str(cfg.theta)) / "theta.json"
+        path = Path(str(cfg.theta)) / THETA_FILE
         if not path.is_file():
             raise UserError(f"theta={cfg.theta}: no theta.json there (use theta=true)")
         theta = np.array(json.loads(path.read_text())["theta_hat"])

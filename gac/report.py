@@ -29,8 +29,10 @@ only when there is an expert, `probability_of_improvement` only with a `gac...` 
 another, `source` only with transfer or DIRECT runs: `{env: {algo: [{"run", "env", "algo",
 "num_demos", "return"}]}}`, the source runs each such cell re-used and their own final return,
 also a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
-`expert`) and `included` (only with `include=`: the earlier report JSONs whose cells were merged
-in, `gac.report_include`).
+`expert`), `included` (only with `include=`: the earlier report JSONs whose cells were merged
+in, `gac.report_include`) and `estimates` (only when counted runs' theta.json carry standard
+errors: coverage of the truth, calibration against the seeds, reward contrasts;
+`gac.report_estimates`, also two Markdown tables).
 The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories (after those of
@@ -95,6 +97,7 @@ from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.experts import expert_source_env
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
+from gac.report_estimates import estimates_doc, estimates_markdown
 
 EXPERT_LABEL = "expert (demos)"
 CI_LEVEL = 0.95  # of every interval: percentile intervals of a bootstrap
@@ -181,6 +184,10 @@ class Summary:
     diagnostics: dict[tuple[str, str, str], list[dict[str, float]]] = field(
         default_factory=lambda: defaultdict(list)
     )
+    # (env, algo) -> the counted runs' directories
+    counted: dict[tuple[str, str], list[Path]] = field(default_factory=lambda: defaultdict(list))
+    # env -> algo -> standard errors against the truth and the seeds (gac.report_estimates)
+    estimates: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 # Settings a results file records as its protocol (values shared by all runs, else the list of
@@ -513,6 +520,7 @@ def _add_run(
     value = run.final.get(key) if run.status == FINISHED else None
     if value is not None:
         cell.add(FINISHED, float(value))
+        summary.counted[(run.env, label)].append(run.path)
         summary.last3[(run.env, label)].append(last_evaluations_mean(run, key))
         if (ratio := relative_to_start(run, key)) is not None:
             summary.relative[(run.env, label)].append(ratio)
@@ -553,6 +561,7 @@ def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:
         _add_run(summary, run, key, sweep_dir, by_demos=len(counts) > 1, split=split)
     summary.expert = {env: r for env, r in summary.expert.items() if r}
     summary.protocol = protocol_of(runs)
+    summary.estimates = estimates_doc(summary.counted, sweep_dir)
     return summary
 
 
@@ -971,6 +980,8 @@ def report_json(
         for (env, algo), values in sorted(summary.by_demos.items()):
             by_demos[env][algo] = {str(k): values[k] for k in sorted(values)}
         doc["by_num_demos"] = dict(by_demos)
+    if summary.estimates:
+        doc["estimates"] = summary.estimates
     doc.update(report_statistics(summary) if stats is None else stats)
     return doc
 
@@ -1135,6 +1146,8 @@ def write_report(
         text += "\n" + sources
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
+    if estimates := estimates_markdown(summary.estimates):
+        text += "\n" + estimates
     text += "\n" + exclusions_markdown(summary)
     out.parent.mkdir(parents=True, exist_ok=True)
     prefix = png_prefix(out)

@@ -18,15 +18,13 @@ import numpy as np
 from tqdm import tqdm
 
 from gac.checkpoint import atomic_write_json
-from gac.inference import central_difference_jacobian
+from gac.inference import Z_95, central_difference_jacobian
 from gac.tabular.demonstrations import Demonstrations, sample_demonstrations
 from gac.tabular.inference import std_errors, trajectory_scores
 from gac.tabular.mdp import TabularMDP
 from gac.tabular.problem import TabularProblem, make_problem
 from gac.tabular.rewards import LinearReward
 from gac.tabular.soft_vi import soft_policy, soft_q
-
-Z_95 = 1.959964
 
 
 def small_problem(seed: int = 3, horizon: int | None = 3, gamma: float = 1.0) -> TabularProblem:

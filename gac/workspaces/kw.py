@@ -31,9 +31,9 @@ from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos, save_demos, simulate
 from gac.envs.kw.solve import KWModel, make_model, solve
+from gac.inference import THETA_FILE
 from gac.workspace import NotAvailableError, Workspace
 
-THETA_FILE = "theta.json"
 DEMOS_FILE = "demos.npz"
 
 

@@ -21,6 +21,7 @@ from tqdm import tqdm
 from gac import tabular as gt
 from gac.checkpoint import atomic_write_json
 from gac.guard import check_metrics
+from gac.inference import THETA_FILE
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
 from gac.tabular.problem import TabularProblem
@@ -30,7 +31,6 @@ from gac.workspace import NotAvailableError, Workspace
 # gac: Eq. 7 (exact learner Q-gradients, Monte Carlo expert Q-gradients from the demonstrations);
 # mle: the exact gradient of the sampled demonstrations' (discounted) log-likelihood.
 FORMS = {"gac": "q_gradient", "mle": "likelihood"}
-THETA_FILE = "theta.json"
 
 
 class TabularWorkspace(Workspace):
