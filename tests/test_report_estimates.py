@@ -39,7 +39,9 @@ def test_calibrated_standard_errors_give_95_percent_coverage_and_a_ratio_near_on
     truth = rng.normal(size=200)
     se = rng.uniform(0.1, 2.0, size=200)
     runs = [_estimate(truth + se * rng.normal(size=200), truth, se) for _ in range(40)]
-    assert np.mean([coverage(e.theta_hat, truth, se) for e in runs]) == pytest.approx(0.95, abs=0.01)
+    assert np.mean([coverage(e.theta_hat, truth, se) for e in runs]) == pytest.approx(
+        0.95, abs=0.01
+    )
     assert np.median([median_abs_z(e) for e in runs]) == pytest.approx(0.674, abs=0.03)
     assert std_err_over_spread(runs) == pytest.approx(1.0, abs=0.05)
     too_small = [_estimate(e.theta_hat, truth, se / 4) for e in runs]
@@ -85,7 +87,9 @@ def test_report_writes_the_estimates_section_from_theta_json(tmp_path) -> None:
     c = cell["contrasts"]["a_minus_b"]
     assert c["truth"] == 2.0 and c["value"] == [2.5, 2.5]
     assert c["covered_sandwich"] == [False, False]  # 0.5 > 1.96 * 0.2
-    assert "| kw_edu | mle | 2 | 1.000 (1.00-1.00) | 0.750 (0.50-1.00) | 0.750 (0.50-1.00) |" in text
+    assert (
+        "| kw_edu | mle | 2 | 1.000 (1.00-1.00) | 0.750 (0.50-1.00) | 0.750 (0.50-1.00) |" in text
+    )
     assert "| kw_edu | mle | a_minus_b | 2 | 2.5 ± 0.2, 2.5 ± 0.2 | 0 / 2 |" in text
 
 
