@@ -10,7 +10,8 @@ from omegaconf import OmegaConf
 from scipy.stats import trim_mean
 
 import gac.report
-from gac.report import _mean_ci_over_covering_runs, write_report
+from gac.report import write_report
+from gac.report_plots import mean_ci_over_covering_runs
 from gac.report_stats import (
     iqm,
     mann_whitney_fraction,
@@ -294,7 +295,7 @@ def test_curve_bands_are_bootstrap_intervals_of_the_mean() -> None:
         (np.array([1.0, 2.0, 3.0]), np.array([1.0, 2.0, 3.0])),
         (np.array([1.0, 2.0]), np.array([3.0, 6.0])),
     ]
-    grid, mean, lo, hi = _mean_ci_over_covering_runs(runs)
+    grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
     assert grid.tolist() == [1.0, 2.0, 3.0] and mean.tolist() == [2.0, 4.0, 3.0]
     assert lo[:2].tolist() == [1.0, 2.0] and hi[:2].tolist() == [3.0, 6.0]  # two runs: min/max
     assert lo[2] == hi[2] == 3.0  # one run reached step 3: no band

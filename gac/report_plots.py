@@ -1,0 +1,119 @@
+"""The report's figures: learning curves with bootstrap bands, final value against the number of
+demonstrations (Figure 2), performance profiles; PNGs on matplotlib's Agg backend."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gac import report_stats
+from gac.report_stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
+
+Curve = tuple[np.ndarray, np.ndarray]  # (steps, values) of one run
+
+
+def mean_ci_over_covering_runs(
+    runs: list[Curve],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Grid (union of steps), and at each step the mean over the runs that reached it with its
+    bootstrap interval (resampling those runs; a point without spread with one run)."""
+    grid = np.unique(np.concatenate([s for s, _ in runs]))
+    ys = np.stack([np.interp(grid, s, v, left=np.nan, right=np.nan) for s, v in runs])
+    bands = [
+        report_stats.mean_ci(col[~np.isnan(col)], BOOTSTRAP_REPS, 1 - CI_LEVEL, BOOTSTRAP_SEED)
+        for col in ys.T
+    ]
+    mean, lo, hi = np.array(bands).T
+    return grid, mean, lo, hi
+
+
+def _pyplot():
+    """matplotlib's pyplot on the non-interactive Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, ax, title: str, path: Path) -> Path:
+    """Title, legend and layout of a report figure, written to `path` (PNG, 120 dpi), closed."""
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    _pyplot().close(fig)
+    return path
+
+
+def plot_curves(
+    curves: dict, metric_names: dict[str, str], out_dir: Path, prefix: str = ""
+) -> list[Path]:
+    """One PNG per environment: the mean over runs of its metric (`metric_names[env]`) against
+    steps with a 95% bootstrap interval of that mean as band, each curve labelled with its
+    number of runs."""
+    plt = _pyplot()
+    paths = []
+    for env in sorted({e for e, _ in curves}):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for (e, algo), runs in sorted(curves.items()):
+            if e != env:
+                continue
+            grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
+            ax.plot(grid, mean, label=f"{algo} (n={len(runs)})")
+            ax.fill_between(grid, lo, hi, alpha=0.2)
+        ax.set_xlabel("step")
+        ax.set_ylabel(f"{metric_names.get(env, 'metric')} (mean over runs)")
+        title = f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean"
+        paths.append(_save(fig, ax, title, out_dir / f"{prefix}curves_{env}.png"))
+    return paths
+
+
+def plot_demos(
+    by_demos: dict,
+    expert: dict[str, list[float]],
+    metric_names: dict[str, str],
+    out_dir: Path,
+    prefix: str = "",
+) -> list[Path]:
+    """One PNG per environment (Figure 2): the final value against the number of
+    demonstrations, a line per algorithm with the mean and +- one std over its runs as error
+    bars, and the expert's return as a dashed line."""
+    plt = _pyplot()
+    paths = []
+    for env in sorted({e for e, _ in by_demos}):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for (e, algo), values in sorted(by_demos.items()):
+            if e != env:
+                continue
+            ks = sorted(values)
+            means = [float(np.mean(values[k])) for k in ks]
+            stds = [float(np.std(values[k])) for k in ks]
+            n = min(len(values[k]) for k in ks)
+            ax.errorbar(ks, means, yerr=stds, marker="o", capsize=3, label=f"{algo} (n>={n})")
+        if expert.get(env):
+            ax.axhline(float(np.mean(expert[env])), color="k", ls="--", lw=1, label="expert")
+        ax.set_xlabel("number of demonstrations")
+        ax.set_ylabel(f"final {metric_names.get(env, 'metric')}")
+        path = out_dir / f"{prefix}demos_{env}.png"
+        paths.append(_save(fig, ax, f"{env}: mean +- std over runs", path))
+    return paths
+
+
+def plot_profiles(profiles: dict[str, Any], out_dir: Path, prefix: str = "") -> Path | None:
+    """`profiles.png`: one line per algo, the fraction of its runs with a normalised score
+    above tau, with its stratified-bootstrap band (None without profiles)."""
+    if not profiles["algos"]:
+        return None
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for algo, profile in profiles["algos"].items():
+        ax.plot(profiles["taus"], profile["fraction"], label=algo)
+        ax.fill_between(profiles["taus"], profile["lo"], profile["hi"], alpha=0.2)
+    ax.set_xlabel("normalised score tau (final value / expert return)")
+    ax.set_ylabel("fraction of runs with score > tau")
+    title = f"Performance profiles (band: {CI_LEVEL:.0%} stratified bootstrap CI)"
+    return _save(fig, ax, title, out_dir / f"{prefix}profiles.png")
