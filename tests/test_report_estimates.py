@@ -2,6 +2,7 @@
 
 import json
 import math
+import subprocess
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from gac.report_estimates import (
     median_abs_z,
     std_err_over_spread,
 )
+from tests.conftest import REPO
 
 NAMES = [f"p{i}" for i in range(200)]
 
@@ -102,10 +104,6 @@ def test_runs_without_standard_errors_leave_the_report_without_the_section(tmp_p
 
 def test_a_trained_tabular_run_reports_its_contrast_against_the_truth(tmp_path, console_script):
     """The gridworld default's theta.json (sandwich errors, one contrast) read by the report."""
-    import subprocess
-
-    from tests.conftest import REPO
-
     run = tmp_path / "sweep" / "run"
     out = subprocess.run(
         [console_script("gac-train"), "experiment=smoke", f"hydra.run.dir={run}"],
