@@ -40,7 +40,8 @@ included reports). Curves (one PNG per env, `gac.report_plots`) are drawn from f
 incomplete runs, each run over the steps it reached: the mean over the runs that reached a
 step, its band a 95% bootstrap interval of that mean. Figures go beside
 the Markdown, named after it unless it is `report.md` (`out=docs/results/table2_cpu.md`:
-`table2_cpu_curves_<env>.png`, `table2_cpu_profiles.png`).
+`table2_cpu_curves_<env>.png`, `table2_cpu_profiles.png`); runs that log a diagnostic trace
+(GCL's effective sample size) add one PNG per trace and env, `diagnostics_<trace>_<env>.png`.
 
 Robust statistics (`gac.report_stats`, after Agarwal et al., 2021; every interval a 95%
 percentile interval of 2000 bootstrap resamples with seed 0, resampling runs within each env),
@@ -98,7 +99,7 @@ from gac.errors import UserError
 from gac.experts import expert_source_env
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
 from gac.report_estimates import estimates_doc, estimates_markdown
-from gac.report_plots import Curve, plot_curves, plot_demos, plot_profiles
+from gac.report_plots import Curve, plot_curves, plot_demos, plot_diagnostics, plot_profiles
 from gac.report_stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
 
 EXPERT_LABEL = "expert (demos)"
@@ -178,6 +179,10 @@ class Summary:
     )
     # (key, env, algo) -> per counted run {"mean", "min", "last"} of a DIAGNOSTIC_KEYS trace
     diagnostics: dict[tuple[str, str, str], list[dict[str, float]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
+    # (key, env, algo) -> per counted run its (steps, values) of that trace, for the figure
+    diagnostic_curves: dict[tuple[str, str, str], list[Curve]] = field(
         default_factory=lambda: defaultdict(list)
     )
     # (env, algo) -> the counted runs' directories
@@ -523,6 +528,8 @@ def _add_run(
         for trace in DIAGNOSTIC_KEYS:
             if (traced := trace_summary(run, trace)) is not None:
                 summary.diagnostics[(trace, run.env, label)].append(traced)
+            if (curve := run_curve(run, trace)) is not None:
+                summary.diagnostic_curves[(trace, run.env, label)].append(curve)
         if k is not None:
             summary.by_demos.setdefault((run.env, run.label), {}).setdefault(k, [])
             summary.by_demos[(run.env, run.label)][k].append(float(value))
@@ -1049,6 +1056,8 @@ def write_report(
         pngs += plot_demos(
             summary.by_demos, summary.expert, summary.metric_names, out.parent, prefix
         )
+    if summary.diagnostic_curves:
+        pngs += plot_diagnostics(summary.diagnostic_curves, out.parent, prefix)
     if "aggregate" in stats:
         profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent, prefix)
         pngs += [profiles] if profiles else []

@@ -72,6 +72,34 @@ def plot_curves(
     return paths
 
 
+def plot_diagnostics(
+    curves: dict[tuple[str, str, str], list[Curve]], out_dir: Path, prefix: str = ""
+) -> list[Path]:
+    """One PNG per (diagnostic trace, env), e.g. GCL's effective sample size against the step, a
+    line per column: the mean over its runs with a 95% bootstrap band, on a log scale when the
+    trace is positive (an ESS that collapses from 100 to 1 reads there)."""
+    plt = _pyplot()
+    paths = []
+    for trace, env in sorted({(t, e) for t, e, _ in curves}):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        positive = True
+        for (t, e, algo), runs in sorted(curves.items()):
+            if (t, e) != (trace, env):
+                continue
+            grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
+            positive = positive and bool(np.all(np.concatenate([v for _, v in runs]) > 0))
+            ax.plot(grid, mean, label=f"{algo} (n={len(runs)})", lw=1)
+            ax.fill_between(grid, lo, hi, alpha=0.2)
+        if positive:
+            ax.set_yscale("log")
+        ax.set_xlabel("step")
+        ax.set_ylabel(f"{trace} (mean over runs)")
+        name = trace.replace("/", "_")
+        title = f"{env}: {trace} (band: {CI_LEVEL:.0%} bootstrap CI)"
+        paths.append(_save(fig, ax, title, out_dir / f"{prefix}diagnostics_{name}_{env}.png"))
+    return paths
+
+
 def plot_demos(
     by_demos: dict,
     expert: dict[str, list[float]],

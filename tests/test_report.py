@@ -410,9 +410,12 @@ def test_diagnostic_traces_are_summarised_per_cell(tmp_path) -> None:
     assert cells["gcl (T = 50)"]["min"] == [1.0, 2.0]
     assert cells["gcl (T = 50)"]["mean"] == [pytest.approx(5.5 / 3), pytest.approx(8.5 / 3)]
     assert "| train/effective_sample_size | kw_edu | gcl (T = 50) |" in out.read_text()
+    figure = "diagnostics_train_effective_sample_size_kw_edu.png"  # the traces against the step
+    assert (tmp_path / "sweep" / figure).is_file() and f"({figure})" in out.read_text()
     # a report whose runs log no such trace has no diagnostics entry
     make_run(tmp_path / "plain", "run0", {"eval/reward_mse": 1.0}, curve(1.0))
     write_report(tmp_path / "plain")
+    assert not list((tmp_path / "plain").glob("diagnostics_*.png"))
     assert "diagnostics" not in json.loads((tmp_path / "plain" / "report.json").read_text())
 
 
