@@ -22,6 +22,7 @@ from gac.algos.kw.estimators import (
     GCLObjective,
     KWProblem,
     Objective,
+    StatefulObjective,
     ascend,
     gac_exact_objective,
     mle_objective,
@@ -67,10 +68,12 @@ class GradientEstimator:
         return {}
 
     def state_dict(self) -> dict[str, Any] | None:
-        return self.objective.state_dict() if hasattr(self.objective, "state_dict") else None
+        """The objective's state (GCL, learned GAC), None for the exact objectives."""
+        stateful = isinstance(self.objective, StatefulObjective)
+        return self.objective.state_dict() if stateful else None
 
     def load_state_dict(self, state: dict[str, Any] | None) -> None:
-        if state is not None and hasattr(self.objective, "load_state_dict"):
+        if state is not None and isinstance(self.objective, StatefulObjective):
             self.objective.load_state_dict(state)
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterator
-from typing import NamedTuple
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from scipy.optimize import minimize
@@ -55,6 +55,18 @@ class Step(NamedTuple):
 
 
 Objective = Callable[[np.ndarray], Step]
+
+
+@runtime_checkable
+class StatefulObjective(Protocol):
+    """An `Objective` with state a checkpoint must carry (GCL's samples and RNG, learned GAC's
+    networks); the exact objectives are plain functions of theta."""
+
+    def __call__(self, theta: np.ndarray) -> Step: ...
+
+    def state_dict(self) -> dict[str, Any]: ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
 
 FORMS = ("q_gradient", "occupancy")

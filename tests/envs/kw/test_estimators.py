@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from gac.algos.kw.build import GradientEstimator
 from gac.algos.kw.estimators import (
     GCLObjective,
     KWProblem,
@@ -129,6 +130,21 @@ def test_gcl_weights_are_uniform_right_after_resampling(model4):
     assert first.metrics["train/effective_sample_size"] == pytest.approx(30.0)
     moved = gcl(model4.params.theta + 2.0 * problem.scale)
     assert moved.metrics["train/effective_sample_size"] < 30.0
+
+
+def test_an_estimator_checkpoints_its_objectives_state_and_only_a_stateful_one(model4):
+    """GCL's samples and RNG travel in the estimator's state dict: a fresh estimator loaded
+    from it takes the same next steps; the exact objective has no state."""
+    problem, theta = _problem(model4), model4.params.theta
+    run = GradientEstimator(problem, GCLObjective(problem, 30, 2, np.random.default_rng(0)), {})
+    run.objective(theta)
+    state = run.state_dict()
+    resumed = GradientEstimator(problem, GCLObjective(problem, 30, 2, np.random.default_rng(1)), {})
+    resumed.load_state_dict(state)
+    for shift in (0.5, 1.0, 1.5):  # the second call resamples from the restored RNG
+        theta_k = theta + shift * problem.scale
+        np.testing.assert_array_equal(run.objective(theta_k).grad, resumed.objective(theta_k).grad)
+    assert GradientEstimator(problem, gac_exact_objective(problem), {}).state_dict() is None
 
 
 def test_expected_moments_match_simulated_moments(model4):
