@@ -49,26 +49,35 @@ def _save(fig, ax, title: str, path: Path) -> Path:
     return path
 
 
+def _mean_band_figure(
+    cells: list[tuple[str, list[Curve]]], ylabel: str, title: str, path: Path, log: bool = False
+) -> Path:
+    """One figure, a line per (label, runs): the mean over the runs that reached each step with
+    its 95% bootstrap band, labelled with the number of runs; `log`: a log-scaled y axis."""
+    fig, ax = _pyplot().subplots(figsize=(5, 3.5))
+    for label, runs in cells:
+        grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
+        ax.plot(grid, mean, label=f"{label} (n={len(runs)})")
+        ax.fill_between(grid, lo, hi, alpha=0.2)
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("step")
+    ax.set_ylabel(f"{ylabel} (mean over runs)")
+    return _save(fig, ax, title, path)
+
+
 def plot_curves(
     curves: dict, metric_names: dict[str, str], out_dir: Path, prefix: str = ""
 ) -> list[Path]:
     """One PNG per environment: the mean over runs of its metric (`metric_names[env]`) against
     steps with a 95% bootstrap interval of that mean as band, each curve labelled with its
     number of runs."""
-    plt = _pyplot()
     paths = []
     for env in sorted({e for e, _ in curves}):
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        for (e, algo), runs in sorted(curves.items()):
-            if e != env:
-                continue
-            grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
-            ax.plot(grid, mean, label=f"{algo} (n={len(runs)})")
-            ax.fill_between(grid, lo, hi, alpha=0.2)
-        ax.set_xlabel("step")
-        ax.set_ylabel(f"{metric_names.get(env, 'metric')} (mean over runs)")
+        cells = [(algo, runs) for (e, algo), runs in sorted(curves.items()) if e == env]
         title = f"{env}: band = {CI_LEVEL:.0%} bootstrap CI of the mean"
-        paths.append(_save(fig, ax, title, out_dir / f"{prefix}curves_{env}.png"))
+        path = out_dir / f"{prefix}curves_{env}.png"
+        paths.append(_mean_band_figure(cells, metric_names.get(env, "metric"), title, path))
     return paths
 
 
@@ -78,25 +87,13 @@ def plot_diagnostics(
     """One PNG per (diagnostic trace, env), e.g. GCL's effective sample size against the step, a
     line per column: the mean over its runs with a 95% bootstrap band, on a log scale when the
     trace is positive (an ESS that collapses from 100 to 1 reads there)."""
-    plt = _pyplot()
     paths = []
     for trace, env in sorted({(t, e) for t, e, _ in curves}):
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        positive = True
-        for (t, e, algo), runs in sorted(curves.items()):
-            if (t, e) != (trace, env):
-                continue
-            grid, mean, lo, hi = mean_ci_over_covering_runs(runs)
-            positive = positive and bool(np.all(np.concatenate([v for _, v in runs]) > 0))
-            ax.plot(grid, mean, label=f"{algo} (n={len(runs)})", lw=1)
-            ax.fill_between(grid, lo, hi, alpha=0.2)
-        if positive:
-            ax.set_yscale("log")
-        ax.set_xlabel("step")
-        ax.set_ylabel(f"{trace} (mean over runs)")
-        name = trace.replace("/", "_")
+        cells = [(a, runs) for (t, e, a), runs in sorted(curves.items()) if (t, e) == (trace, env)]
+        positive = all(np.all(v > 0) for _, runs in cells for _, v in runs)
         title = f"{env}: {trace} (band: {CI_LEVEL:.0%} bootstrap CI)"
-        paths.append(_save(fig, ax, title, out_dir / f"{prefix}diagnostics_{name}_{env}.png"))
+        path = out_dir / f"{prefix}diagnostics_{trace.replace('/', '_')}_{env}.png"
+        paths.append(_mean_band_figure(cells, trace, title, path, log=positive))
     return paths
 
 
