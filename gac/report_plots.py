@@ -1,5 +1,6 @@
-"""The report's figures: learning curves with bootstrap bands, final value against the number of
-demonstrations (Figure 2), performance profiles; PNGs on matplotlib's Agg backend."""
+"""The report's figures: learning curves and diagnostic traces (GCL's effective sample size) with
+bootstrap bands, final value against the number of demonstrations (Figure 2), performance
+profiles; PNGs on matplotlib's Agg backend."""
 
 from __future__ import annotations
 
