@@ -9,7 +9,7 @@ import pytest
 from omegaconf import OmegaConf
 from scipy.stats import trim_mean
 
-import gac.report
+import gac.report_runs
 from gac.report import write_report
 from gac.report_plots import mean_ci_over_covering_runs
 from gac.report_stats import (
@@ -197,7 +197,9 @@ def imitation_run(sweep: Path, env: str, algo: str, seed: int, final: dict | Non
 @pytest.fixture
 def imitation_sweep(tmp_path, monkeypatch) -> Path:
     """2 envs x 2 algos x 5 seeds, gac ahead of bc, plus a diverged and an incomplete gac run."""
-    monkeypatch.setattr(gac.report, "demonstration_returns", lambda cfg: [EXPERT[cfg.env.name]])
+    monkeypatch.setattr(
+        gac.report_runs, "demonstration_returns", lambda cfg: [EXPERT[cfg.env.name]]
+    )
     sweep = tmp_path / "sweep"
     rng = np.random.default_rng(0)
     for env, expert in EXPERT.items():
