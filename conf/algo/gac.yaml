@@ -66,3 +66,6 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   initial_batch_size: ${rl.gac.initial_batch_size}  # learner initial state-actions per reward step
   initial_capacity: 1000      # learner episode starts kept
   reward_states: initial      # initial: Eq. 7 at x0 (Algorithm 3) | demonstrations: at demo states (a variant)
+  learner_starts: ${rl.gac.learner_starts}  # episodes: g_L at the learner's x0~ ~ P_0 (Algorithm 3) | demonstrations: at the demos' x0 (a variant)
+  reward_optimizer: ${rl.gac.reward_optimizer}  # adam (the authors') | sgd: theta + eta_r * direction (Algorithm 3's step)
+  sac_reset_every_steps: ${rl.gac.sac_reset_every_steps}  # null (the paper) | k: SAC restarts every k env steps while the reward learns (a variant)

@@ -37,3 +37,6 @@ gac:
   reward_update_until: null   # freeze r_theta after this many env steps, or this fraction of num_steps if <= 1 (the authors': 2e6 of 8e6)
   reward_lr_decay: constant   # constant | linear: reward lr falls to 0 at reward_update_until
   reward_normalization: none   # none (the authors') | standardize: SAC maximises (r_theta - mu) / sigma, EMA batch statistics (docs/imitation.md)
+  learner_starts: episodes    # g_L's x0~: the learner's episode starts (Algorithm 3) | demonstrations: the demos' x0 (a variant)
+  reward_optimizer: adam      # adam (the authors') | sgd: the step scales with the Eq. 7 direction (Algorithm 3's)
+  sac_reset_every_steps: null # a variant: SAC restarts from fresh weights every k env steps while the reward learns

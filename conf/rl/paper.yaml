@@ -35,3 +35,6 @@ gac:
   reward_update_until: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)
   reward_lr_decay: constant
   reward_normalization: none   # the authors': r_theta as it is
+  learner_starts: episodes    # g_L's x0~: the learner's episode starts (Algorithm 3) | demonstrations: the demos' x0 (a variant)
+  reward_optimizer: adam      # adam (the authors') | sgd: the step scales with the Eq. 7 direction (Algorithm 3's)
+  sac_reset_every_steps: null # a variant: SAC restarts from fresh weights every k env steps while the reward learns

@@ -81,6 +81,11 @@ class GAC(LearnedRewardImitation):
             g_E(x_t, a_t) against g_L(x_t, a~ ~ pi(.|x_t)) at the same x_t, `initial_batch_size`
             of them per step; Theorem 2 holds for any start distribution, so this ascends the
             likelihood of the demonstration's suffixes).
+        learner_starts: where Eq. 7's learner term starts with `reward_states: initial`:
+            "episodes" (Algorithm 3: x0~ from the learner's own episode starts, draws of P_0)
+            or "demonstrations" (a variant: x0~ are the demonstrations' first states, so with
+            few demonstrations g_E and g_L are compared at the same starts instead of g_E at
+            the demonstrations' x0 against g_L averaged over P_0).
     """
 
     name = "gac"
@@ -93,6 +98,7 @@ class GAC(LearnedRewardImitation):
         initial_batch_size: int = 64,
         initial_capacity: int = 1000,
         reward_states: str = "initial",
+        learner_starts: str = "episodes",
         **kwargs: Any,
     ) -> None:
         score = dict(score)
@@ -120,6 +126,11 @@ class GAC(LearnedRewardImitation):
                 f"reward_states must be 'initial' or 'demonstrations'; got {reward_states!r}"
             )
         self.reward_states = reward_states
+        if learner_starts not in ("episodes", "demonstrations"):
+            raise ValueError(
+                f"learner_starts must be 'episodes' or 'demonstrations'; got {learner_starts!r}"
+            )
+        self.learner_starts = learner_starts
         super().__init__(*args, **kwargs)
 
     def build(self, seed: int) -> None:
@@ -200,9 +211,10 @@ class GAC(LearnedRewardImitation):
 
     # ----- the reward step (Eq. 7) ------------------------------------------------------------
     def learner_initial_obs(self) -> Tensor:
-        """`initial_batch_size` learner episode starts x0~ (the expert's x0 until one is seen)."""
+        """`initial_batch_size` learner episode starts x0~ (the expert's x0 until one is seen,
+        and always with `learner_starts: demonstrations`)."""
         held = min(self.num_initial, self.initial_capacity)
-        if held == 0:
+        if held == 0 or self.learner_starts == "demonstrations":
             idx = self.rng.integers(0, self.expert_x0.shape[0], size=self.initial_batch_size)
             return self.expert_x0[torch.as_tensor(idx)]
         idx = self.rng.integers(0, held, size=self.initial_batch_size)

@@ -45,6 +45,7 @@ from gac.score.networks import RewardMLP
 
 REWARD_FILE = "reward.pt"
 REWARD_FORMAT = "gac.learned_reward"
+REWARD_OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD}
 
 
 def make_sac(
@@ -164,6 +165,14 @@ class LearnedRewardImitation(Agent):
             maximises it standardised by EMA batch statistics, gac.algos.reward_normalization,
             with `reward_normalization_momentum`).
         expert_batch_size: demonstration transitions per reward step (None: the replay batch's).
+        reward_optimizer: "adam" (each parameter steps ~`reward_lr` whatever the direction's
+            size) or "sgd" (theta + reward_lr * direction, Algorithm 3's own step, which
+            shrinks with the direction as the learner matches the expert).
+        sac_reset_every_steps: a variant, not the paper's: every this many env steps while the
+            reward still learns (before `reward_update_until_step`), SAC's actor, critic,
+            temperature and optimizers restart from fresh weights (a new seed) while the reward
+            and the other learned networks persist, so the reward keeps meeting a learner that
+            explores afresh (None: never). The replay is kept; states only.
         device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
     """
 
@@ -186,6 +195,8 @@ class LearnedRewardImitation(Agent):
         reward_normalization: str = "none",
         reward_normalization_momentum: float = 0.99,
         expert_batch_size: int | None = None,
+        reward_optimizer: str = "adam",
+        sac_reset_every_steps: int | None = None,
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
@@ -210,6 +221,18 @@ class LearnedRewardImitation(Agent):
             )
         if warmup_updates < 0:
             raise ValueError(f"warmup_updates must be >= 0; got {warmup_updates}")
+        if reward_optimizer not in REWARD_OPTIMIZERS:
+            raise ValueError(
+                f"reward_optimizer must be one of {', '.join(REWARD_OPTIMIZERS)}; got "
+                f"{reward_optimizer!r}"
+            )
+        if sac_reset_every_steps is not None and int(sac_reset_every_steps) < 1:
+            raise ValueError(f"sac_reset_every_steps must be >= 1; got {sac_reset_every_steps}")
+        if sac_reset_every_steps is not None and len(obs_shape) != 1:
+            raise ValueError(
+                "sac_reset_every_steps works on state observations: from pixels the reward reads "
+                "SAC's encoder, which a reset would replace"
+            )
         if reward_normalization not in NORMALIZATIONS:
             raise ValueError(
                 f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
@@ -236,6 +259,10 @@ class LearnedRewardImitation(Agent):
         self.demos = demonstrations
         self.reward_update_every_steps = int(reward_update_every_steps)
         self.expert_batch_size = None if expert_batch_size is None else int(expert_batch_size)
+        self.sac_args = (tuple(obs_shape), int(action_dim), dict(sac), int(seed))
+        self.sac_reset_every_steps = (
+            None if sac_reset_every_steps is None else int(sac_reset_every_steps)
+        )
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         # what the learned networks read: the state, or the pixel encoder's features
         self.feature_dim = self.sac.encoder.feature_dim if self.from_pixels else self.obs_shape[0]
@@ -259,7 +286,7 @@ class LearnedRewardImitation(Agent):
             torch.manual_seed(seed + 2)
             self.reward_net = RewardMLP(**self.reward_kwargs).to(self.device)
             self.build(seed)
-        self.reward_opt = torch.optim.Adam(self.reward_parameters(), lr=reward_lr)
+        self.reward_opt = REWARD_OPTIMIZERS[reward_optimizer](self.reward_parameters(), lr=reward_lr)
         self.last_reward_metrics: dict[str, float] = {}
 
     # ----- hooks for subclasses ---------------------------------------------------------------
@@ -344,9 +371,28 @@ class LearnedRewardImitation(Agent):
     def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
         return self.sac.act(obs, eval_mode)
 
+    def resets_sac_at(self, step: int) -> bool:
+        """Whether SAC restarts at env step `step` (`sac_reset_every_steps`, while the reward
+        learns)."""
+        every, until = self.sac_reset_every_steps, self.reward_update_until_step
+        if every is None or step <= 0 or step % every != 0:
+            return False
+        return until is None or step < until
+
+    def reset_sac(self, step: int) -> None:
+        """A fresh SAC (new weights, temperature, optimizers and noise, seeded by `step`) on the
+        same reward; the replay, the reward and the other learned networks are kept."""
+        obs_shape, action_dim, sac, seed = self.sac_args
+        reward_fn = self.sac.reward_fn
+        self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed + 1_000_003 * step)
+        self.sac.reward_fn = reward_fn
+
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """update_models, then update_reward every N_theta steps (while its lr is > 0), then one
-        SAC step; during the first `warmup_updates` calls only update_models."""
+        SAC step; during the first `warmup_updates` calls only update_models. At a
+        `sac_reset_every_steps` step SAC first restarts from fresh weights."""
+        if self.resets_sac_at(step):
+            self.reset_sac(step)
         self.num_updates += 1
         metrics = self.update_models(batch, step)
         if self.num_updates <= self.warmup_updates:

@@ -1,0 +1,110 @@
+"""GAC's variants for a reward that re-teaches (issue 28): the reward step by SGD (it scales
+with the Eq. 7 direction, Adam's does not), g_L at the demonstrations' starts, and SAC restarts
+that leave the reward and the Q-gradients in place."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from torch.nn.utils import parameters_to_vector
+
+from gac.algos.gac import GAC
+from tests.algos.test_gac import SCORE
+from tests.algos.test_imitation import SAC_SMALL, random_replay
+from tests.workspaces.imitation_demos import reach_demonstrations
+
+
+def make_gac(**kwargs) -> GAC:
+    return GAC([2], 1, reach_demonstrations(2), sac=SAC_SMALL, score=SCORE, seed=0, **kwargs)
+
+
+def reward_vector(agent: GAC) -> torch.Tensor:
+    return parameters_to_vector(agent.reward_net.parameters()).detach().clone()
+
+
+def step_of(agent: GAC, direction: torch.Tensor) -> torch.Tensor:
+    """The change of theta by one `ascend_reward(direction)`, the agent left as it was."""
+    before = reward_vector(agent)
+    opt_state = agent.reward_opt.state_dict()
+    agent.ascend_reward(direction)
+    after = reward_vector(agent)
+    torch.nn.utils.vector_to_parameters(before, agent.reward_net.parameters())
+    agent.reward_opt.load_state_dict(opt_state)
+    return after - before
+
+
+def test_sgd_reward_step_is_lr_times_the_direction() -> None:
+    agent = make_gac(reward_optimizer="sgd", reward_lr=1e-2)
+    direction = torch.linspace(-1.0, 2.0, reward_vector(agent).numel())
+    torch.testing.assert_close(step_of(agent, direction), 1e-2 * direction)
+
+
+def test_sgd_step_shrinks_with_the_direction_and_adams_does_not() -> None:
+    """Late in a run the Eq. 7 direction shrinks as the learner matches the expert: SGD's step
+    shrinks with it, Adam's first step is ~lr per parameter whatever the direction's size."""
+    direction = torch.linspace(-1.0, 2.0, reward_vector(make_gac()).numel())
+    ratios = {}
+    for optimizer in ("sgd", "adam"):
+        agent = make_gac(reward_optimizer=optimizer, reward_lr=1e-3)
+        big, small = step_of(agent, direction), step_of(agent, 0.01 * direction)
+        ratios[optimizer] = float(small.norm() / big.norm())
+    assert ratios["sgd"] == pytest.approx(0.01, rel=1e-4)
+    assert ratios["adam"] == pytest.approx(1.0, rel=1e-3)
+
+
+def test_learner_starts_at_the_demonstrations_first_states() -> None:
+    agent = make_gac(learner_starts="demonstrations", initial_batch_size=16)
+    agent.observe_reset(np.array([5.0, -5.0], np.float32))  # a learner start, not used
+    x0 = agent.learner_initial_obs()
+    expert_x0 = {tuple(row.tolist()) for row in agent.expert_x0}
+    assert x0.shape == (16, 2) and all(tuple(row.tolist()) in expert_x0 for row in x0)
+    default = make_gac(initial_batch_size=16)
+    default.observe_reset(np.array([5.0, -5.0], np.float32))
+    assert (default.learner_initial_obs() == torch.tensor([5.0, -5.0])).all()
+
+
+def test_sac_restarts_fresh_while_reward_and_q_gradients_persist() -> None:
+    agent = make_gac(sac_reset_every_steps=5, reward_update_until_step=12, reward_lr=1e-2)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    resets = [step for step in range(1, 20) if agent.resets_sac_at(step)]
+    assert resets == [5, 10]  # none once the reward is frozen (step 12)
+    for step in range(1, 5):
+        agent.update(batch, step)
+    sac, reward, g_psi = agent.sac, reward_vector(agent), agent.learners[0].state_dict()
+    actor_before = parameters_to_vector(sac.actor.parameters()).detach().clone()
+    agent.update(batch, 5)  # restarts SAC first, then the usual update
+    assert agent.sac is not sac
+    fresh = make_gac().sac  # a SAC built with the run's own seed
+    new_actor = parameters_to_vector(agent.sac.actor.parameters()).detach()
+    assert not torch.allclose(new_actor, actor_before)
+    assert not torch.allclose(new_actor, parameters_to_vector(fresh.actor.parameters()))
+    assert agent.sac.reward_fn == agent.policy_reward  # SAC still maximises r_theta
+    assert agent.sac.alpha.item() == pytest.approx(0.1, rel=1e-3)  # one alpha step from the start
+    # the reward moved on (its step at 5 ran after the restart), g_psi kept its weights
+    assert not torch.allclose(reward_vector(agent), reward)
+    assert agent.learners[0].state_dict().keys() == g_psi.keys()
+
+
+def test_a_restarted_agent_round_trips_through_its_state() -> None:
+    agent = make_gac(sac_reset_every_steps=3)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    for step in range(1, 5):
+        agent.update(batch, step)
+    clone = make_gac(sac_reset_every_steps=3)
+    clone.load_state_dict(agent.state_dict())
+    obs = np.array([0.3, -0.2], np.float32)
+    np.testing.assert_array_equal(agent.act(obs, True), clone.act(obs, True))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"reward_optimizer": "rmsprop"}, "reward_optimizer"),
+        ({"sac_reset_every_steps": 0}, "sac_reset_every_steps"),
+        ({"learner_starts": "replay"}, "learner_starts"),
+    ],
+)
+def test_bad_variant_settings_are_refused(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        make_gac(**kwargs)
