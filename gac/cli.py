@@ -451,6 +451,10 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
         src = source_config(source)
         if src["env"].get("family") != "dmc":
             raise UserError(f"transfer source {source} is not a DMC run")
+    if args.env in (None, ""):  # re-optimisation in the source's own env: the reward's test
+        if expert_env is not None:
+            raise UserError(f"run={args.run} is a shipped expert: name its target env=...")
+        args.env = str(src["env"]["name"])
     target = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
     if not target.is_file():
         options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
@@ -465,9 +469,10 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
         f"rl={src['rl']['name']}",
     ]
     overrides.append(f"seed={args.seed if args.seed is not None else src['seed']}")
+    protocol = any(o.startswith(("experiment=", "+experiment=")) for o in extra)
     if args.mode == "direct":  # one episode of acting, then the final evaluation
         overrides.append("num_steps=1000")
-    else:
+    elif args.num_steps or not protocol:  # else the experiment's budget
         overrides.append(f"num_steps={args.num_steps or src['num_steps']}")
     if not any(o.startswith("hydra.run.dir=") for o in extra):
         overrides.append(
@@ -478,11 +483,13 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
 
 
 def transfer() -> None:
-    """`gac-transfer run=<source run> env=<target env> [num_steps=N] [seed=k]
+    """`gac-transfer run=<source run> [env=<target env>] [num_steps=N] [seed=k]
     [mode=reward|finetune|direct] [gac-train overrides]`: a new run in
     `outputs/transfer/<target>/<source algo>/<time>_<id>` that trains SAC from scratch on the
     source run's frozen learned reward in the target env (`algo=transfer`; num_steps defaults to
-    the source's), with `mode=finetune` the same from the source's own SAC
+    the source's, or an `experiment=` override's budget; without `env` the target is the
+    source's own env: re-optimisation, the test of a learned reward,
+    `experiment=reward_reopt_cpu`), with `mode=finetune` the same from the source's own SAC
     (`algo=transfer_finetune`), or with `mode=direct` evaluates the
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
     shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
@@ -495,7 +502,7 @@ def transfer() -> None:
     def build() -> list[str]:
         args = parse_args(
             mine,
-            ("run", "env"),
+            ("run",),
             {"run": None, "env": None, "num_steps": None, "seed": None, "mode": "reward"},
         )
         return transfer_overrides(args, extra)

@@ -30,7 +30,11 @@ runs' means of their last three evaluations, null with fewer},
 only when there is an expert, `probability_of_improvement` only with a `gac...` column beside
 another, `source` only with transfer or DIRECT runs: `{env: {algo: [{"run", "env", "algo",
 "num_demos", "return"}]}}`, the source runs each such cell re-used and their own final return,
-also a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
+also a Markdown table), `reward_quality` (only with transfer runs: `{env: {algo: [{"run",
+"source", "source_env", "source_return", "return", "return_over_source", "corr_demos",
+"corr_replay"}]}}` per counted run, what the frozen reward taught a fresh SAC beside the
+source's own return, and the reward's correlation with the true one on the demonstrations and
+the re-optimised replay; a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
 `expert`), `included` (only with `include=`: the earlier report JSONs whose cells were merged
 in, `gac.report_include`) and `estimates` (only when counted runs' theta.json carry standard
 errors: coverage of the truth, calibration against the seeds, reward contrasts;
@@ -234,6 +238,42 @@ def sources_markdown(summary: Summary) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _mean_std(values: list[Any]) -> str:
+    """`mean ± std` of the non-None `values` (`-` without any)."""
+    counted = [float(v) for v in values if v is not None]
+    return format_stats(counted).rsplit(" (", 1)[0] if counted else "-"
+
+
+def reward_quality_markdown(summary: Summary) -> str:
+    """Per transfer cell, what its frozen reward teaches a fresh SAC: the re-optimised true
+    return beside the source runs' own, their ratio, and the reward's correlation with the
+    true one on the demonstrations and on the re-optimised replay ("" without such cells)."""
+    if not summary.reward_quality:
+        return ""
+    lines = [
+        "Reward quality (each frozen reward re-optimised by a fresh SAC; mean ± std over the "
+        "counted runs; correlations with the true reward at the final evaluation):",
+        "",
+        "| env | column | n | sources | source return | re-optimised return | "
+        "re-optimised / source | corr. on demos | corr. on re-optimised replay |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for (env, algo), entries in sorted(summary.reward_quality.items()):
+        cells = [
+            env,
+            algo,
+            str(len(entries)),
+            str(len({e["source"] for e in entries})),
+            *(
+                _mean_std([e[k] for e in entries])
+                for k in ("source_return", "return", "return_over_source", "corr_demos")
+            ),
+            _mean_std([e["corr_replay"] for e in entries]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def exclusions_markdown(summary: Summary) -> str:
     """The note under the table and the list of runs left out of the statistics."""
     text = (
@@ -295,6 +335,11 @@ def report_json(
         for (env, algo), entries in sorted(summary.sources.items()):
             sources[env][algo] = [entries[run] for run in sorted(entries)]
         doc["source"] = dict(sources)
+    if summary.reward_quality:  # {env: {algo: [reward_quality entry per counted run]}}
+        quality: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(dict)
+        for (env, algo), entries in sorted(summary.reward_quality.items()):
+            quality[env][algo] = entries
+        doc["reward_quality"] = dict(quality)
     if summary.diagnostics:  # {key: {env: {algo: {"mean", "min", "last": [per run]}}}}
         diagnostics: dict[str, dict[str, dict[str, Any]]] = defaultdict(lambda: defaultdict(dict))
         for (trace, env, algo), per_run in sorted(summary.diagnostics.items()):
@@ -366,6 +411,8 @@ def write_report(
         text += "\n" + relative
     if sources := sources_markdown(summary):
         text += "\n" + sources
+    if quality := reward_quality_markdown(summary):
+        text += "\n" + quality
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
     if estimates := estimates_markdown(summary.estimates):

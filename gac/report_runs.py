@@ -97,6 +97,11 @@ class Summary:
     diagnostic_curves: dict[tuple[str, str, str], list[Curve]] = field(
         default_factory=lambda: defaultdict(list)
     )
+    # (env, algo) -> per counted transfer run (a frozen learned reward re-optimised; Table 3 and
+    # experiment=reward_reopt_cpu) its `reward_quality` entry
+    reward_quality: dict[tuple[str, str], list[dict[str, Any]]] = field(
+        default_factory=lambda: defaultdict(list)
+    )
     # (env, algo) -> the counted runs' directories
     counted: dict[tuple[str, str], list[Path]] = field(default_factory=lambda: defaultdict(list))
     # env -> algo -> standard errors against the truth and the seeds (gac.report_estimates)
@@ -435,6 +440,8 @@ def _add_run(
         cell.add(FINISHED, float(value))
         summary.counted[(run.env, label)].append(run.path)
         summary.last3[(run.env, label)].append(last_evaluations_mean(run, key))
+        if (quality := reward_quality(run, float(value))) is not None:
+            summary.reward_quality[(run.env, label)].append(quality)
         if (ratio := relative_to_start(run, key)) is not None:
             summary.relative[(run.env, label)].append(ratio)
         for trace in DIAGNOSTIC_KEYS:
@@ -454,6 +461,39 @@ def _add_run(
     source = OmegaConf.select(run.cfg, "algo.source", default=None)
     if source and str(source) not in summary.sources[(run.env, label)]:
         summary.sources[(run.env, label)][str(source)] = run.source or describe_source(str(source))
+
+
+# The final metrics that describe a re-optimised reward (gac.workspaces.rl.DMCWorkspace)
+REWARD_CORRELATION_KEYS = {
+    "corr_demos": "eval/reward_corr_demos",
+    "corr_replay": "eval/reward_corr_replay",
+}
+REOPT_ALGOS = ("transfer", "transfer_finetune")
+
+
+def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
+    """A transfer run's `{"run", "source", "source_env", "source_return", "return",
+    "return_over_source", "corr_demos", "corr_replay"}`: its true return `value` beside the
+    source run's own and the frozen reward's correlation with the true one on the source's
+    demonstrations and on this run's replay (None for other runs)."""
+    if str(OmegaConf.select(run.cfg, "algo.name", default="")) not in REOPT_ALGOS:
+        return None
+    source = str(OmegaConf.select(run.cfg, "algo.source"))
+    described = run.source or describe_source(source)
+    source_return = described.get("return")
+    entry: dict[str, Any] = {
+        "run": run.path.name,
+        "source": source,
+        "source_env": described.get("env"),
+        "source_return": source_return,
+        "return": value,
+        "return_over_source": (
+            value / float(source_return) if source_return and float(source_return) > 0 else None
+        ),
+    }
+    for name, key in REWARD_CORRELATION_KEYS.items():
+        entry[name] = None if run.final.get(key) is None else float(run.final[key])
+    return entry
 
 
 def collect(runs: list[Run], metric: str | None, sweep_dir: Path) -> Summary:

@@ -10,6 +10,9 @@ probed with `hasattr`:
     state_dict() / load_state_dict(state)  required
     observe_reset(obs)                     every episode start, seed steps included (default: no-op)
     learned_reward() -> nn.Module | None   the learned r_theta(x, a), if any (default: None)
+    reference_demonstrations() -> Demonstrations | None
+                                           the demonstrations that reward was learned from
+                                           (default: None)
     save_reward(path) -> Path | None       write it as reward.pt (default: nothing to save)
     check_q_gradients(rollouts) -> dict    learned Eq. 7 vs Monte Carlo (default: not available)
 """
@@ -24,6 +27,7 @@ import numpy as np
 from torch import Tensor, nn
 
 from gac.data.batches import TransitionBatch
+from gac.data.demos import Demonstrations
 
 
 class CapabilityError(RuntimeError):
@@ -58,6 +62,11 @@ class Agent(ABC):
 
     def learned_reward(self) -> nn.Module | None:
         """The learned reward network `(obs, action) -> [B]`, or None for fixed-reward agents."""
+        return None
+
+    def reference_demonstrations(self) -> Demonstrations | None:
+        """The demonstrations `learned_reward` was learned from (their true rewards measure
+        it: `eval/reward_corr_demos`), or None."""
         return None
 
     def save_reward(self, path: str | Path) -> Path | None:

@@ -286,7 +286,9 @@ class LearnedRewardImitation(Agent):
             torch.manual_seed(seed + 2)
             self.reward_net = RewardMLP(**self.reward_kwargs).to(self.device)
             self.build(seed)
-        self.reward_opt = REWARD_OPTIMIZERS[reward_optimizer](self.reward_parameters(), lr=reward_lr)
+        self.reward_opt = REWARD_OPTIMIZERS[reward_optimizer](
+            self.reward_parameters(), lr=reward_lr
+        )
         self.last_reward_metrics: dict[str, float] = {}
 
     # ----- hooks for subclasses ---------------------------------------------------------------
@@ -338,6 +340,9 @@ class LearnedRewardImitation(Agent):
         if self.from_pixels:
             return EncodedReward.of(self.sac.encoder_target, self.reward_net)
         return self.reward_net
+
+    def reference_demonstrations(self) -> Demonstrations:
+        return self.demos
 
     def reward_lr_at(self, step: int) -> float:
         """The reward's step size at env step `step` (0 once the reward is frozen)."""

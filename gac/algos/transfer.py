@@ -39,6 +39,7 @@ from gac.algos.imitation import (
 from gac.algos.sac import Actor, mean_action
 from gac.checkpoint import FINAL, LATEST, load_checkpoint, read_json_object
 from gac.data.batches import TransitionBatch
+from gac.data.demos import Demonstrations, load_demonstrations
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env, load_expert_actor
 from gac.logging import METRICS_FINAL
@@ -82,6 +83,19 @@ def check_shapes(source: Mapping[str, Any], obs_dim: int, action_dim: int, what:
             f"{what} has obs dim {src_obs} and action dim {src_act}; the target env has "
             f"{obs_dim} and {action_dim}"
         )
+
+
+def load_source_demonstrations(source: str | Path) -> Demonstrations | None:
+    """The demonstrations a source run learned its reward from (its recorded `demos` file and
+    `num_demos`), or None when the run names none or the file is gone."""
+    cfg = source_config(source)
+    path = cfg.get("demos")
+    if not path or not Path(path).is_file():
+        return None
+    num = cfg.get("num_demos")
+    return load_demonstrations(
+        path, env_name=str(cfg["env"]["name"]), num_episodes=None if num is None else int(num)
+    )
 
 
 def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.Module:
@@ -197,6 +211,7 @@ class FrozenRewardSAC(Agent):
             sac["init_temperature"] = source_sac_config(source_config(source))["init_temperature"]
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         self.sac.reward_fn = self.policy_reward
+        self.source_demos = load_source_demonstrations(source)
         if start == "source":
             self.start_from_source()
 
@@ -229,6 +244,10 @@ class FrozenRewardSAC(Agent):
 
     def learned_reward(self) -> nn.Module:
         return self.reward_net
+
+    def reference_demonstrations(self) -> Demonstrations | None:
+        """The source's demonstrations (their true rewards are the source env's)."""
+        return self.source_demos
 
     def state_dict(self) -> dict[str, Any]:
         # the reward is frozen: saved so a checkpoint is self-contained and checkable

@@ -44,6 +44,13 @@ EVAL_SEED_OFFSET = 100_000
 DEMO_SEED_OFFSET = 200_000
 
 
+def pearson(a: torch.Tensor, b: torch.Tensor) -> float:
+    """Pearson correlation of two `[N]` tensors (0 when either is constant)."""
+    if a.std() == 0 or b.std() == 0:
+        return 0.0
+    return float(torch.corrcoef(torch.stack([a, b]))[0, 1])
+
+
 class DMCWorkspace(Workspace):
     """Train / evaluate / roll out an agent on a DMC task (`cfg.env.family == "dmc"`)."""
 
@@ -276,6 +283,9 @@ class DMCWorkspace(Workspace):
         }
         if self.agent.learned_reward() is not None and len(self.replay) > 1:
             metrics["eval/reward_corr_replay"] = self.reward_correlation(step)
+        if self.agent.learned_reward() is not None:
+            if (demos := self.agent.reference_demonstrations()) is not None:
+                metrics["eval/reward_corr_demos"] = self.demos_reward_correlation(demos)
         num_check = int(self.cfg.rl.get("q_gradient_check_rollouts") or 0)
         if num_check > 0 and self.agent.has_q_gradients:
             check = self.agent.check_q_gradients(self.sampled_rollouts(env, num_check))
@@ -296,10 +306,19 @@ class DMCWorkspace(Workspace):
             with torch.no_grad():
                 learned.append(reward(batch.obs, batch.action).flatten().double())
             true.append(batch.reward.flatten().double())
-        learned, true = torch.cat(learned), torch.cat(true)
-        if learned.std() == 0 or true.std() == 0:
-            return 0.0
-        return float(torch.corrcoef(torch.stack([learned, true]))[0, 1])
+        return pearson(torch.cat(learned), torch.cat(true))
+
+    def demos_reward_correlation(self, demos: Demonstrations, chunk: int = 500) -> float:
+        """Pearson correlation of the learned r_theta(x, a) with the true reward recorded in
+        the demonstrations it was learned from (every step of every episode kept): how well
+        the reward ranks the expert's own steps."""
+        reward, learned = self.agent.learned_reward(), []
+        for start in range(0, demos.obs.shape[0], chunk):
+            obs = demos.obs[start : start + chunk].float().to(self.device)
+            action = demos.action[start : start + chunk].to(self.device)
+            with torch.no_grad():
+                learned.append(reward(obs, action).flatten().double().cpu())
+        return pearson(torch.cat(learned), demos.reward.flatten().double())
 
     # ----- commands on a trained run --------------------------------------------------------
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
