@@ -2,6 +2,13 @@
 
 Writes go to a temporary file in the same directory and are renamed over the target, so a
 killed run never leaves a half-written `latest.pt`.
+
+Loading never runs code from the file: `load_checkpoint` reads with `torch.load(...,
+weights_only=True)`, which builds only tensors and plain containers (dict, list, tuple, str,
+numbers, None), plus `NUMPY_GLOBALS`: numpy's array and scalar reconstructors and its numeric
+dtypes (run states hold numpy arrays and RNG states; object arrays, whose items could be any
+class, are refused). A file that names any other class or function is refused before anything
+in it is built, and one whose learned state holds a NaN or infinity is refused too.
 """
 
 from __future__ import annotations
@@ -9,18 +16,39 @@ from __future__ import annotations
 import json
 import math
 import os
+import pickle
 import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
+from numpy._core import multiarray as _np_multiarray
+
+from gac.errors import UserError
+from gac.guard import first_non_finite
 
 LATEST = "latest.pt"
 FINAL = "final.pt"
 
 
-class CheckpointError(RuntimeError):
-    """A checkpoint file is missing, corrupt or of the wrong kind."""
+class CheckpointError(UserError):
+    """A checkpoint file is missing, corrupt, unsafe or of the wrong kind."""
+
+
+# What a checkpoint may hold besides tensors and plain containers: numpy arrays and scalars of
+# numeric dtypes, under numpy 2's module names and numpy 1's (`numpy.core`), as the files of
+# earlier runs name them. Nothing here calls code a file chooses.
+_NUMERIC_DTYPES = [type(np.dtype(code)) for code in "?bhilqBHILQefdgFDG"]
+NUMPY_GLOBALS: list[Any] = [
+    np.ndarray,
+    np.dtype,
+    *_NUMERIC_DTYPES,
+    _np_multiarray._reconstruct,
+    _np_multiarray.scalar,
+    (_np_multiarray._reconstruct, "numpy.core.multiarray._reconstruct"),
+    (_np_multiarray.scalar, "numpy.core.multiarray.scalar"),
+]
 
 
 def atomic_write(path: str | Path, write) -> None:
@@ -80,16 +108,44 @@ def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:
 
 
 def load_checkpoint(path: str | Path, map_location: str | torch.device = "cpu") -> dict[str, Any]:
-    """Load a checkpoint written by `save_checkpoint`; raises `CheckpointError` naming the file."""
+    """Load a checkpoint written by `save_checkpoint` without running code from it (see the
+    module doc); raises `CheckpointError` naming the file when it is missing, corrupt, names a
+    class outside tensors / plain containers / `NUMPY_GLOBALS`, or holds a non-finite value
+    in its learned state."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"checkpoint not found: {path}")
     try:
-        state = torch.load(path, map_location=map_location, weights_only=False)
+        with torch.serialization.safe_globals(NUMPY_GLOBALS):
+            state = torch.load(path, map_location=map_location, weights_only=True)
+    except pickle.UnpicklingError as exc:
+        if "weights only load failed" in str(exc).lower() or "unsupported" in str(exc).lower():
+            found = _unsafe_globals(path)
+            raise CheckpointError(
+                f"{path} is refused: it holds {found or 'objects'} beyond tensors, plain "
+                "containers and numeric numpy arrays, and loading it could run code"
+            ) from None
+        raise CheckpointError(f"checkpoint {path} is corrupt or unreadable: {exc}") from exc
     except Exception as exc:  # torch raises several types for truncated/corrupt files
         raise CheckpointError(f"checkpoint {path} is corrupt or unreadable: {exc}") from exc
     if not isinstance(state, dict):
         raise CheckpointError(
             f"checkpoint {path} does not hold a dict (got {type(state).__name__})"
         )
+    found = first_non_finite(state)  # learned state only: data and RNG states are skipped
+    if found is not None:
+        raise CheckpointError(f"{path} is refused: {found[0]} = {found[1]} (not finite)")
     return state
+
+
+def _unsafe_globals(path: Path) -> str:
+    """The classes / functions a refused file names (for the message), or ''."""
+    try:
+        names = torch.serialization.get_unsafe_globals_in_checkpoint(path)
+    except Exception:  # noqa: BLE001 (only decorates a message; the file is refused anyway)
+        return ""
+    allowed = {
+        f"{g.__module__}.{g.__qualname__}" for g in NUMPY_GLOBALS if not isinstance(g, tuple)
+    }
+    names = [n for n in names if n not in allowed and not n.startswith("numpy.core.")]
+    return ", ".join(names[:4])

@@ -16,6 +16,7 @@ from gac.algos.gcl import GCL
 from gac.algos.imitation import export_reward, load_reward_file, policy_log_prob
 from gac.checkpoint import save_checkpoint
 from gac.data.replay import ReplayBuffer
+from gac.errors import UserError
 from gac.losses import (
     airl_f,
     airl_logit,
@@ -134,7 +135,7 @@ def test_reward_file_round_trip_and_export(tmp_path: Path) -> None:
     exported = load_reward_file(export_reward(tmp_path / "run"))
     torch.testing.assert_close(exported(x, a), agent.reward_net(x, a))
     save_checkpoint(tmp_path / "bad.pt", {"x": 1})
-    with pytest.raises(ValueError, match="not a gac learned-reward file"):
+    with pytest.raises(UserError, match="not a gac learned-reward file"):
         load_reward_file(tmp_path / "bad.pt")
 
 
