@@ -31,6 +31,7 @@ from gac.checkpoint import CheckpointError, atomic_write_text
 from gac.errors import DivergenceError, UserError
 from gac.inference import THETA_FILE
 from gac.preemption import PREEMPTED_EXIT, Preempted
+from gac.run_lock import RunLock
 from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
 
 if TYPE_CHECKING:
@@ -204,11 +205,18 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
 
     def setup() -> Workspace:
-        validate_config(cfg, override_keys(list(hydra_cfg.overrides.task)))
-        share_cores(cfg, hydra_cfg)
-        workspace = make_workspace(cfg, run_dir)
-        workspace.prepare()  # checks a checkpoint's config before anything is written
-        write_hydra_files(run_dir, cfg)
+        lock = RunLock(run_dir)  # first: a refused run builds nothing (no env's log lines)
+        lock.acquire()
+        try:
+            validate_config(cfg, override_keys(list(hydra_cfg.overrides.task)))
+            share_cores(cfg, hydra_cfg)
+            workspace = make_workspace(cfg, run_dir)
+            workspace.lock = lock  # held until the run ends; prepare() checks a checkpoint's
+            workspace.prepare()  # config before anything is written
+            write_hydra_files(run_dir, cfg)
+        except BaseException:
+            lock.release()
+            raise
         return workspace
 
     try:

@@ -5,7 +5,9 @@ the env config names it in `workspace:` so adding a family never edits this file
 its subclasses and `gac.cli` know Hydra/OmegaConf; algorithms take plain typed arguments.
 
 The base class owns everything about a run directory, once for all families:
-  - `prepare()`: if `checkpoints/latest.pt` exists, compare its recorded config with the
+  - `prepare()`: takes the run directory's exclusive lock (gac.run_lock: a second process on the
+    same directory is refused, writing nothing; held until `train()` ends or `release()`);
+    if `checkpoints/latest.pt` exists, compare its recorded config with the
     requested one (only the `RESUMABLE_KEYS` may differ; else `ConfigMismatchError` naming the
     keys) and load it; nothing in the directory is written before this check passes;
   - `config.yaml` (the resolved config), written after the check; orphaned `.tmp` files of a
@@ -41,6 +43,7 @@ from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 from gac.preemption import Preempted, PreemptionGuard
 from gac.provenance import record_start
+from gac.run_lock import RunLock
 
 RESOLVED_CONFIG = "config.yaml"
 # Config keys that may differ between a checkpoint and the run that resumes it: a larger
@@ -115,6 +118,7 @@ class Workspace(ABC):
         self.resumed_from: int | None = None  # the checkpoint's step when `prepare` resumed
         self.logger: MetricsLogger | None = None
         self.guard = PreemptionGuard()
+        self.lock = RunLock(self.run_dir)
         self._prepared = False
 
     @property
@@ -150,6 +154,19 @@ class Workspace(ABC):
         """
         if self._prepared:
             return
+        self.lock.acquire()
+        try:
+            self._prepare()
+        except BaseException:
+            self.release()
+            raise
+        self._prepared = True
+
+    def release(self) -> None:
+        """Give the run directory's lock back (`train()` does at its end, on every path)."""
+        self.lock.release()
+
+    def _prepare(self) -> None:
         state = None
         if self.latest_checkpoint.is_file():
             state = load_checkpoint(self.latest_checkpoint, self.device)
@@ -164,7 +181,6 @@ class Workspace(ABC):
             self.resumed_from = self.step
             print(f"resuming {self.run_dir} from step {self.step} of {int(self.cfg.num_steps)}")
         record_start(self.run_dir, self.step)
-        self._prepared = True
 
     def check_resumable(self, state: Mapping[str, Any]) -> None:
         """Refuse a checkpoint of another config (see `prepare`)."""
@@ -217,8 +233,16 @@ class Workspace(ABC):
             raise Preempted(self.step, signum, self.guard.previous_handler(signum))
 
     def train(self) -> dict[str, Any]:
-        """Prepare (check / resume), run `train_loop`, write `metrics.json` with the status."""
+        """Prepare (lock / check / resume), run `train_loop`, write `metrics.json` with the
+        status; the run directory's lock is released on every way out."""
         self.prepare()
+        self.lock.acquire()  # again, for a second train() of the same Workspace
+        try:
+            return self._train()
+        finally:
+            self.release()
+
+    def _train(self) -> dict[str, Any]:
         self.logger = self.make_logger()
         # a resumed run drops records after its checkpoint; a fresh one those of a killed attempt
         self.logger.truncate_after(-1 if self.resumed_from is None else self.resumed_from)
