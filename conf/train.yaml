@@ -13,7 +13,9 @@ defaults:
 seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
 num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)
 device: cpu               # torch device for learned components
-num_threads: null         # torch intra-op threads (null: torch's default); 1 on a busy shared CPU
+num_threads: 1            # torch intra-op threads per job: small networks run fastest on one
+                          # (torch's default count ran gac-transfer 15x slower); raise it for big
+                          # ones; null: torch's default (a parallel launcher's share of the cores)
 progress: true            # tqdm progress bar
 demos: null               # imitation on DMC: path of a demonstrations file (gac-demos writes one)
 num_demos: null           # ... and how many of its episodes to use (null: all)

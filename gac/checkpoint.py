@@ -51,6 +51,15 @@ NUMPY_GLOBALS: list[Any] = [
 ]
 
 
+def _file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+_FILE_MODE = _file_mode()
+
+
 def atomic_write(path: str | Path, write) -> None:
     """Call `write(f)` on a binary temporary file beside `path`, then rename it over `path`:
     the file is replaced whole or not at all (a failed write leaves no temporary behind)."""
@@ -58,6 +67,7 @@ def atomic_write(path: str | Path, write) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, _FILE_MODE)  # mkstemp's 0600 -> what open() would give (0644 at umask 022)
         with os.fdopen(fd, "wb") as f:
             write(f)
             f.flush()

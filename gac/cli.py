@@ -11,6 +11,7 @@ diverged run as `error: run diverged at step N: <quantity> = nan` with exit code
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import sys
@@ -20,6 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import hydra
 import numpy as np
+import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.experimental.callback import Callback
@@ -27,30 +29,19 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
-from gac.checkpoint import CheckpointError, atomic_write_text
+from gac.checkpoint import atomic_write_text
 from gac.errors import DivergenceError, UserError
 from gac.inference import THETA_FILE
 from gac.preemption import PREEMPTED_EXIT, Preempted
 from gac.run_lock import RunLock
-from gac.workspace import RESOLVED_CONFIG, Workspace, make_workspace
+from gac.validation import integer, validate_config
+from gac.workspace import ENVIRONMENT_ERRNOS, RESOLVED_CONFIG, Workspace, make_workspace
 
 if TYPE_CHECKING:
     from gac.data.pixel_demos import PixelProtocol
 
 CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
-# Errors that mean the request was wrong when raised while a run is being set up (reading
-# configs, files and demonstrations, building the env and the algorithm); during training the
-# same types are bugs and keep their traceback.
-SETUP_ERRORS = (
-    UserError,
-    CheckpointError,
-    ValueError,
-    TypeError,
-    FileNotFoundError,
-    KeyError,
-    MissingMandatoryValue,
-)
 
 
 def fail(message: str, code: int = USER_ERROR_EXIT) -> None:
@@ -63,10 +54,11 @@ def _debug() -> bool:
     return os.environ.get("GAC_DEBUG", "") not in ("", "0")
 
 
-def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
-    """Run `fn`; user errors (`SETUP_ERRORS` when `setup`, else `UserError`) and divergence
-    become one line and an exit code, unless GAC_DEBUG is set."""
-    expected = SETUP_ERRORS if setup else (UserError,)
+def run_reporting_errors(fn: Callable[[], Any], setup: bool = True) -> Any:
+    """Run `fn`; a `UserError` (raised by validation and by the checks of files and options), a
+    missing `???` value, an environment fault (`ENVIRONMENT_ERRNOS`) and divergence become one
+    line and an exit code, unless GAC_DEBUG is set. Anything else is a bug: its traceback
+    shows. (`setup` is kept for callers; both phases expect the same types.)"""
     try:
         return fn()
     except Preempted as exc:
@@ -79,13 +71,22 @@ def run_reporting_errors(fn: Callable[[], Any], setup: bool) -> Any:
             raise
         fail(str(exc), DIVERGED_EXIT)
     except InstantiationException as exc:  # Hydra's wrapper around an algorithm's own error
-        if _debug() or not isinstance(exc.__cause__, expected):
+        if _debug() or not isinstance(exc.__cause__, UserError | MissingMandatoryValue):
             raise
-        fail(str(exc.__cause__))
-    except expected as exc:
+        fail(_describe(exc.__cause__))
+    except (UserError, MissingMandatoryValue) as exc:
         if _debug():
             raise
         fail(_describe(exc))
+    except OSError as exc:
+        if _debug() or exc.errno not in ENVIRONMENT_ERRNOS:
+            raise
+        fail(_describe_os_error(exc))
+
+
+def _describe_os_error(exc: OSError) -> str:
+    where = f": {exc.filename}" if exc.filename else ""
+    return f"{exc.strerror or exc}{where} (nothing was lost: rerun the command to resume)"
 
 
 def _describe(exc: BaseException) -> str:
@@ -94,54 +95,13 @@ def _describe(exc: BaseException) -> str:
         return (
             f"the config value {exc.full_key} is missing (`???`): give it, e.g. {exc.full_key}=..."
         )
-    return str(exc) if not isinstance(exc, KeyError) else f"missing key {exc}"
+    return str(exc)
 
 
 # ----- gac-train ----------------------------------------------------------------------------
-def positive_int(value: Any, name: str) -> int:
-    """`value` as an int > 0 (integral floats such as 1e5 accepted), else UserError."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise UserError(f"{name} must be a positive integer; got {value!r}") from None
-    if number != int(number) or number <= 0:
-        raise UserError(f"{name} must be a positive integer; got {value!r}")
-    return int(number)
-
-
-def takes_demonstrations(cfg: DictConfig) -> bool:
-    """Whether the chosen algorithm on the chosen env family reads `demos=`."""
-    family = cfg.env.get("family")
-    section = cfg.algo.get(family) if family else None
-    return isinstance(section, DictConfig) and "demonstrations" in section.keys()
-
-
 def override_keys(overrides: list[str]) -> set[str]:
     """The top-level keys a user set on the command line (`demos=x`, `+a.b=c` -> demos, a)."""
     return {o.lstrip("+~").split("=", 1)[0].split(".", 1)[0] for o in overrides if "=" in o}
-
-
-def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
-    """Refuse values and options the run cannot use, before anything is built or written.
-
-    `explicit`: the keys set on the command line; `demos=` / `num_demos=` typed for an
-    algorithm that takes no demonstrations is an error (an experiment preset's, as in the
-    Table 2 sweep's SAC column, is not: it is simply unused). None: check every key."""
-    cfg.num_steps = positive_int(cfg.num_steps, "num_steps")
-    try:
-        int(cfg.seed)
-    except (TypeError, ValueError):
-        raise UserError(f"seed must be an integer; got {cfg.seed!r}") from None
-    if cfg.get("num_demos") is not None:
-        positive_int(cfg.num_demos, "num_demos")
-    if not takes_demonstrations(cfg):
-        for key in ("demos", "num_demos"):
-            if cfg.get(key) is not None and (explicit is None or key in explicit):
-                raise UserError(
-                    f"{key}= is not used by algo={cfg.algo.name} on env={cfg.env.name} (only "
-                    "the imitation algorithms bc, dac, airl, gcl, gac on DMC envs take "
-                    "demonstrations); remove it"
-                )
 
 
 def share_cores(cfg: DictConfig, hydra_cfg: DictConfig) -> None:
@@ -271,11 +231,29 @@ def parse_args(argv: list[str], required: tuple[str, ...], defaults: dict[str, A
 def load_run(run: str | Path) -> Workspace:
     """Rebuild the Workspace of an existing run directory from its resolved config."""
     run_dir = Path(run)
+    return make_workspace(load_run_config(run_dir), run_dir)
+
+
+def print_usage_on_help(command: Callable[[], None]) -> None:
+    """`-h` / `--help` anywhere in the arguments: print the command's docstring (its usage)
+    and exit 0."""
+    if any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print("usage: " + inspect.cleandoc(command.__doc__ or ""))
+        raise SystemExit(0)
+
+
+def load_run_config(run_dir: Path) -> DictConfig:
+    """A run directory's resolved `config.yaml`; UserError when absent or not a mapping."""
     config_path = run_dir / RESOLVED_CONFIG
     if not config_path.is_file():
         raise UserError(f"{run_dir} is not a gac run directory (no {RESOLVED_CONFIG})")
-    cfg = OmegaConf.load(config_path)
-    return make_workspace(cfg, run_dir)
+    try:
+        cfg = OmegaConf.load(config_path)
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise UserError(f"{config_path} is not readable YAML: {str(exc).splitlines()[0]}") from None
+    if not isinstance(cfg, DictConfig):
+        raise UserError(f"{config_path} does not hold a config mapping")
+    return cfg
 
 
 def _run_command(main: Callable[[list[str]], None]) -> None:
@@ -295,7 +273,7 @@ def evaluate() -> None:
         defaults.update({"video": False, "video_episodes": 1, "video_frames": None})
         defaults["std_errors"] = False
         args = parse_args(argv, ("run",), defaults)
-        num_episodes = positive_int(args.num_episodes, "num_episodes")
+        num_episodes = integer(args.num_episodes, "num_episodes")
         ws = load_run(args.run)
         result = ws.evaluate(num_episodes)
         if args.std_errors:
@@ -304,16 +282,15 @@ def evaluate() -> None:
             result["q_gradient_check"] = ws.check_q_gradients(int(args.q_gradient_rollouts))
         if args.video:
             frames = (
-                None
-                if args.video_frames is None
-                else positive_int(args.video_frames, "video_frames")
+                None if args.video_frames is None else integer(args.video_frames, "video_frames")
             )
             result["video"] = ws.record_video(
-                positive_int(args.video_episodes, "video_episodes"), frames
+                integer(args.video_episodes, "video_episodes"), frames
             )
         atomic_write_text(Path(args.run) / "evaluation.json", json.dumps(result, indent=2) + "\n")
         print(json.dumps(result, indent=2))
 
+    print_usage_on_help(evaluate)
     _run_command(main)
 
 
@@ -335,7 +312,7 @@ def demos() -> None:
         defaults = {"run": None, "expert": None, "num_episodes": 10, "out": None}
         defaults.update({"ship": False, "pixels": False, "max_steps": None})
         args = parse_args(argv, (), defaults)
-        num_episodes = positive_int(args.num_episodes, "num_episodes")
+        num_episodes = integer(args.num_episodes, "num_episodes")
         for key in ("ship", "pixels"):
             if not isinstance(args[key], bool):
                 raise UserError(f"{key} must be true or false; got {args[key]!r}")
@@ -343,6 +320,7 @@ def demos() -> None:
             raise UserError("give run=<run dir> or expert=<env name>, not both")
         (_pixel_demos if args.pixels else _state_demos)(args, num_episodes)
 
+    print_usage_on_help(demos)
     _run_command(main)
 
 
@@ -422,7 +400,7 @@ def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
         raise UserError("ship=true ships a state expert; it does not take pixels=true")
     if not args.run and not args.expert:
         raise UserError("pixels=true takes run=<state expert run dir> or expert=<env name>")
-    max_steps = None if args.max_steps is None else positive_int(args.max_steps, "max_steps")
+    max_steps = None if args.max_steps is None else integer(args.max_steps, "max_steps")
     policy, protocol, seed, metadata, out = _pixel_source(args, num_episodes)
     demos = make_pixel_demonstrations(policy, protocol, num_episodes, seed, metadata, max_steps)
     path = save_demonstrations(out, demos)
@@ -490,6 +468,21 @@ def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
     return overrides + extra
 
 
+def check_overrides(overrides: list[str]) -> None:
+    """Compose gac-train's config with `overrides` (its `hydra.*` and `-` flags aside): an
+    unknown key or a bad value is a UserError, before a run directory is made."""
+    from hydra import compose, initialize_config_dir
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    plain = [o for o in overrides if not o.startswith(("hydra.", "hydra/", "-"))]
+    try:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+            compose(config_name="train", overrides=plain)
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+
+
 def transfer() -> None:
     """`gac-transfer run=<source run> [env=<target env>] [num_steps=N] [seed=k]
     [mode=reward|finetune|direct] [gac-train overrides]`: a new run in
@@ -502,6 +495,7 @@ def transfer() -> None:
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
     shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
     gac-evaluate and gac-report treat it as any run."""
+    print_usage_on_help(transfer)
     own = ("run", "env", "num_steps", "seed", "mode")
     argv = sys.argv[1:]
     mine = [a for a in argv if a.split("=", 1)[0] in own]
@@ -513,7 +507,9 @@ def transfer() -> None:
             ("run",),
             {"run": None, "env": None, "num_steps": None, "seed": None, "mode": "reward"},
         )
-        return transfer_overrides(args, extra)
+        overrides = transfer_overrides(args, extra)
+        check_overrides(overrides)
+        return overrides
 
     overrides = run_reporting_errors(build, setup=True)
     sys.argv = [sys.argv[0], *overrides]
@@ -540,6 +536,7 @@ def report() -> None:
         path = write_report(Path(argv[0]), out, args.metric, include)
         print(path.read_text())
 
+    print_usage_on_help(report)
     _run_command(main)
 
 

@@ -6,6 +6,7 @@ Metrics are returned by algorithms and handed here by the Workspace; nothing els
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -111,12 +112,11 @@ def write_csv(records: list[dict[str, Any]], path: str | Path) -> None:
     keys: list[str] = ["step"]
     for r in records:
         keys.extend(k for k in r if k not in keys)
-    tmp = Path(str(path) + ".tmp")
-    with open(tmp, "w", newline="", encoding="utf-8") as f:
-        writer = csv.DictWriter(f, fieldnames=keys)
-        writer.writeheader()
-        writer.writerows(records)
-    os.replace(tmp, path)
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=keys)
+    writer.writeheader()
+    writer.writerows(records)
+    atomic_write_text(path, text.getvalue())  # a failed write (a full disk) leaves no .tmp
 
 
 def _start_wandb(run_dir: Path, kwargs: dict[str, Any]):

@@ -25,6 +25,7 @@ restored by the base) and `train_loop()`.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import random
 from abc import ABC, abstractmethod
@@ -46,6 +47,10 @@ from gac.provenance import record_start
 from gac.run_lock import RunLock
 
 RESOLVED_CONFIG = "config.yaml"
+# metrics.json's status after an environment fault (a read-only or full disk): resumable.
+INTERRUPTED = "interrupted"
+# The errnos of environment faults (not the request's or the code's): one line, exit 2.
+ENVIRONMENT_ERRNOS = frozenset({errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT})
 # Config keys that may differ between a checkpoint and the run that resumes it: a larger
 # budget extends the run; the rest change how it is shown, how fast it runs or how often it is
 # checkpointed, not its numbers.
@@ -264,13 +269,33 @@ class Workspace(ABC):
             )
             self.logger.close()
             raise
+        except OSError as exc:
+            if exc.errno not in ENVIRONMENT_ERRNOS:
+                self._close_quietly()
+                raise
+            # a read-only or full disk: the last good checkpoint stands; say so if we can
+            try:
+                self.logger.summary({"status": INTERRUPTED, "step": self.step, "error": str(exc)})
+            except OSError:
+                pass
+            self._close_quietly()
+            raise
         except BaseException:
-            self.logger.close()
+            self._close_quietly()
             raise
         final = {"status": "finished", **final}
         self.logger.summary(final)
         self.logger.close()
         return final
+
+    def _close_quietly(self) -> None:
+        """Close the logger on a failing path without hiding the failure behind a second one
+        (a full disk fails the CSV too)."""
+        assert self.logger is not None
+        try:
+            self.logger.close()
+        except OSError:
+            pass
 
     def make_logger(self) -> MetricsLogger:
         """The run's metrics logger, as configured by the `logger` group."""
@@ -316,6 +341,13 @@ class Workspace(ABC):
             f"std_errors=true is for Keane-Wolpin runs; this is a {self.cfg.env.family!r} run"
         )
 
+    def check_q_gradients(self, num_rollouts: int) -> dict[str, Any]:
+        """The learned Eq. 7 direction against Monte Carlo (DMC GAC runs)."""
+        raise NotAvailableError(
+            f"q_gradient_rollouts= is for GAC runs on DMC envs; this is a "
+            f"{self.cfg.env.family!r} run"
+        )
+
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
         """Roll the run's policy out into a demonstrations file."""
         raise NotAvailableError(
@@ -327,8 +359,11 @@ def make_workspace(cfg: DictConfig, run_dir: str | Path) -> Workspace:
     """Build the Workspace named by `cfg.env.workspace` (a dotted class path)."""
     target = cfg.env.get("workspace")
     if not target:
-        raise ValueError(f"env config {cfg.env.get('name')!r} does not name a `workspace:` class")
-    cls = get_class(target)
-    if not issubclass(cls, Workspace):
-        raise TypeError(f"{target} is not a gac.workspace.Workspace")
+        raise UserError(f"env config {cfg.env.get('name')!r} does not name a `workspace:` class")
+    try:
+        cls = get_class(target)
+    except ImportError as exc:  # hydra raises ImportError for a path that names nothing
+        raise UserError(f"env.workspace={target}: {exc}") from None
+    if not (isinstance(cls, type) and issubclass(cls, Workspace)):
+        raise UserError(f"env.workspace={target} is not a gac.workspace.Workspace")
     return cls(cfg, run_dir)

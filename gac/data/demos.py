@@ -30,14 +30,16 @@ import torch
 
 from gac.checkpoint import save_checkpoint
 from gac.data.batches import TransitionBatch
+from gac.errors import UserError
 
 FORMAT = "gac.demonstrations"
 VERSION = 1
 _ARRAY_KEYS = ("obs", "action", "reward", "next_obs", "next_action", "discount")
 
 
-class DemonstrationsError(ValueError):
-    """A demonstrations file is missing, corrupt, or does not match what the caller expects."""
+class DemonstrationsError(UserError, ValueError):
+    """A demonstrations file is missing, corrupt, or does not match what the caller expects
+    (a user error for the `gac-*` commands; still a ValueError for library callers)."""
 
 
 class Demonstrations(NamedTuple):
@@ -178,7 +180,13 @@ def validate(demos: Demonstrations, source: str) -> None:
     for k in _ARRAY_KEYS:
         if getattr(demos, k).is_floating_point() and not torch.isfinite(getattr(demos, k)).all():
             fail(f"{k} holds non-finite values")
+    for k in ("action", "next_action"):  # every gac env acts in [-1, 1] (gac.envs.dmc checks)
+        worst = float(getattr(demos, k).abs().max()) if getattr(demos, k).numel() else 0.0
+        if worst > 1.0:
+            fail(f"{k} lies outside the action spec [-1, 1] (|{k}| up to {worst:.4g})")
     lengths, returns = demos.episode_lengths, demos.episode_returns
+    if returns.is_floating_point() and not torch.isfinite(returns).all():
+        fail("episode_returns holds non-finite values")
     if lengths.dim() != 1 or lengths.numel() == 0 or returns.shape != lengths.shape:
         fail(f"episode_lengths {tuple(lengths.shape)} / returns {tuple(returns.shape)} mismatch")
     if (lengths <= 0).any() or int(lengths.sum()) != n:
