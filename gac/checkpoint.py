@@ -41,6 +41,7 @@ class CheckpointError(UserError):
 # earlier runs name them. Nothing here calls code a file chooses.
 _NUMERIC_DTYPES = [type(np.dtype(code)) for code in "?bhilqBHILQefdgFDG"]
 NUMPY_GLOBALS: list[Any] = [
+    bytes,  # an empty array's data pickles as `bytes()` (protocol 2)
     np.ndarray,
     np.dtype,
     *_NUMERIC_DTYPES,

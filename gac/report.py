@@ -116,7 +116,7 @@ from gac.report_runs import (
     check_metric,
     collect,
     find_runs,
-    load_run,
+    load_runs,
     ordered_columns,
     start_key,
 )
@@ -368,7 +368,7 @@ def json_path_for(out: Path) -> Path:
     """`report.md` -> `report.json` (the JSON twin beside the Markdown)."""
     path = out.with_suffix(".json")
     if path == out:
-        raise ValueError(f"out must not be a .json file (the JSON report goes there): {out}")
+        raise UserError(f"out must not be a .json file (the JSON report goes there): {out}")
     return path
 
 
@@ -392,7 +392,7 @@ def write_report(
         raise UserError(f"no runs (folders with config.yaml) under {sweep_dir}")
     out = Path(out) if out else sweep_dir / "report.md"
     json_out = json_path_for(out)
-    runs = [load_run(p) for p in paths]
+    runs, unreadable = load_runs(paths)
     check_metric(runs, metric)
     summary = collect(runs, metric, sweep_dir)
     included = [include_report(summary, Path(path), paths) for path in include]
@@ -418,6 +418,10 @@ def write_report(
     if estimates := estimates_markdown(summary.estimates):
         text += "\n" + estimates
     text += "\n" + exclusions_markdown(summary)
+    if unreadable:  # skipped, not fatal: one bad config.yaml must not hide a sweep
+        text += "\n## Unreadable runs (skipped)\n\n" + "".join(
+            f"- {path}: {reason}\n" for path, reason in unreadable
+        )
     out.parent.mkdir(parents=True, exist_ok=True)
     prefix = png_prefix(out)
     pngs = []
@@ -437,6 +441,8 @@ def write_report(
     doc = report_json(summary, sweep_dir, stats)
     if included:
         doc["included"] = included
+    if unreadable:
+        doc["unreadable"] = [{"run": str(path), "reason": reason} for path, reason in unreadable]
     atomic_write_text(json_out, json.dumps(doc, indent=2) + "\n")
     atomic_write_text(out, text)
     return out

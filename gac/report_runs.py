@@ -9,11 +9,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from omegaconf import DictConfig, OmegaConf
 
 from gac.algos.transfer import SOURCE_FILE, describe_source
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
+from gac.errors import UserError
 from gac.experts import expert_source_env
 from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
 from gac.report_estimates import estimates_doc
@@ -252,6 +254,23 @@ def run_status(final: dict[str, Any] | None) -> str:
     return str(final.get("status", FINISHED))
 
 
+def load_runs(paths: list[Path]) -> tuple[list[Run], list[tuple[Path, str]]]:
+    """The readable runs of `paths`, and (path, reason) of those whose config.yaml is not a
+    readable config (a half-written or hand-edited file): skipped, listed by the report."""
+    runs, unreadable = [], []
+    for path in paths:
+        try:
+            run = load_run(path)
+        except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
+            unreadable.append((path, " ".join(str(exc).split())[:200] or type(exc).__name__))
+            continue
+        if not isinstance(run.cfg, DictConfig):
+            unreadable.append((path, "config.yaml holds no config mapping"))
+            continue
+        runs.append(run)
+    return runs, unreadable
+
+
 def load_run(run_dir: Path) -> Run:
     """Read a run directory's config, status, final metrics and metric records."""
     final = _read_final(run_dir)
@@ -344,13 +363,13 @@ def metric_keys(runs: list[Run]) -> list[str]:
 
 
 def check_metric(runs: list[Run], metric: str | None) -> None:
-    """Raise ValueError, listing the available keys, if `metric` is given and no run has it."""
+    """Raise UserError, listing the available keys, if `metric` is given and no run has it."""
     if metric is None:
         return
     available = metric_keys(runs)
     if metric not in available:
         listed = ", ".join(available) or "none"
-        raise ValueError(f"no run reports metric {metric!r}; available metrics: {listed}")
+        raise UserError(f"no run reports metric {metric!r}; available metrics: {listed}")
 
 
 def run_metric(run: Run, metric: str | None) -> str:

@@ -77,6 +77,7 @@ def test_numeric_numpy_state_loads_and_object_arrays_are_refused(tmp_path) -> No
     rng = np.random.default_rng(0)
     state = {
         "theta": np.arange(3.0),
+        "empty": np.zeros((0, 2), dtype=np.float32),
         "counts": np.arange(4, dtype=np.uint32),
         "flag": np.bool_(True),
         "scalar": np.float64(2.5),
@@ -88,7 +89,7 @@ def test_numeric_numpy_state_loads_and_object_arrays_are_refused(tmp_path) -> No
     loaded = load_checkpoint(tmp_path / "ok.pt")
     np.testing.assert_array_equal(loaded["theta"], state["theta"])
     assert loaded["counts"].dtype == np.uint32 and loaded["scalar"] == 2.5
-    assert loaded["rng"] == state["rng"]
+    assert loaded["rng"] == state["rng"] and loaded["empty"].shape == (0, 2)
     torch.save({"x": np.array([None, 1], dtype=object)}, tmp_path / "obj.pt")
     with pytest.raises(CheckpointError, match="could run code"):
         load_checkpoint(tmp_path / "obj.pt")

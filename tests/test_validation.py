@@ -169,3 +169,30 @@ def test_run_files_share_one_mode(tmp_path, monkeypatch, capsys) -> None:
         if p.is_file() and p.suffix in (".yaml", ".json", ".csv", ".jsonl")
     }
     assert len(set(modes.values())) == 1 and set(modes.values()) != {0o600}, modes
+
+
+def test_gac_report_skips_an_unreadable_run_and_lists_it(tmp_path, monkeypatch, capsys) -> None:
+    from gac.report import write_report
+
+    for name in ("a", "b"):
+        code, _ = _train(monkeypatch, capsys, GRID, tmp_path / "sweep" / name)
+        assert code is None
+    (tmp_path / "sweep" / "b" / "config.yaml").write_text("env: [unclosed\n")
+    text = write_report(tmp_path / "sweep").read_text()
+    assert "## Unreadable runs (skipped)" in text and str(tmp_path / "sweep" / "b") in text
+    assert "(n=1)" in text  # the readable run is reported
+
+
+@pytest.mark.parametrize("command", ["evaluate", "demos", "transfer", "report"])
+def test_help_prints_usage(monkeypatch, capsys, command) -> None:
+    monkeypatch.setattr(sys, "argv", [f"gac-{command}", "--help"])
+    with pytest.raises(SystemExit) as exc:
+        getattr(gac.cli, command)()
+    out = capsys.readouterr()
+    assert exc.value.code == 0 and out.out.startswith(f"usage: `gac-{command}") and not out.err
+
+
+def test_gac_transfer_refuses_unknown_extra_keys_in_one_line(monkeypatch) -> None:
+    with pytest.raises(UserError, match="Could not override 'no_such_key'"):
+        gac.cli.check_overrides(["env=mock_reach", "algo=transfer", "no_such_key=1"])
+    gac.cli.check_overrides(["env=mock_reach", "algo=transfer", "hydra.run.dir=x"])
