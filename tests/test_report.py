@@ -6,9 +6,10 @@ import pytest
 from omegaconf import OmegaConf
 
 from gac.data.demos import load_demonstrations
+from gac.errors import UserError
 from gac.report import write_report
 from gac.report_runs import column_label, find_runs
-from tests.conftest import REPO
+from tests.conftest import REPO, make_run
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 
@@ -93,27 +94,6 @@ def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> 
     base["algo"]["dmc"]["reward_states"] = "demonstrations"
     assert column_label(OmegaConf.create(base)) == "gac (learned, Eq. 7 at demonstrations)"
     assert column_label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
-
-
-def make_run(
-    sweep: Path,
-    name: str,
-    final: dict | None,
-    records: tuple[dict, ...] | list[dict] = (),
-    env: str = "gridworld",
-    algo: str = "maxent",
-    seed: int = 0,
-) -> Path:
-    """A fake run directory: config.yaml, metrics.json (`final`, none if None), metrics.jsonl."""
-    run = sweep / name
-    (run / ".hydra").mkdir(parents=True)
-    cfg = {"env": {"name": env, "family": "tabular"}, "algo": {"name": algo}, "seed": seed}
-    OmegaConf.save(cfg, run / "config.yaml")
-    OmegaConf.save({"hydra_only": True}, run / ".hydra" / "config.yaml")
-    if final is not None:
-        (run / "metrics.json").write_text(json.dumps(final))
-    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
-    return run
 
 
 def curve(*values: float) -> list[dict]:
@@ -247,7 +227,7 @@ def test_an_unknown_metric_raises_and_writes_nothing(tmp_path) -> None:
     before = sorted(p.relative_to(sweep) for p in sweep.rglob("*"))
     try:
         write_report(sweep, metric="eval/reward_mes")
-    except ValueError as exc:
+    except UserError as exc:
         message = str(exc)
     else:
         raise AssertionError("an unknown metric must raise ValueError")
