@@ -14,9 +14,7 @@ from gac.checkpoint import load_checkpoint
 from gac.logging import read_metrics
 from gac.preemption import PREEMPTED_EXIT, Preempted, PreemptionGuard
 from gac.workspace import make_workspace
-from tests.conftest import REPO, compose_train
-from tests.test_run_integrity import KW, KW_SCIPY
-from tests.workspaces.test_rl import SMOKE, _records
+from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train, records
 
 
 def test_the_guard_records_the_signal_and_restores_handlers() -> None:
@@ -45,7 +43,7 @@ def test_a_preempted_dmc_run_resumes_to_the_uninterrupted_result(tmp_path) -> No
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "preempted"
     resumed = make_workspace(compose_train(SMOKE), tmp_path / "run").train()
     assert resumed == full
-    assert _records(tmp_path / "run") == _records(tmp_path / "full")  # no duplicates either
+    assert records(tmp_path / "run") == records(tmp_path / "full")  # no duplicates either
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGUSR1])

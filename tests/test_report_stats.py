@@ -23,7 +23,7 @@ from gac.report_stats import (
     run_score_distribution,
     stratified_bootstrap_ci,
 )
-from tests.test_report import make_run
+from tests.conftest import make_run
 
 
 def pooled_mean(scores) -> float:

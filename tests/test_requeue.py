@@ -23,8 +23,7 @@ import pytest
 from gac.checkpoint import load_checkpoint
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
-from tests.conftest import REPO, compose_train
-from tests.workspaces.test_rl import _records
+from tests.conftest import REPO, compose_train, records
 
 RUN = "gridworld__gac__seed0__0"  # the sweep's one job (conf/train.yaml hydra.sweep.subdir)
 
@@ -92,7 +91,7 @@ def test_a_preempted_job_is_requeued_and_resumes_to_the_uninterrupted_result(
     full = make_workspace(compose_train(overrides), tmp_path / "full").train()
     assert json.loads((run / "metrics.json").read_text()) == full
     assert full["status"] == "finished"
-    assert _records(run) == _records(tmp_path / "full")  # no records lost or repeated
+    assert records(run) == records(tmp_path / "full")  # no records lost or repeated
 
 
 @pytest.mark.slow  # ~50 s: submitit's 1-minute timer and its results wait

@@ -17,19 +17,9 @@ from gac.errors import ConfigMismatchError, DivergenceError
 from gac.guard import first_non_finite
 from gac.logging import read_metrics
 from gac.workspace import config_differences, make_workspace, wandb_run_id
-from tests.conftest import REPO, compose_train
-from tests.workspaces.test_rl import SMOKE
+from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train
 
 GRID = ["progress=false", "num_steps=20", "env.log_every_steps=10", "env.checkpoint_every_steps=10"]
-KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
-# The estimators whose optimizer is scipy's (L-BFGS, least squares, Powell), paused by
-# gac.optim.stepwise.
-KW_SCIPY = {
-    "mle": ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec"],
-    "msm": ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20"],
-    "msm_powell": ["algo=msm", "algo.kw.optimizer=powell", "algo.kw.evals_per_step=5",
-                   "algo.kw.num_boot=20"],
-}  # fmt: skip
 
 
 def _snapshot(run_dir: Path) -> dict[str, bytes]:

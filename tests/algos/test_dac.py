@@ -10,7 +10,7 @@ import torch
 
 from gac.algos.dac import DAC
 from gac.losses import discriminator_loss
-from tests.algos.test_imitation import SAC_SMALL, random_replay
+from tests.conftest import SAC_SMALL, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
 
 

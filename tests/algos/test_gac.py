@@ -16,22 +16,8 @@ from gac.algos.imitation import policy_sample
 from gac.losses import maxent_irl_direction
 from gac.score.networks import RewardMLP
 from gac.score.reward_grad import func_per_sample_grad, num_params, per_sample_reward_grad
-from tests.algos.test_imitation import SAC_SMALL, random_replay
+from tests.conftest import SAC_SMALL, SCORE, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
-
-SCORE = {
-    "name": "learned",
-    "hidden_dim": 64,
-    "hidden_depth": 2,
-    "lr_q_gradient": 1e-3,
-    "alpha_g": 0.05,
-    "num_q_updates": 1,
-    "batch_size": 64,
-    "use_score_net": False,
-    "num_indicators": 2,
-    "reward_grad": "auto",
-    "discount": 0.9,
-}
 
 
 def test_reward_jacobian_at_cartpole_size_equals_autograd() -> None:

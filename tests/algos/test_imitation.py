@@ -15,7 +15,6 @@ from torch.distributions import Normal, TanhTransform, TransformedDistribution
 from gac.algos.gcl import GCL
 from gac.algos.imitation import export_reward, load_reward_file, policy_log_prob
 from gac.checkpoint import save_checkpoint
-from gac.data.replay import ReplayBuffer
 from gac.errors import UserError
 from gac.losses import (
     airl_f,
@@ -28,19 +27,8 @@ from gac.losses import (
 )
 from gac.score.networks import RewardMLP
 from gac.score.reward_grad import per_sample_reward_grad
+from tests.conftest import SAC_SMALL, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
-
-SAC_SMALL = {"hidden_dim": 32, "hidden_depth": 2}
-
-
-def random_replay(num: int = 256, seed: int = 0) -> ReplayBuffer:
-    """Uniformly random mock_reach-shaped transitions (obs [2], action [1])."""
-    rng = np.random.default_rng(seed)
-    replay = ReplayBuffer((2,), 1, num)
-    for _ in range(num):
-        obs = rng.uniform(-1, 1, 2).astype(np.float32)
-        replay.add(obs, rng.uniform(-1, 1, 1).astype(np.float32), 0.0, obs, 1.0)
-    return replay
 
 
 # ----- losses ---------------------------------------------------------------------------------

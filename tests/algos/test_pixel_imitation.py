@@ -24,8 +24,7 @@ from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations, save_demonstrations
 from gac.score.reward_grad import num_params
 from gac.workspace import make_workspace
-from tests.algos.test_gac import SCORE
-from tests.conftest import compose_train
+from tests.conftest import SCORE, compose_train
 
 OBS = (6, 32, 32)  # two stacked 32x32 RGB frames: the encoder's convs at a test's size
 SAC_PIXELS = {"hidden_dim": 32, "hidden_depth": 1, "augment_pad": 4}

@@ -10,6 +10,12 @@ import torch
 from gac.tabular import LinearReward, TabularMDP, TorchReward
 
 
+def central_differences(fn, theta, eps=1e-6):
+    """d fn / d theta by central differences: the last axis indexes theta."""
+    cols = [(fn(theta + eps * e) - fn(theta - eps * e)) / (2 * eps) for e in np.eye(theta.size)]
+    return np.stack(cols, axis=-1)
+
+
 def random_transitions(rng: np.random.Generator, S: int, A: int) -> np.ndarray:
     P = rng.random((S, A, S)) ** 4  # peaked rows, some near-zero entries
     return P / P.sum(axis=-1, keepdims=True)

@@ -15,8 +15,7 @@ from gac.tabular import (
     soft_policy,
     soft_q,
 )
-from tests.tabular.conftest import linear_reward, make_mdp, nonlinear_reward
-from tests.tabular.test_score import central_differences
+from tests.tabular.conftest import central_differences, linear_reward, make_mdp, nonlinear_reward
 
 S, A = 6, 3
 

@@ -13,14 +13,9 @@ from gac.tabular import (
     soft_q,
     tabular_reward,
 )
-from tests.tabular.conftest import linear_reward, make_mdp, nonlinear_reward
+from tests.tabular.conftest import central_differences, linear_reward, make_mdp, nonlinear_reward
 
 S, A = 6, 3
-
-
-def central_differences(fn, theta, eps=1e-6):
-    cols = [(fn(theta + eps * e) - fn(theta - eps * e)) / (2 * eps) for e in np.eye(theta.size)]
-    return np.stack(cols, axis=-1)
 
 
 def torch_soft_q(mdp, reward_fn, theta, iterations):

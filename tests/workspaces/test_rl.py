@@ -20,8 +20,8 @@ from gac.data.frame_replay import FrameStackReplay
 from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
-from gac.workspaces.rl import EVAL_SEED_OFFSET, DMCWorkspace
-from tests.conftest import REPO, compose_train
+from gac.workspaces.rl import DMCWorkspace
+from tests.conftest import REPO, SMOKE, compose_train, eval_returns_by_hand, records
 
 BIN = Path(sys.executable).parent
 TABLE2 = [
@@ -35,36 +35,6 @@ TABLE2 = [
     "cheetah_run",
     "quadruped_run",
 ]
-# smoke-sized run on the mock task: 50-step episodes, checkpoints at steps 100, 200, ...
-SMOKE = [
-    "env=mock_reach",
-    "algo=sac",
-    "experiment=smoke",
-    "num_steps=300",
-    "progress=false",
-]
-
-
-def _eval_returns_by_hand(ws: DMCWorkspace, step: int, num_episodes: int) -> list[float]:
-    """The returns `run_eval(num_episodes, step)` should log, recomputed with a plain loop:
-    deterministic actions in a fresh env seeded like the evaluation at `step`."""
-    env = ws.make_env(int(ws.cfg.seed) + EVAL_SEED_OFFSET + step)
-    returns = []
-    for _ in range(num_episodes):
-        time_step, total = env.reset(), 0.0
-        while not time_step.last():
-            time_step = env.step(ws.agent.act(time_step.observation, eval_mode=True))
-            total += float(time_step.reward)
-        returns.append(total)
-    return returns
-
-
-def _records(run_dir: Path) -> list[dict]:
-    """metrics.jsonl without wall-clock keys."""
-    return [
-        {k: v for k, v in r.items() if k != "train/steps_per_second"}
-        for r in read_metrics(run_dir / "metrics.jsonl")
-    ]
 
 
 @pytest.mark.parametrize("name", TABLE2 + [f"{n}_pixels" for n in TABLE2])
@@ -100,7 +70,7 @@ def test_sac_solves_the_mock_task(tmp_path: Path) -> None:
     metrics = make_workspace(cfg, tmp_path).train()
     assert metrics["step"] == 1500 and metrics["episode"] == 30
     assert metrics["eval/episode_reward"] >= 45.0, metrics
-    first_eval = next(r for r in _records(tmp_path) if "eval/episode_reward" in r)
+    first_eval = next(r for r in records(tmp_path) if "eval/episode_reward" in r)
     assert first_eval["step"] == 750
 
 
@@ -109,7 +79,7 @@ def test_same_seed_same_metrics_and_checkpoint_round_trip(tmp_path: Path) -> Non
     for name in ("a", "b"):
         cfg = compose_train(SMOKE)
         make_workspace(cfg, tmp_path / name).train()
-        runs.append(_records(tmp_path / name))
+        runs.append(records(tmp_path / name))
     assert runs[0] == runs[1]
     assert any("train/critic_loss" in r for r in runs[0])
     assert [r["step"] for r in runs[0] if "eval/episode_reward" in r] == [100, 200, 300]
@@ -129,7 +99,7 @@ def test_same_seed_same_metrics_and_checkpoint_round_trip(tmp_path: Path) -> Non
 
 def _records_of_seed(run_dir: Path, seed: int) -> list[dict]:
     make_workspace(compose_train(SMOKE + [f"seed={seed}"]), run_dir).train()
-    return _records(run_dir)
+    return records(run_dir)
 
 
 class _Killed(RuntimeError):
@@ -158,10 +128,10 @@ def test_a_killed_run_resumes_where_it_stopped(tmp_path: Path) -> None:
     resumed = make_workspace(compose_train(SMOKE), killed)
     metrics = resumed.train()
     assert metrics["step"] == 300
-    assert _records(killed) == _records(full)  # identical to the uninterrupted run
+    assert records(killed) == records(full)  # identical to the uninterrupted run
     # resuming a finished run changes nothing (no second final evaluation)
     assert make_workspace(compose_train(SMOKE), killed).train() == metrics
-    assert _records(killed) == _records(full)
+    assert records(killed) == records(full)
     a = load_checkpoint(full / "checkpoints" / "final.pt")["agent"]["actor"]
     b = load_checkpoint(killed / "checkpoints" / "final.pt")["agent"]["actor"]
     for k in a:
@@ -233,12 +203,12 @@ def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
     ws = make_workspace(cfg, tmp_path)
     metrics = ws.train()
     assert metrics["episode"] == 1 and metrics["step"] == 1000
-    episode = next(r for r in _records(tmp_path) if "train/episode_reward" in r)
+    episode = next(r for r in records(tmp_path) if "train/episode_reward" in r)
     assert episode["train/episode_length"] == 1000
     # the logged evaluation is the return of the trained policy, recomputed independently
-    (by_hand,) = _eval_returns_by_hand(ws, 1000, 1)
+    (by_hand,) = eval_returns_by_hand(ws, 1000, 1)
     assert metrics["eval/episode_reward"] == pytest.approx(by_hand, rel=1e-9, abs=1e-9)
-    logged = [r for r in _records(tmp_path) if "eval/episode_reward" in r]
+    logged = [r for r in records(tmp_path) if "eval/episode_reward" in r]
     assert [r["step"] for r in logged] == [1000]
     assert logged[0]["eval/episode_reward"] == metrics["eval/episode_reward"]
 
@@ -286,7 +256,7 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
     assert isinstance(ws.replay, FrameStackReplay) and ws.obs_shape == (9, 84, 84)
     metrics = ws.train()
     assert metrics["episode"] == 1
-    (by_hand,) = _eval_returns_by_hand(ws, 500, 1)
+    (by_hand,) = eval_returns_by_hand(ws, 500, 1)
     assert metrics["eval/episode_reward"] == pytest.approx(by_hand, rel=1e-9, abs=1e-9)
     replay = load_checkpoint(tmp_path / "checkpoints" / "final.pt")["replay"]
     assert replay["frames"].dtype == np.uint8 and replay["frames"].shape[1:] == (3, 84, 84)

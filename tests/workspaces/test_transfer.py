@@ -16,9 +16,8 @@ from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
-from tests.conftest import compose_train
+from tests.conftest import compose_train, eval_returns_by_hand
 from tests.workspaces.imitation_demos import save_reach_demonstrations
-from tests.workspaces.test_rl import _eval_returns_by_hand
 
 TRANSFER = ["env=mock_reach", "experiment=smoke", "num_steps=300", "progress=false"]
 
@@ -56,7 +55,7 @@ def test_sac_trains_on_the_frozen_reward_and_reports_the_true_return(tmp_path, s
     for k, v in ws.agent.reward_net.state_dict().items():
         torch.testing.assert_close(v, source_reward[k], rtol=0, atol=0)
     # the logged return is the env's true reward, recomputed by hand on the same seed
-    returns = _eval_returns_by_hand(ws, 300, ws.num_eval_episodes(300))  # the final: 20
+    returns = eval_returns_by_hand(ws, 300, ws.num_eval_episodes(300))  # the final: 20
     assert final["eval/episode_reward"] == pytest.approx(sum(returns) / len(returns))
     assert "eval/reward_corr_replay" in final  # the frozen reward against the true one
     # SAC's critic saw the frozen reward, not the env's: its batch reward is r_theta's range
@@ -103,7 +102,7 @@ def test_direct_evaluates_the_source_policy_without_training(tmp_path, sources) 
     final = ws.train()
     for k, v in ws.agent.actor.state_dict().items():  # never updated
         torch.testing.assert_close(v, source_actor[k], rtol=0, atol=0)
-    returns = _eval_returns_by_hand(ws, 50, int(cfg.rl.num_final_eval_episodes))
+    returns = eval_returns_by_hand(ws, 50, int(cfg.rl.num_final_eval_episodes))
     assert final["eval/episode_reward"] == pytest.approx(sum(returns) / len(returns))
 
 
@@ -174,7 +173,7 @@ def test_direct_from_the_shipped_expert_acts_with_its_actor_and_reports_it(tmp_p
     final = ws.train()
     for k, v in ws.agent.actor.state_dict().items():  # the shipped actor, never updated
         torch.testing.assert_close(v, expert[k], rtol=0, atol=0)
-    (by_hand,) = _eval_returns_by_hand(ws, 20, 1)
+    (by_hand,) = eval_returns_by_hand(ws, 20, 1)
     assert final["eval/episode_reward"] == pytest.approx(by_hand)
     write_report(tmp_path / "sweep")
     doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
