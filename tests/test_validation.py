@@ -14,8 +14,8 @@ import torch
 
 import gac.cli
 import gac.logging
-from gac.checkpoint import load_checkpoint
-from gac.data.demos import DemonstrationsError, load_demonstrations, save_demonstrations
+from gac.checkpoint import load_checkpoint, save_checkpoint
+from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.validation import check_device, integer
 from tests.workspaces.imitation_demos import save_reach_demonstrations
@@ -110,9 +110,17 @@ def test_evaluate_q_gradient_rollouts_on_a_kw_run_is_a_user_error(tmp_path) -> N
         ws.check_q_gradients(2)
 
 
+def _write_unchecked(path: Path, demos) -> Path:
+    """A demonstrations file as a foreign tool might write it (save_demonstrations would refuse)."""
+    from gac.data.demos import FORMAT, VERSION
+
+    save_checkpoint(path, {"format": FORMAT, "version": VERSION, **demos._asdict()})
+    return path
+
+
 def _demos_with(tmp_path: Path, **change) -> Path:
     demos = load_demonstrations(save_reach_demonstrations(tmp_path / "ok.pt", 1))
-    return save_demonstrations(tmp_path / "bad.pt", demos._replace(**change))
+    return _write_unchecked(tmp_path / "bad.pt", demos._replace(**change))
 
 
 def test_demonstrations_with_nan_returns_or_actions_outside_the_spec_are_refused(tmp_path):
