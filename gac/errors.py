@@ -12,6 +12,11 @@ class UserError(Exception):
     """A mistake in the request: a bad value, a missing or mismatched file, an unknown option."""
 
 
+class SettingError(UserError, ValueError):
+    """A setting outside its domain, refused by the component that reads it (an algorithm's or
+    learner's constructor): one `error:` line for a command, a ValueError for library callers."""
+
+
 class ConfigMismatchError(UserError):
     """A run directory holds a checkpoint of another config."""
 

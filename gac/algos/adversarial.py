@@ -16,6 +16,7 @@ from torch import Tensor
 
 from gac.algos.imitation import LearnedRewardImitation
 from gac.data.batches import TransitionBatch
+from gac.errors import SettingError
 from gac.losses import discriminator_loss, gradient_penalty
 
 
@@ -30,7 +31,7 @@ class AdversarialImitation(LearnedRewardImitation):
 
     def __init__(self, *args: Any, gradient_penalty: float = 0.0, **kwargs: Any) -> None:
         if gradient_penalty < 0:
-            raise ValueError(f"gradient_penalty must be >= 0; got {gradient_penalty}")
+            raise SettingError(f"gradient_penalty must be >= 0; got {gradient_penalty}")
         self.gradient_penalty = float(gradient_penalty)
         super().__init__(*args, **kwargs)
         seed = int(kwargs.get("seed", 0))

@@ -23,6 +23,7 @@ from gac.algos.sac import Actor, squashed_gaussian_sample
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
+from gac.errors import SettingError
 from gac.losses import bc_loss, squashed_gaussian_log_prob
 from gac.nets import PixelEncoder
 
@@ -56,16 +57,16 @@ class BC(Agent):
         seed: int = 0,
     ) -> None:
         if not isinstance(demonstrations, Demonstrations):
-            raise ValueError("bc needs Demonstrations (pass demos=<file>)")
+            raise SettingError("bc needs Demonstrations (pass demos=<file>)")
         if batch_size < 1 or lr <= 0:
-            raise ValueError(f"need batch_size >= 1 and lr > 0; got {batch_size}, {lr}")
+            raise SettingError(f"need batch_size >= 1 and lr > 0; got {batch_size}, {lr}")
         shape = tuple(int(n) for n in obs_shape)
         if len(shape) not in (1, 3):
-            raise ValueError(f"obs_shape must be (D,) or (C, H, W); got {shape}")
+            raise SettingError(f"obs_shape must be (D,) or (C, H, W); got {shape}")
         if augment_pad < 0 or (augment_pad > 0 and len(shape) != 3):
-            raise ValueError(f"augment_pad must be 0, or > 0 for pixels; got {augment_pad}")
+            raise SettingError(f"augment_pad must be 0, or > 0 for pixels; got {augment_pad}")
         if tuple(demonstrations.obs.shape[1:]) != shape:
-            raise ValueError(
+            raise SettingError(
                 f"demonstrations have obs {tuple(demonstrations.obs.shape[1:])}, env has {shape}"
             )
         self.device = torch.device(device)

@@ -17,6 +17,7 @@ from torch import Tensor
 
 from gac.algos.adversarial import AdversarialImitation
 from gac.data.batches import TransitionBatch
+from gac.errors import SettingError
 
 
 class DAC(AdversarialImitation):
@@ -26,7 +27,7 @@ class DAC(AdversarialImitation):
 
     def __init__(self, *args: Any, gradient_penalty: float = 10.0, **kwargs: Any) -> None:
         if kwargs.pop("reward_sigmoid", False):
-            raise ValueError("DAC's discriminator outputs a logit: reward_sigmoid must be false")
+            raise SettingError("DAC's discriminator outputs a logit: reward_sigmoid must be false")
         super().__init__(*args, gradient_penalty=gradient_penalty, reward_sigmoid=False, **kwargs)
 
     def logits(self, batch: TransitionBatch, feats: TransitionBatch | None = None) -> Tensor:

@@ -42,6 +42,7 @@ from torch import Tensor
 
 from gac.algos.imitation import LearnedRewardImitation, policy_sample
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
+from gac.errors import SettingError
 from gac.losses import maxent_irl_direction
 from gac.score.learner import ScoreLearner
 from gac.score.monte_carlo import direction_agreement, discounted_grad_sum
@@ -103,31 +104,33 @@ class GAC(LearnedRewardImitation):
     ) -> None:
         score = dict(score)
         if score.get("name") != "learned":
-            raise ValueError(
+            raise SettingError(
                 f"algo=gac on a DMC env needs score=learned (score-learning, Algorithm 2); got "
                 f"score={score.get('name')!r}: exact Q-gradients need a known tabular model"
             )
         unknown = set(score_overrides or {}) - set(score)
         if unknown:
-            raise ValueError(f"score_overrides names keys the score group lacks: {sorted(unknown)}")
+            raise SettingError(
+                f"score_overrides names keys the score group lacks: {sorted(unknown)}"
+            )
         score.update({k: v for k, v in (score_overrides or {}).items() if v is not None})
         if int(score.get("num_indicators", 0)) not in (0, 2):
-            raise ValueError(
+            raise SettingError(
                 "score.num_indicators must be 0 (two Q-gradient networks) or 2 (one network with "
                 f"a learner/expert indicator); got {score.get('num_indicators')}"
             )
         if int(score.get("num_q_updates", 1)) < 1:
-            raise ValueError(f"score.num_q_updates must be >= 1; got {score['num_q_updates']}")
+            raise SettingError(f"score.num_q_updates must be >= 1; got {score['num_q_updates']}")
         self.score_cfg = score
         self.initial_batch_size = int(initial_batch_size)
         self.initial_capacity = int(initial_capacity)
         if reward_states not in ("initial", "demonstrations"):
-            raise ValueError(
+            raise SettingError(
                 f"reward_states must be 'initial' or 'demonstrations'; got {reward_states!r}"
             )
         self.reward_states = reward_states
         if learner_starts not in ("episodes", "demonstrations"):
-            raise ValueError(
+            raise SettingError(
                 f"learner_starts must be 'episodes' or 'demonstrations'; got {learner_starts!r}"
             )
         self.learner_starts = learner_starts

@@ -39,7 +39,7 @@ from gac.augment import random_shift
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
-from gac.errors import UserError
+from gac.errors import SettingError, UserError
 from gac.losses import squashed_gaussian_log_prob
 from gac.nets import PixelEncoder
 from gac.score.networks import RewardMLP
@@ -60,7 +60,7 @@ def make_sac(
     kwargs = dict(sac)
     for key in ("obs_shape", "action_dim", "device", "seed", "reward_fn"):
         if key in kwargs:
-            raise ValueError(f"pass {key!r} to the imitation agent, not inside `sac:`")
+            raise SettingError(f"pass {key!r} to the imitation agent, not inside `sac:`")
     if "log_std_bounds" in kwargs:
         kwargs["log_std_bounds"] = tuple(float(v) for v in kwargs["log_std_bounds"])
     return SAC(obs_shape, action_dim, device=device, seed=seed, **kwargs)
@@ -113,7 +113,7 @@ def check_state_observations(obs_shape: tuple[int, ...] | list[int], algo: str) 
     """The observation dim D of `(D,)` states; raises ValueError for pixels (not supported)."""
     shape = tuple(int(n) for n in obs_shape)
     if len(shape) != 1:
-        raise ValueError(
+        raise SettingError(
             f"{algo} works on state observations (D,); got obs_shape {shape} (reward transfer "
             "is defined between state tasks)"
         )
@@ -303,40 +303,42 @@ class LearnedRewardImitation(Agent):
         seed: int = 0,
     ) -> None:
         if not isinstance(demonstrations, Demonstrations):
-            raise ValueError(
+            raise SettingError(
                 f"{self.name} needs Demonstrations (pass demos=<file>); got "
                 f"{type(demonstrations).__name__}"
             )
         if reward_update_every_steps < 1:
-            raise ValueError(
+            raise SettingError(
                 f"reward_update_every_steps must be >= 1; got {reward_update_every_steps}"
             )
         if reward_lr <= 0:
-            raise ValueError(f"reward_lr must be positive; got {reward_lr}")
+            raise SettingError(f"reward_lr must be positive; got {reward_lr}")
         if reward_lr_decay not in ("constant", "linear"):
-            raise ValueError(f"reward_lr_decay must be constant or linear; got {reward_lr_decay!r}")
+            raise SettingError(
+                f"reward_lr_decay must be constant or linear; got {reward_lr_decay!r}"
+            )
         if reward_lr_decay == "linear" and reward_update_until_step is None:
-            raise ValueError("reward_lr_decay=linear needs reward_update_until_step")
+            raise SettingError("reward_lr_decay=linear needs reward_update_until_step")
         if reward_update_until_step is not None and reward_update_until_step < 1:
-            raise ValueError(
+            raise SettingError(
                 f"reward_update_until_step must be >= 1; got {reward_update_until_step}"
             )
         if warmup_updates < 0:
-            raise ValueError(f"warmup_updates must be >= 0; got {warmup_updates}")
+            raise SettingError(f"warmup_updates must be >= 0; got {warmup_updates}")
         if reward_optimizer not in REWARD_OPTIMIZERS:
-            raise ValueError(
+            raise SettingError(
                 f"reward_optimizer must be one of {', '.join(REWARD_OPTIMIZERS)}; got "
                 f"{reward_optimizer!r}"
             )
         if sac_reset_every_steps is not None and int(sac_reset_every_steps) < 1:
-            raise ValueError(f"sac_reset_every_steps must be >= 1; got {sac_reset_every_steps}")
+            raise SettingError(f"sac_reset_every_steps must be >= 1; got {sac_reset_every_steps}")
         if sac_reset_every_steps is not None and len(obs_shape) != 1:
-            raise ValueError(
+            raise SettingError(
                 "sac_reset_every_steps works on state observations: from pixels the reward reads "
                 "SAC's encoder, which a reset would replace"
             )
         if reward_normalization not in NORMALIZATIONS:
-            raise ValueError(
+            raise SettingError(
                 f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
                 f"{reward_normalization!r}"
             )
@@ -349,11 +351,11 @@ class LearnedRewardImitation(Agent):
         self.num_updates = 0
         self.obs_shape = tuple(int(n) for n in obs_shape)
         if len(self.obs_shape) not in (1, 3):
-            raise ValueError(f"obs_shape must be (D,) or (C, H, W); got {self.obs_shape}")
+            raise SettingError(f"obs_shape must be (D,) or (C, H, W); got {self.obs_shape}")
         self.from_pixels = len(self.obs_shape) == 3
         self.action_dim = int(action_dim)
         if tuple(demonstrations.obs.shape[1:]) != self.obs_shape:
-            raise ValueError(
+            raise SettingError(
                 f"demonstrations have obs {tuple(demonstrations.obs.shape[1:])}, env has "
                 f"{self.obs_shape}"
             )

@@ -17,6 +17,8 @@ from typing import Any
 import torch
 from torch import Tensor
 
+from gac.errors import SettingError
+
 NORMALIZATIONS = ("none", "standardize")
 
 
@@ -31,7 +33,7 @@ class RewardStandardizer:
 
     def __init__(self, momentum: float = 0.99, eps: float = 1e-4) -> None:
         if not 0.0 <= momentum < 1.0:
-            raise ValueError(f"reward normalization momentum must be in [0, 1); got {momentum}")
+            raise SettingError(f"reward normalization momentum must be in [0, 1); got {momentum}")
         self.momentum = float(momentum)
         self.eps = float(eps)
         self.mean = 0.0

@@ -28,6 +28,7 @@ from torch import nn
 from gac.algos.agent import Agent
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
+from gac.errors import SettingError
 from gac.nets import DoubleQ, PixelEncoder, mlp
 
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
@@ -129,7 +130,7 @@ class SAC(Agent):
     ) -> None:
         self.obs_shape = tuple(int(n) for n in obs_shape)
         if augment_pad < 0 or (augment_pad > 0 and len(self.obs_shape) != 3):
-            raise ValueError(
+            raise SettingError(
                 f"augment_pad must be 0, or > 0 for pixel observations; got {augment_pad} for "
                 f"obs_shape {self.obs_shape}"
             )
@@ -153,7 +154,7 @@ class SAC(Agent):
                 self.encoder = nn.Identity()
                 feature_dim = self.obs_shape[0]
             else:
-                raise ValueError(f"obs_shape must be (D,) or (C, H, W), got {self.obs_shape}")
+                raise SettingError(f"obs_shape must be (D,) or (C, H, W), got {self.obs_shape}")
             self.actor = Actor(
                 feature_dim, self.action_dim, hidden_dim, hidden_depth, tuple(log_std_bounds)
             )

@@ -18,6 +18,7 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
+from gac.errors import SettingError
 from gac.score.batch import DiscreteActionDist, TransitionBatch, check_batch
 from gac.score.losses import (
     expected_over_actions,
@@ -55,13 +56,13 @@ class ScoreLearner:
         seed: int = 0,
     ) -> None:
         if target_update_every < 1:
-            raise ValueError(f"target_update_every must be >= 1; got {target_update_every}")
+            raise SettingError(f"target_update_every must be >= 1; got {target_update_every}")
         if not 0.0 <= gamma < 1.0:
-            raise ValueError(f"gamma must be in [0, 1) (infinite-horizon Eq. 4); got {gamma}")
+            raise SettingError(f"gamma must be in [0, 1) (infinite-horizon Eq. 4); got {gamma}")
         if not 0.0 < alpha_g <= 1.0:
-            raise ValueError(f"alpha_g must be in (0, 1]; got {alpha_g}")
+            raise SettingError(f"alpha_g must be in (0, 1]; got {alpha_g}")
         if lr_q_gradient <= 0 or lr_score <= 0:
-            raise ValueError(f"learning rates must be positive; got {lr_q_gradient}, {lr_score}")
+            raise SettingError(f"learning rates must be positive; got {lr_q_gradient}, {lr_score}")
         self.device = torch.device(device)
         self.param_dim = param_dim
         self.alpha_g = alpha_g

@@ -27,6 +27,7 @@ from gac.algos.kw.estimators import (
     gac_exact_objective,
     mle_objective,
 )
+from gac.errors import SettingError
 
 Item = tuple[int, np.ndarray, dict[str, float], AdamState | None]
 
@@ -82,7 +83,7 @@ def _require_adam(settings: Mapping[str, Any], who: str) -> None:
     search and curvature pairs: refuse it with the reason."""
     optimizer = str(settings.get("optimizer", "adam"))
     if optimizer != "adam":
-        raise ValueError(
+        raise SettingError(
             f"{who} needs algo.kw.optimizer=adam (got {optimizer!r}): its gradient is a "
             "stochastic estimate, which L-BFGS cannot use"
         )
@@ -100,7 +101,7 @@ def gac(
         _require_adam(settings, "gac with score=learned")
         objective = learned_objective(problem, settings.get("learned") or {}, context)
     else:
-        raise ValueError(f"unknown score {score!r} for kw (exact | learned)")
+        raise SettingError(f"unknown score {score!r} for kw (exact | learned)")
     return GradientEstimator(problem, objective, settings)
 
 

@@ -33,6 +33,7 @@ from gac.envs.kw.occupancy import log_likelihood_gradient
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, backward_pass, solve
+from gac.errors import SettingError
 from gac.optim import adam_ascent_step, stepwise
 
 
@@ -74,7 +75,7 @@ FORMS = ("q_gradient", "occupancy")
 
 def _check_form(form: str) -> None:
     if form not in FORMS:
-        raise ValueError(f"form must be one of {FORMS}, got {form!r}")
+        raise SettingError(f"form must be one of {FORMS}, got {form!r}")
 
 
 def occupancy_objective(problem: KWProblem, discounted: bool) -> Objective:
@@ -147,7 +148,7 @@ class GCLObjective:
         self, problem: KWProblem, num_samples: int, resample_every: int, rng: np.random.Generator
     ) -> None:
         if num_samples < 1 or resample_every < 1:
-            raise ValueError("num_samples and resample_every must be >= 1")
+            raise SettingError("num_samples and resample_every must be >= 1")
         self.problem = problem
         self.num_samples = num_samples
         self.resample_every = resample_every
@@ -246,7 +247,7 @@ def ascend(
     included) and `train/grad_norm` (its gradient in u).
     """
     if optimizer not in ("adam", "lbfgs"):
-        raise ValueError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
+        raise SettingError(f"optimizer must be 'adam' or 'lbfgs', got {optimizer!r}")
     theta_init = np.asarray(theta_init, dtype=np.float64)
     start = theta_init if theta_start is None else np.asarray(theta_start, dtype=np.float64)
     scale = np.asarray(scale, dtype=np.float64)

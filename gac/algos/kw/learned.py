@@ -38,6 +38,7 @@ from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.reward import state_features
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, Solution, solve
+from gac.errors import SettingError
 from gac.score import DiscreteActionDist, ScoreLearner, TransitionBatch
 
 EXPERT, LEARNER = 1, 0  # indicator ids when one g_psi holds both Q-gradients
@@ -175,13 +176,13 @@ class LearnedGACObjective:
             ("resample_every", resample_every),
         ):
             if value < 1:
-                raise ValueError(f"{name} must be >= 1, got {value}")
+                raise SettingError(f"{name} must be >= 1, got {value}")
         if warmup_steps < 0:
-            raise ValueError(f"warmup_steps must be >= 0, got {warmup_steps}")
+            raise SettingError(f"warmup_steps must be >= 0, got {warmup_steps}")
         kwargs = {"use_score_net": False, **score_kwargs}
         num_ind = int(kwargs.pop("num_indicators", 0))
         if num_ind not in (0, 2):
-            raise ValueError(f"num_indicators must be 0 (two g_psi) or 2 (shared), got {num_ind}")
+            raise SettingError(f"num_indicators must be 0 (two g_psi) or 2 (shared), got {num_ind}")
         self.problem, self.rng = problem, rng
         self.num_score_steps, self.batch_size = num_score_steps, batch_size
         self.num_rollouts, self.resample_every = num_rollouts, resample_every

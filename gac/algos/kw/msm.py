@@ -27,6 +27,7 @@ from gac.envs.kw.params import NUM_ACTIONS, SCHOOL
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, solve
 from gac.envs.kw.states import LAG, SCHOOLING
+from gac.errors import SettingError
 from gac.optim import stepwise
 
 
@@ -169,9 +170,9 @@ class MSM:
         evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
         checkpoints between steps, and a resumed one restarts the optimizer from that point."""
         if method not in METHODS:
-            raise ValueError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")
+            raise SettingError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")
         if evals_per_step < 1:
-            raise ValueError(f"evals_per_step must be >= 1, got {evals_per_step}")
+            raise SettingError(f"evals_per_step must be >= 1, got {evals_per_step}")
         u0 = self.u_of(self.problem.theta_init if theta_start is None else theta_start)
         best = {"n": 0, "value": np.inf, "u": u0}
 
