@@ -73,6 +73,34 @@ def test_a_bad_setting_is_one_line_naming_the_key_before_anything_is_written(
     assert _written(tmp_path / "r") == []
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            [
+                "env=cartpole_swingup",
+                "algo=gac",
+                "experiment=smoke",
+                "rl.gac.reward_optimizer=rmsprop",
+            ],
+            "reward_optimizer must be one of adam, sgd; got 'rmsprop'",
+        ),
+        (
+            ["env=kw_edu", "env.horizon=3", "algo=msm", "algo.kw.optimizer=foo"],
+            "MSM optimizer must be one of",
+        ),
+    ],
+)
+def test_a_setting_an_algorithm_refuses_is_one_line(
+    tmp_path, monkeypatch, capsys, args, message
+) -> None:
+    """Refused by the algorithm's constructor (a SettingError), not by the schema: still one
+    `error:` line, exit 2, and no run files (Hydra's log of the set-up aside)."""
+    code, lines = _train(monkeypatch, capsys, [*GRID, *args], tmp_path / "r")
+    assert code == 2 and len(lines) == 1 and message in lines[0], lines
+    assert set(_written(tmp_path / "r")) <= {"cli.log"}
+
+
 @pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 def test_cuda_on_a_machine_without_it_is_a_user_error() -> None:
     with pytest.raises(UserError, match="device=cuda: CUDA is not available"):

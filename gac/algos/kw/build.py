@@ -162,8 +162,16 @@ class MSMEstimator:
     uses_adam = False
 
     def __init__(self, problem: KWProblem, settings: Mapping[str, Any], context: EstimatorContext):
-        from gac.algos.kw.msm import MSM
+        from gac.algos.kw.msm import METHODS, MSM
 
+        self.optimizer = str(settings["optimizer"])
+        self.evals_per_step = int(settings.get("evals_per_step", 1))
+        if self.optimizer not in METHODS:  # refused before the run writes anything
+            raise SettingError(
+                f"MSM optimizer must be one of {', '.join(METHODS)}, got {self.optimizer!r}"
+            )
+        if self.evals_per_step < 1:
+            raise SettingError(f"evals_per_step must be >= 1, got {self.evals_per_step}")
         self.msm = MSM(
             problem,
             context.rng,
@@ -174,8 +182,6 @@ class MSMEstimator:
         )
         bound = settings.get("bound", 50.0)
         self.bound = None if bound is None else float(bound)
-        self.evals_per_step = int(settings.get("evals_per_step", 1))
-        self.optimizer = str(settings["optimizer"])
 
     def iterate(
         self, num_steps: int, theta_start: np.ndarray | None, adam: AdamState | None
