@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -113,15 +112,9 @@ def test_sources_without_a_transferable_reward_are_refused(tmp_path, sources, al
         make_workspace(cfg, tmp_path)
 
 
-def test_gac_transfer_command(tmp_path, sources, console_script) -> None:
-    def gac_transfer(*args: str) -> subprocess.CompletedProcess:
-        return subprocess.run(
-            [console_script("gac-transfer"), *args],
-            capture_output=True,
-            text=True,
-            cwd=tmp_path,
-            timeout=300,
-        )
+def test_gac_transfer_command(tmp_path, sources, command) -> None:
+    def gac_transfer(*args: str):
+        return command("gac-transfer", list(args), cwd=tmp_path)
 
     ok = gac_transfer(
         f"run={sources['gac']}", "env=mock_reach", "num_steps=200", "experiment=smoke",
