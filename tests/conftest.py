@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import subprocess
 import sys
 import traceback
 from collections import defaultdict
@@ -184,6 +185,29 @@ def cli(monkeypatch, capsys):
                 root.setLevel(level)
         out = capsys.readouterr()
         return CliResult(code, out.out, out.err)
+
+    return run
+
+
+@pytest.fixture(params=["in_process", pytest.param("subprocess", marks=pytest.mark.integration)])
+def command(request, cli, console_script):
+    """A console script run both ways: in this process (the fast tier, as `cli`) and, in the
+    integration tier, as the installed script in a child process (`subprocess.run`). Same
+    signature and result fields; one test per console script uses it."""
+    if request.param == "in_process":
+        return cli
+
+    def run(
+        name: str, args: list[str], cwd: Path | None = None, env: dict[str, str] | None = None
+    ) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [console_script(name), *map(str, args)],
+            capture_output=True,
+            text=True,
+            cwd=cwd,
+            env={**os.environ, **(env or {})},
+            timeout=300,
+        )
 
     return run
 

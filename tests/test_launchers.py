@@ -13,6 +13,7 @@ from tests.conftest import REPO, compose_train
 SWEEP = ["-m", "seed=0,1", "num_steps=20", "progress=false"]
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("launcher", ["parallel", "slurm_local"])
 def test_a_sweep_runs_through_the_launcher(tmp_path, console_script, launcher) -> None:
     out = subprocess.run(
@@ -44,6 +45,7 @@ def test_the_slurm_preset_composes() -> None:
     assert compose_train([]).algo.name == "gac"  # the plain config is untouched
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("launcher", ["basic", "parallel"])
 def test_a_failed_job_lets_the_sweep_finish_and_fails_the_command(tmp_path, console_script,
                                                                    launcher) -> None:  # fmt: skip

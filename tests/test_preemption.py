@@ -46,6 +46,7 @@ def test_a_preempted_dmc_run_resumes_to_the_uninterrupted_result(tmp_path) -> No
     assert records(tmp_path / "run") == records(tmp_path / "full")  # no duplicates either
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGUSR1])
 def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, console_script, sig):
     run = tmp_path / "run"

@@ -1,5 +1,4 @@
 import json
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -13,21 +12,12 @@ from tests.conftest import REPO, make_run
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 
-def test_seed_sweep_becomes_a_markdown_table(tmp_path, console_script):
+def test_seed_sweep_becomes_a_markdown_table(tmp_path, cli):
     sweep = tmp_path / "sweep"
-    out = subprocess.run(
-        [
-            console_script("gac-train"),
-            "-m",
-            "seed=0,1",
-            "experiment=smoke",
-            "num_steps=20",
-            f"hydra.sweep.dir={sweep}",
-        ],
-        capture_output=True,
-        text=True,
+    out = cli(
+        "gac-train",
+        ["-m", "seed=0,1", "experiment=smoke", "num_steps=20", f"hydra.sweep.dir={sweep}"],
         cwd=REPO,
-        timeout=300,
     )
     assert out.returncode == 0, out.stderr
     report = write_report(sweep).read_text()
@@ -237,21 +227,14 @@ def test_an_unknown_metric_raises_and_writes_nothing(tmp_path) -> None:
     assert sorted(p.relative_to(sweep) for p in sweep.rglob("*")) == before  # no PNG, no JSON
 
 
-def test_the_console_script_exits_2_on_an_unknown_metric(tmp_path, console_script) -> None:
+def test_the_console_script_exits_2_on_an_unknown_metric(tmp_path, command) -> None:
     sweep = mixed_sweep(tmp_path / "sweep")
-    out = subprocess.run(
-        [console_script("gac-report"), str(sweep), "metric=eval/nope"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    out = command("gac-report", [str(sweep), "metric=eval/nope"])
     assert out.returncode == 2, out.stderr
     assert out.stderr.startswith("error: ") and "eval/reward_mse" in out.stderr
     assert "Traceback" not in out.stderr
     assert not (sweep / "report.md").exists() and not (sweep / "report.json").exists()
-    ok = subprocess.run(
-        [console_script("gac-report"), str(sweep)], capture_output=True, text=True, timeout=300
-    )
+    ok = command("gac-report", [str(sweep)])
     assert ok.returncode == 0, ok.stderr
     assert "(n=2; 1 diverged, 1 incomplete, 1 missing metric)" in ok.stdout
 

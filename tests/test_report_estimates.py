@@ -2,7 +2,6 @@
 
 import json
 import math
-import subprocess
 
 import numpy as np
 import pytest
@@ -102,13 +101,10 @@ def test_runs_without_standard_errors_leave_the_report_without_the_section(tmp_p
     assert estimates_markdown({}) == ""
 
 
-def test_a_trained_tabular_run_reports_its_contrast_against_the_truth(tmp_path, console_script):
+def test_a_trained_tabular_run_reports_its_contrast_against_the_truth(tmp_path, cli):
     """The gridworld default's theta.json (sandwich errors, one contrast) read by the report."""
     run = tmp_path / "sweep" / "run"
-    out = subprocess.run(
-        [console_script("gac-train"), "experiment=smoke", f"hydra.run.dir={run}"],
-        capture_output=True, text=True, cwd=REPO, timeout=300,
-    )  # fmt: skip
+    out = cli("gac-train", ["experiment=smoke", f"hydra.run.dir={run}"], cwd=REPO)
     assert out.returncode == 0, out.stderr
     write_report(tmp_path / "sweep")
     cell = json.loads((tmp_path / "sweep" / "report.json").read_text())["estimates"]

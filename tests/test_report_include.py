@@ -1,7 +1,6 @@
 """`gac-report <sweep> include=<report.json>`: an earlier report's cells join the sweep's."""
 
 import json
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -113,23 +112,13 @@ def test_a_file_that_is_not_a_report_is_refused_naming_it(tmp_path) -> None:
         write_report(second, include=[tmp_path / "missing.json"])
 
 
-def test_the_console_script_takes_a_comma_separated_include(tmp_path, console_script) -> None:
+def test_the_console_script_takes_a_comma_separated_include(tmp_path, cli) -> None:
     included = earlier_report(tmp_path)
     second = tmp_path / "second"
     save_run(second / "sac_2", "sac", 2, 700.0)
-    out = subprocess.run(
-        [console_script("gac-report"), str(second), f"include={included},{tmp_path / 'no.json'}"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    out = cli("gac-report", [str(second), f"include={included},{tmp_path / 'no.json'}"])
     assert out.returncode == 2 and "no.json does not exist" in out.stderr
-    out = subprocess.run(
-        [console_script("gac-report"), str(second), f"include={included}"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    out = cli("gac-report", [str(second), f"include={included}"])
     assert out.returncode == 0, out.stderr
     assert "700 ± 2e+02 (n=3)" in out.stdout
 

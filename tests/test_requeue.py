@@ -25,6 +25,8 @@ from gac.logging import read_metrics
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train, records
 
+pytestmark = pytest.mark.integration
+
 RUN = "gridworld__gac__seed0__0"  # the sweep's one job (conf/train.yaml hydra.sweep.subdir)
 
 

@@ -17,7 +17,7 @@ from gac.errors import ConfigMismatchError, DivergenceError
 from gac.guard import first_non_finite
 from gac.logging import read_metrics
 from gac.workspace import config_differences, make_workspace, wandb_run_id
-from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train
+from tests.conftest import KW, KW_SCIPY, SMOKE, compose_train, one_error_line
 
 GRID = ["progress=false", "num_steps=20", "env.log_every_steps=10", "env.checkpoint_every_steps=10"]
 
@@ -28,19 +28,6 @@ def _snapshot(run_dir: Path) -> dict[str, bytes]:
         for p in sorted(run_dir.rglob("*"))
         if p.is_file()
     }
-
-
-def _cli(console_script, name: str, args: list[str], cwd: Path = REPO, env=None):
-    return subprocess.run(
-        [console_script(name), *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env
-    )
-
-
-def _one_error_line(out: subprocess.CompletedProcess, code: int = 2) -> str:
-    assert out.returncode == code, out.stderr
-    lines = [line for line in out.stderr.splitlines() if line.startswith("error:")]
-    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
-    return lines[0]
 
 
 # ----- 1. one config per run directory ------------------------------------------------------
@@ -76,17 +63,17 @@ def test_resume_with_another_config_is_refused_and_nothing_is_written(tmp_path, 
     assert load_checkpoint(run / "checkpoints" / "latest.pt")["config"]["num_steps"] == 30
 
 
-def test_cli_refuses_a_run_dir_of_another_config_in_one_line(tmp_path, console_script) -> None:
+def test_cli_refuses_a_run_dir_of_another_config_in_one_line(tmp_path, cli) -> None:
     run = tmp_path / "run"
-    ok = _cli(console_script, "gac-train", [*GRID, f"hydra.run.dir={run}"])
+    ok = cli("gac-train", [*GRID, f"hydra.run.dir={run}"])
     assert ok.returncode == 0, ok.stderr
 
     def snapshot() -> dict[str, bytes]:  # Hydra's job log (cli.log) only ever appends
         return {k: v for k, v in _snapshot(run).items() if k != "cli.log"}
 
     before = snapshot()
-    out = _cli(console_script, "gac-train", [*GRID, "seed=3", f"hydra.run.dir={run}"])
-    line = _one_error_line(out)
+    out = cli("gac-train", [*GRID, "seed=3", f"hydra.run.dir={run}"])
+    line = one_error_line(out)
     assert "seed (0 -> 3)" in line and "another config" in line
     assert snapshot() == before  # .hydra/ and config.yaml untouched as well
     # gac-evaluate still works on that run (its config.yaml was not overwritten)
@@ -94,6 +81,7 @@ def test_cli_refuses_a_run_dir_of_another_config_in_one_line(tmp_path, console_s
 
 
 # ----- 2. unique run directories ------------------------------------------------------------
+@pytest.mark.integration  # two processes at once
 def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path, console_script):
     procs = [
         subprocess.Popen(
@@ -122,14 +110,11 @@ def test_first_non_finite_finds_the_path() -> None:
     assert first_non_finite({"loss": float("-inf")}) == ("loss", float("-inf"))
 
 
-def test_tabular_divergence_stops_the_run_and_says_where(tmp_path, console_script) -> None:
+def test_tabular_divergence_stops_the_run_and_says_where(tmp_path, cli) -> None:
     run = tmp_path / "run"
-    out = _cli(
-        console_script,
-        "gac-train",
-        ["algo.tabular.lr=1e300", "num_steps=30", "progress=false", f"hydra.run.dir={run}"],
-    )
-    line = _one_error_line(out, code=3)
+    out = cli("gac-train", ["algo.tabular.lr=1e300", "num_steps=30", "progress=false",
+                            f"hydra.run.dir={run}"])  # fmt: skip
+    line = one_error_line(out, code=3)
     assert "diverged at step 10" in line and "eval/reward_mse" in line
     final = json.loads((run / "metrics.json").read_text())
     assert final["status"] == "diverged" and final["diverged_step"] == 10
@@ -179,35 +164,30 @@ def test_dmc_divergence_keeps_the_last_good_checkpoint(tmp_path) -> None:
         (["env=kw_edu", "env.table=/no/table.csv"], "parameter table not found"),
     ],
 )
-def test_gac_train_user_errors_are_one_line(tmp_path, console_script, args, message) -> None:
-    out = _cli(
-        console_script, "gac-train", [*args, "progress=false", f"hydra.run.dir={tmp_path / 'r'}"]
-    )
-    assert message in _one_error_line(out)
+def test_gac_train_user_errors_are_one_line(tmp_path, cli, args, message) -> None:
+    out = cli("gac-train", [*args, "progress=false", f"hydra.run.dir={tmp_path / 'r'}"])
+    assert message in one_error_line(out)
     assert not (tmp_path / "r" / "config.yaml").exists()
 
 
-def test_gac_debug_shows_the_traceback(tmp_path, console_script) -> None:
-    import os
-
-    env = {**os.environ, "GAC_DEBUG": "1"}
-    out = _cli(console_script, "gac-train", ["num_steps=-5", f"hydra.run.dir={tmp_path}"], env=env)
+def test_gac_debug_shows_the_traceback(tmp_path, cli) -> None:
+    out = cli("gac-train", ["num_steps=-5", f"hydra.run.dir={tmp_path}"], env={"GAC_DEBUG": "1"})
     assert out.returncode != 0 and "Traceback" in out.stderr
 
 
-@pytest.mark.parametrize("command, args", [("gac-evaluate", []), ("gac-demos", ["out=x.pt"])])
-def test_run_commands_refuse_unknown_arguments(tmp_path, console_script, command, args) -> None:
-    out = _cli(console_script, command, [f"run={tmp_path}", *args, "num_episods=3"])
-    assert "unknown argument(s) num_episods" in _one_error_line(out)
-    out = _cli(console_script, command, [f"run={tmp_path}", *args])
-    assert "not a gac run directory" in _one_error_line(out)
+@pytest.mark.parametrize("script, args", [("gac-evaluate", []), ("gac-demos", ["out=x.pt"])])
+def test_run_commands_refuse_unknown_arguments(tmp_path, cli, script, args) -> None:
+    out = cli(script, [f"run={tmp_path}", *args, "num_episods=3"])
+    assert "unknown argument(s) num_episods" in one_error_line(out)
+    out = cli(script, [f"run={tmp_path}", *args])
+    assert "not a gac run directory" in one_error_line(out)
 
 
-def test_gac_transfer_passes_other_arguments_to_gac_train(tmp_path, console_script) -> None:
+def test_gac_transfer_passes_other_arguments_to_gac_train(tmp_path, cli) -> None:
     """gac-transfer's own keys are run, env, num_steps, seed, mode; the rest are gac-train
     overrides, which Hydra checks (after the source: tests/workspaces/test_transfer.py)."""
-    out = _cli(console_script, "gac-transfer", [f"run={tmp_path}", "env=mock_reach", "x=1"])
-    assert "not a gac run directory" in _one_error_line(out)
+    out = cli("gac-transfer", [f"run={tmp_path}", "env=mock_reach", "x=1"])
+    assert "not a gac run directory" in one_error_line(out)
 
 
 # ----- 7. one resume path: KW bit-identical, .tmp cleanup, wandb id --------------------------
@@ -246,6 +226,7 @@ def test_orphaned_tmp_files_are_removed_on_start(tmp_path) -> None:
     assert not orphan.exists() and (tmp_path / "checkpoints" / "latest.pt").exists()
 
 
+@pytest.mark.integration  # wandb
 def test_wandb_resume_continues_the_same_run(tmp_path) -> None:
     assert wandb_run_id(tmp_path) == wandb_run_id(tmp_path / ".")
     assert wandb_run_id(tmp_path / "a") != wandb_run_id(tmp_path / "b")

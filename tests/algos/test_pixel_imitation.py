@@ -184,6 +184,7 @@ def test_bc_from_pixels_trains_encoder_and_actor_on_shifted_demonstrations() -> 
 
 
 # ----- through the real configs -----------------------------------------------------------------
+@pytest.mark.integration  # pixel trainings: a rendered episode per evaluation
 @pytest.mark.parametrize("algo", ["bc", "dac", "airl", "gcl", "gac"])
 def test_each_algorithm_trains_from_pixels_through_the_configs(algo: str, tmp_path: Path) -> None:
     demos = pixel_demos(30, (9, 32, 32), "cartpole_swingup_pixels")
@@ -195,11 +196,15 @@ def test_each_algorithm_trains_from_pixels_through_the_configs(algo: str, tmp_pa
     )
     assert cfg.algo.dmc.get("sac", cfg.algo.dmc).augment_pad == 4  # the pixel env's pad
     ws = make_workspace(cfg, tmp_path / "run")
+    untrained = make_workspace(cfg, tmp_path / "untrained").agent  # the same seed's start
     metrics = ws.train()
     assert metrics["status"] == "finished" and np.isfinite(metrics["eval/episode_reward"])
+    # training moved the policy (BC's own, else SAC's actor)
+    policy = (lambda agent: agent.actor) if algo == "bc" else (lambda agent: agent.sac.actor)
+    assert not torch.equal(_vector(policy(ws.agent)), _vector(policy(untrained)))
     if algo != "bc":
         assert isinstance(load_reward_file(tmp_path / "run" / "reward.pt"), EncodedReward)
-        assert np.isfinite(metrics["eval/reward_corr_replay"]) or algo == "gac"
+        assert -1.0 <= metrics["eval/reward_corr_replay"] <= 1.0  # a correlation, not NaN
 
 
 @pytest.mark.parametrize("experiment", ["fig2_paper", "fig2_cpu"])

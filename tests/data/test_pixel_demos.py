@@ -6,14 +6,13 @@ mistakes are one line each. Episodes are cut to a few agent steps (about 40 fram
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from gac import cli
+from gac.cli import load_run
 from gac.data.demos import load_demonstrations, save_demonstrations
 from gac.data.pixel_demos import (
     PixelProtocol,
@@ -126,18 +125,6 @@ def test_a_task_without_pixel_config_is_a_user_error() -> None:
 
 
 # ----- gac-demos pixels=true ------------------------------------------------------------------
-def _gac_demos(monkeypatch, capsys, args: list[str]) -> tuple[int, str, str]:
-    """Run `gac-demos <args>` in this process: (exit code, stdout, stderr)."""
-    monkeypatch.setattr(sys, "argv", ["gac-demos", *args])
-    code = 0
-    try:
-        cli.demos()
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
 def _run_dir(tmp_path: Path, env: str, checkpoint: bool = False) -> Path:
     """A run directory of `env` with its config.yaml (and an untrained final.pt): no training."""
     run = tmp_path / env
@@ -149,10 +136,10 @@ def _run_dir(tmp_path: Path, env: str, checkpoint: bool = False) -> Path:
     return run
 
 
-def test_cli_writes_pixel_demos_of_the_shipped_expert(tmp_path, monkeypatch, capsys) -> None:
+def test_cli_writes_pixel_demos_of_the_shipped_expert(tmp_path, cli) -> None:
     out = tmp_path / "expert.pt"
     args = [f"expert={ENV}", "pixels=true", "num_episodes=1", "max_steps=3", f"out={out}"]
-    code, stdout, stderr = _gac_demos(monkeypatch, capsys, args)
+    code, stdout, stderr = cli("gac-demos", args)
     assert code == 0, stderr
     demos = load_demonstrations(out, env_name="cartpole_swingup_pixels", obs_shape=(9, 84, 84))
     ret = float(demos.episode_returns[0])
@@ -164,13 +151,13 @@ def test_cli_writes_pixel_demos_of_the_shipped_expert(tmp_path, monkeypatch, cap
     assert demos.metadata["state_env"] == ENV and demos.num_transitions == 3
 
 
-def test_cli_writes_pixel_demos_of_a_state_run(tmp_path, monkeypatch, capsys) -> None:
+def test_cli_writes_pixel_demos_of_a_state_run(tmp_path, cli) -> None:
     run = _run_dir(tmp_path, ENV, checkpoint=True)
     args = [f"run={run}", "pixels=true", "num_episodes=1", "max_steps=2"]
-    code, _, stderr = _gac_demos(monkeypatch, capsys, args)
+    code, _, stderr = cli("gac-demos", args)
     assert code == 0, stderr
     demos = load_demonstrations(run / "demos_pixels.pt", env_name="cartpole_swingup_pixels")
-    ws = cli.load_run(run)
+    ws = load_run(run)
     ws.load_policy()
     seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
     first = make_env("cartpole", "swingup", seed=seed, action_repeat=2).reset().observation
@@ -191,8 +178,8 @@ def test_cli_writes_pixel_demos_of_a_state_run(tmp_path, monkeypatch, capsys) ->
         (["run=/no/such/run", "pixels=true"], "is not a gac run directory"),
     ],
 )
-def test_cli_mistakes_are_one_line(args, message, monkeypatch, capsys) -> None:
-    code, stdout, stderr = _gac_demos(monkeypatch, capsys, args)
+def test_cli_mistakes_are_one_line(args, message, cli) -> None:
+    code, stdout, stderr = cli("gac-demos", args)
     assert code == 2 and stdout == ""
     assert stderr.count("\n") == 1 and stderr.startswith("error: ") and message in stderr
 
@@ -205,15 +192,14 @@ def test_cli_mistakes_are_one_line(args, message, monkeypatch, capsys) -> None:
         ("gridworld", "takes a DMC state run; {run} is a tabular run"),
     ],
 )
-def test_cli_refuses_runs_that_are_not_dmc_state_runs(
-    env, message, tmp_path, monkeypatch, capsys
-) -> None:
+def test_cli_refuses_runs_that_are_not_dmc_state_runs(env, message, tmp_path, cli) -> None:
     run = _run_dir(tmp_path, env)
-    code, _, stderr = _gac_demos(monkeypatch, capsys, [f"run={run}", "pixels=true"])
+    code, _, stderr = cli("gac-demos", [f"run={run}", "pixels=true"])
     assert code == 2 and stderr.startswith("error: ") and message.format(run=run) in stderr
     assert not (run / "demos_pixels.pt").exists()
 
 
+@pytest.mark.integration  # the installed script: nothing else on stderr (no import-time noise)
 def test_the_console_script_reports_a_mistake_in_one_line(console_script) -> None:
     out = subprocess.run(
         [console_script("gac-demos"), "expert=fish_swim", "pixels=true"],

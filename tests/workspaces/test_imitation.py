@@ -1,11 +1,10 @@
 """Every imitation algorithm x the mock task through the real Hydra configs (experiment=smoke),
-the GAC config errors, the learned reward saved with the run, and gac-train as a subprocess."""
+the GAC config errors, the learned reward saved with the run, and the gac-train command."""
 
 from __future__ import annotations
 
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -94,18 +93,19 @@ def test_imitation_without_demonstrations_fails_clearly(tmp_path) -> None:
         make_workspace(cfg, tmp_path)
 
 
-def test_gac_train_subprocess(demos_path: Path, tmp_path, console_script) -> None:
+def test_gac_train_command_runs_gac(demos_path: Path, tmp_path, cli) -> None:
     run_dir = tmp_path / "run"
     args = [a for a in overrides("gac", demos_path) if a != "num_steps=300"] + ["num_steps=150"]
-    subprocess.run(
-        [console_script("gac-train"), *args, f"hydra.run.dir={run_dir}", "progress=false"],
-        check=True,
-        capture_output=True,
-        env={**__import__("os").environ, "OMP_NUM_THREADS": "1"},
-        timeout=120,
-    )
+    out = cli("gac-train", [*args, f"hydra.run.dir={run_dir}", "progress=false"])
+    assert out.returncode == 0, out.stderr
     final = json.loads((run_dir / "metrics.json").read_text())
     assert final["step"] == 150 and math.isfinite(final["eval/episode_reward"])
+    assert -1.0 <= final["eval/reward_corr_replay"] <= 1.0
+    # the learned reward it wrote loads and is the checkpoint's
+    net = load_reward_file(run_dir / REWARD_FILE)
+    state = load_checkpoint(run_dir / "checkpoints" / "final.pt")["agent"]["reward"]
+    for k, v in net.state_dict().items():
+        torch.testing.assert_close(v, state[k], rtol=0, atol=0)
 
 
 def test_reward_correlation_is_one_for_an_affine_copy_of_the_true_reward(

@@ -4,9 +4,6 @@ checkpoint round trip, evaluation, demonstrations, the demonstrations hook, and 
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +18,8 @@ from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
 from gac.workspaces.rl import DMCWorkspace
-from tests.conftest import REPO, SMOKE, compose_train, eval_returns_by_hand, records
+from tests.conftest import SMOKE, compose_train, eval_returns_by_hand, records
 
-BIN = Path(sys.executable).parent
 TABLE2 = [
     "ball_in_cup_catch",
     "cartpole_swingup",
@@ -213,34 +209,20 @@ def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
     assert logged[0]["eval/episode_reward"] == metrics["eval/episode_reward"]
 
 
-def test_cli_train_evaluate_demos(tmp_path: Path) -> None:
+def test_cli_train_evaluate_demos(tmp_path: Path, command) -> None:
+    """gac-train, gac-evaluate and gac-demos on one run: in this process, and (integration) as
+    the installed console scripts."""
     run_dir = tmp_path / "run"
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    subprocess.run(
-        [str(BIN / "gac-train"), *SMOKE, f"hydra.run.dir={run_dir}"],
-        check=True,
-        env=env,
-        capture_output=True,
-        timeout=300,
-    )
+    out = command("gac-train", [*SMOKE, f"hydra.run.dir={run_dir}"], env={"OMP_NUM_THREADS": "1"})
+    assert out.returncode == 0, out.stderr
     assert (run_dir / "config.yaml").is_file() and (run_dir / "metrics.csv").is_file()
-    out = subprocess.run(
-        [str(BIN / "gac-evaluate"), f"run={run_dir}", "num_episodes=2"],
-        check=True,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    assert load_checkpoint(run_dir / "checkpoints" / "final.pt")["step"] == 300
+    out = command("gac-evaluate", [f"run={run_dir}", "num_episodes=2"])
+    assert out.returncode == 0, out.stderr
     result = json.loads((run_dir / "evaluation.json").read_text())
     assert result["num_episodes"] == 2 and '"eval/episode_reward"' in out.stdout
-    subprocess.run(
-        [str(BIN / "gac-demos"), f"run={run_dir}", "num_episodes=2"],
-        check=True,
-        env=env,
-        capture_output=True,
-        timeout=300,
-    )
+    out = command("gac-demos", [f"run={run_dir}", "num_episodes=2"])
+    assert out.returncode == 0, out.stderr
     assert load_demonstrations(run_dir / "demos.pt", env_name="mock_reach").num_episodes == 2
 
 
@@ -264,7 +246,8 @@ def test_pixels_end_to_end(tmp_path: Path) -> None:
     assert demos.obs.shape == (500, 9, 84, 84) and demos.obs.dtype == torch.uint8
 
 
-def test_evaluation_video_has_the_frames_and_size_asked_for(tmp_path: Path, console_script) -> None:
+@pytest.mark.integration  # renders and encodes video (ffmpeg)
+def test_evaluation_video_has_the_frames_and_size_asked_for(tmp_path: Path, cli) -> None:
     import imageio.v2 as imageio
     from PIL import Image
 
@@ -273,11 +256,9 @@ def test_evaluation_video_has_the_frames_and_size_asked_for(tmp_path: Path, cons
         + ["rl.eval_every_steps=20", "rl.num_eval_episodes=1", "rl.num_final_eval_episodes=1"]
     )
     make_workspace(cfg, tmp_path).train()
-    out = subprocess.run(
-        [console_script("gac-evaluate"), f"run={tmp_path}", "num_episodes=1", "video=true",
-         "video_frames=24"],
-        capture_output=True, text=True, cwd=REPO, timeout=300,
-    )  # fmt: skip
+    out = cli(
+        "gac-evaluate", [f"run={tmp_path}", "num_episodes=1", "video=true", "video_frames=24"]
+    )
     assert out.returncode == 0, out.stderr
     video = json.loads((tmp_path / "evaluation.json").read_text())["video"]
     mp4, gif = Path(video["mp4"]), Path(video["gif"])

@@ -1,7 +1,6 @@
 """The main job (gac-train on the gridworld) through the real configs, resume and CLI errors."""
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -64,45 +63,29 @@ def test_learned_score_is_refused_on_tabular_envs(tmp_path):
         make_workspace(compose_train(["score=learned"]), tmp_path)
 
 
-def test_gac_train_console_script(tmp_path, console_script):
-    out = subprocess.run(
-        [console_script("gac-train"), "experiment=smoke", f"hydra.run.dir={tmp_path}"],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=120,
-    )
+def test_gac_train_console_script(tmp_path, cli):
+    out = cli("gac-train", ["experiment=smoke", f"hydra.run.dir={tmp_path}"], cwd=REPO)
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "config.yaml").exists() and (tmp_path / "metrics.json").exists()
     assert "eval/reward_mse" in out.stdout
 
 
-def test_unknown_config_name_lists_the_options(tmp_path, console_script):
-    out = subprocess.run(
-        [console_script("gac-train"), "env=no_such_env", f"hydra.run.dir={tmp_path}"],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=120,
-    )
+def test_unknown_config_name_lists_the_options(tmp_path, cli):
+    out = cli("gac-train", ["env=no_such_env", f"hydra.run.dir={tmp_path}"], cwd=REPO)
     assert out.returncode != 0
     assert "no_such_env" in out.stderr and "gridworld" in out.stderr
 
 
-def test_evaluate_is_not_available_for_tabular_runs(tmp_path, console_script):
+def test_evaluate_is_not_available_for_tabular_runs(tmp_path, cli):
     run(tmp_path, ["progress=false", "num_steps=10"])
     (tmp_path / "config.yaml").write_text(
         __import__("omegaconf").OmegaConf.to_yaml(compose_train(["num_steps=10"]), resolve=True)
     )
-    out = subprocess.run(
-        [console_script("gac-evaluate"), f"run={tmp_path}"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    out = cli("gac-evaluate", [f"run={tmp_path}"])
     assert out.returncode != 0 and "not available" in out.stderr
 
 
+@pytest.mark.integration  # wandb
 def test_wandb_logger_runs_offline_beside_the_plain_files(tmp_path, monkeypatch):
     monkeypatch.delenv("WANDB_MODE", raising=False)  # the config's default (offline) must hold
     final = run(tmp_path, ["progress=false", "num_steps=10", "logger=wandb"])
@@ -213,12 +196,6 @@ def test_a_missing_problem_file_is_named(tmp_path):
         run(tmp_path, ["env=tabular_file", f"env.path={tmp_path / 'no_such.npz'}"])
 
 
-def test_a_problem_file_env_without_its_path_says_so(tmp_path, console_script):
-    out = subprocess.run(
-        [console_script("gac-train"), "env=tabular_file", f"hydra.run.dir={tmp_path}"],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=120,
-    )
+def test_a_problem_file_env_without_its_path_says_so(tmp_path, cli):
+    out = cli("gac-train", ["env=tabular_file", f"hydra.run.dir={tmp_path}"], cwd=REPO)
     assert out.returncode != 0 and "env=tabular_file needs env.path=<value>" in out.stderr

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -43,27 +42,16 @@ def test_first_order_policy_matches_finite_difference(model8):
         scenario_direction(model8, "housing")
 
 
-def test_counterfactual_command_writes_json_and_plots(tmp_path, console_script):
+def test_counterfactual_command_writes_json_and_plots(tmp_path, command):
     out = tmp_path / "cf"
-    proc = subprocess.run(
-        [
-            console_script("gac-counterfactual"),
-            "env.horizon=5",
-            "sweep=[1000]",
-            f"hydra.run.dir={out}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    proc = command("gac-counterfactual", ["env.horizon=5", "sweep=[1000]", f"hydra.run.dir={out}"])
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "counterfactual.json").read_text())
     assert {d["scenario"] for d in doc["results"]} == {"tuition", "military"}
     assert doc["protocol"]["env"]["horizon"] == 5 and "sweep=[1000]" in doc["protocol"]["command"]
     assert (out / "figure1.png").stat().st_size > 0 and (out / "breakdown.png").is_file()
-    bad = subprocess.run(
-        [console_script("gac-counterfactual"), "env.horizon=5", f"theta={tmp_path}",
-         f"hydra.run.dir={tmp_path / 'bad'}"],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    bad = command(
+        "gac-counterfactual",
+        ["env.horizon=5", f"theta={tmp_path}", f"hydra.run.dir={tmp_path / 'bad'}"],
+    )
     assert bad.returncode == 2 and "error: theta=" in bad.stderr and "Traceback" not in bad.stderr

@@ -174,6 +174,7 @@ def test_msm_objective_is_its_criterion_plus_the_ridge_and_fit_starts_there(mode
     assert metrics["train/msm_criterion"] == msm.objective(problem.theta_init)
 
 
+@pytest.mark.integration  # an identification run: 700 evaluations of each optimizer
 def test_msm_least_squares_fits_the_moments_better_than_powell_on_one_budget(model4):
     """The criterion is a sum of squares: Gauss-Newton steps on a forward-difference Jacobian
     fit the moments (to below the truth's criterion: finite data) far better than Powell's line
@@ -215,6 +216,7 @@ IDENTIFICATION = [
 ]
 
 
+@pytest.mark.integration  # identification runs
 @pytest.mark.parametrize(("algo", "overrides", "ratio"), IDENTIFICATION)
 def test_each_estimator_identifies_the_reward_on_a_small_problem(tmp_path, algo, overrides, ratio):
     metrics = KWWorkspace(_cfg(algo, *overrides), tmp_path).train()
@@ -244,28 +246,15 @@ def test_same_seed_same_metrics_and_resume(tmp_path):
     assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-9)
 
 
-def test_gac_train_console_script_on_kw(tmp_path):
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    exe = Path(sys.executable).with_name("gac-train")
-    proc = subprocess.run(
-        [
-            str(exe),
-            "env=kw_mil",
-            "algo=gac",
-            "env.horizon=4",
-            "num_steps=3",
-            "env.eval_every=1",
-            "progress=false",
-            f"hydra.run.dir={tmp_path}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+def test_gac_train_console_script_on_kw(tmp_path, cli):
+    proc = cli(
+        "gac-train",
+        ["env=kw_mil", "algo=gac", "env.horizon=4", "num_steps=3", "env.eval_every=1",
+         "progress=false", f"hydra.run.dir={tmp_path}"],
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["train/steps"] == 3 and metrics["eval/reward_mse"] >= 0.0
     assert (tmp_path / "config.yaml").is_file() and (tmp_path / "demos.npz").is_file()
+    theta = json.loads((tmp_path / "theta.json").read_text())  # three steps moved the estimate
+    assert len(theta["theta_hat"]) == 63 and theta["theta_hat"] != theta["theta_init"]

@@ -122,6 +122,7 @@ def test_std_errors_frozen_parameters_contrasts_and_a_given_hessian(tiny):
     )
 
 
+@pytest.mark.integration  # a coverage replication
 def test_95_percent_intervals_cover_the_truth(tiny):
     """60 replications of: simulate 200 agents (T = 3, exp_caps 2) at the truth -> exact MLE over
     the 5 FREE parameters (L-BFGS from the truth, <= 50 iterations, occupancy-route gradient) ->
@@ -175,6 +176,7 @@ def test_discounted_scores_and_hessian_are_those_of_gacs_objective(tiny):
     assert not np.allclose(hess[np.ix_(free, free)], plain[np.ix_(free, free)])
 
 
+@pytest.mark.integration  # a coverage replication
 def test_gac_std_errors_are_sandwich_only_and_cover_the_truth(tiny):
     """60 replications as in the MLE check, the estimate now exact GAC's (the discounted
     log-likelihood's maximiser, L-BFGS from the truth): BHHH is not reported (None, with a
@@ -259,28 +261,25 @@ def test_std_errors_are_added_to_a_finished_runs_theta_json(tmp_path) -> None:
     assert added["std_err_bhhh"] is None and "BHHH" in added["std_err_bhhh_note"]  # exact gac
 
 
-def test_gac_evaluate_std_errors_through_the_cli(tmp_path, console_script) -> None:
+def test_gac_evaluate_std_errors_through_the_cli(tmp_path, cli) -> None:
     """A trained mle run gets its errors (or their reason) in theta.json and evaluation.json;
     a GCL run, which has none, gets one error line."""
     import json
-    import subprocess
 
     from gac.workspace import make_workspace
-    from tests.conftest import REPO, compose_train
+    from tests.conftest import compose_train
 
     base = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "progress=false", "num_steps=4"]
     for algo in ("mle", "gcl"):
         make_workspace(compose_train([*base, f"algo={algo}", "++algo.kw.std_errors=false"]),
                        tmp_path / algo).train()  # fmt: skip
-    command = [console_script("gac-evaluate"), "num_episodes=5", "std_errors=true"]
-    out = subprocess.run([*command, f"run={tmp_path / 'mle'}"], capture_output=True, text=True,
-                         cwd=REPO, timeout=300)  # fmt: skip
+    command = ["num_episodes=5", "std_errors=true"]
+    out = cli("gac-evaluate", [*command, f"run={tmp_path / 'mle'}"])
     assert out.returncode == 0, out.stderr
     theta = json.loads((tmp_path / "mle" / "theta.json").read_text())
     evaluation = json.loads((tmp_path / "mle" / "evaluation.json").read_text())
     assert evaluation["std_errors"] and set(evaluation["std_errors"]) <= set(theta)
-    out = subprocess.run([*command, f"run={tmp_path / 'gcl'}"], capture_output=True, text=True,
-                         cwd=REPO, timeout=300)  # fmt: skip
+    out = cli("gac-evaluate", [*command, f"run={tmp_path / 'gcl'}"])
     assert out.returncode != 0 and "Traceback" not in out.stderr
     errors = [line for line in out.stderr.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "mle and gac with score=exact" in errors[0]

@@ -106,6 +106,7 @@ def _learned(**changes: object) -> list[str]:
     ]
 
 
+@pytest.mark.integration  # an identification run
 def test_learned_gac_through_the_real_configs_reduces_the_reward_mse(tmp_path):
     cfg = _cfg("gac", "num_steps=60", *_learned(compare_exact="true"))
     metrics = KWWorkspace(cfg, tmp_path).train()
