@@ -40,7 +40,7 @@ from gac.workspace import ENVIRONMENT_ERRNOS, RESOLVED_CONFIG, Workspace, make_w
 if TYPE_CHECKING:
     from gac.data.pixel_demos import PixelProtocol
 
-CONF_DIR = str(Path(__file__).resolve().parent.parent / "conf")
+CONF_DIR = str(Path(__file__).resolve().parent / "conf")  # gac/conf: the repo's conf/, shipped in the package
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 
 
