@@ -28,9 +28,6 @@ from numpy._core import multiarray as _np_multiarray
 from gac.errors import UserError
 from gac.guard import first_non_finite
 
-LATEST = "latest.pt"
-FINAL = "final.pt"
-
 
 class CheckpointError(UserError):
     """A checkpoint file is missing, corrupt, unsafe or of the wrong kind."""

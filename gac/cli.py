@@ -21,7 +21,6 @@ from typing import TYPE_CHECKING, Any
 
 import hydra
 import numpy as np
-import yaml
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.experimental.callback import Callback
@@ -31,16 +30,29 @@ from omegaconf.errors import MissingMandatoryValue
 
 from gac.checkpoint import atomic_write_text
 from gac.errors import DivergenceError, UserError
-from gac.inference import THETA_FILE
 from gac.preemption import PREEMPTED_EXIT, Preempted
+from gac.run_dir import (
+    EVALUATION_FILE,
+    HYDRA_CONFIG,
+    HYDRA_DIR,
+    HYDRA_OVERRIDES,
+    HYDRA_SETTINGS,
+    PIXEL_DEMOS_FILE,
+    RESOLVED_CONFIG,
+    STATE_DEMOS_FILE,
+    THETA_FILE,
+    read_run_config,
+)
 from gac.run_lock import RunLock
 from gac.validation import integer, validate_config
-from gac.workspace import ENVIRONMENT_ERRNOS, RESOLVED_CONFIG, Workspace, make_workspace
+from gac.workspace import ENVIRONMENT_ERRNOS, Workspace, make_workspace
 
 if TYPE_CHECKING:
     from gac.data.pixel_demos import PixelProtocol
 
-CONF_DIR = str(Path(__file__).resolve().parent / "conf")  # gac/conf: the repo's conf/, shipped in the package
+CONF_DIR = str(
+    Path(__file__).resolve().parent / "conf"
+)  # gac/conf: the repo's conf/, shipped in the package
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 
 
@@ -121,12 +133,12 @@ def write_hydra_files(run_dir: Path, cfg: DictConfig) -> None:
     `hydra.yaml`), written by us after the run directory's checks: train.yaml sets
     `hydra.output_subdir: null`, so Hydra writes nothing into a run directory before them."""
     hydra_cfg = HydraConfig.get()
-    out = run_dir / ".hydra"
+    out = run_dir / HYDRA_DIR
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / "config.yaml", OmegaConf.to_yaml(cfg))
+    atomic_write_text(out / HYDRA_CONFIG, OmegaConf.to_yaml(cfg))
     overrides = OmegaConf.to_container(hydra_cfg.overrides.task)
-    atomic_write_text(out / "overrides.yaml", OmegaConf.to_yaml(overrides))
-    atomic_write_text(out / "hydra.yaml", OmegaConf.to_yaml({"hydra": hydra_cfg}))
+    atomic_write_text(out / HYDRA_OVERRIDES, OmegaConf.to_yaml(overrides))
+    atomic_write_text(out / HYDRA_SETTINGS, OmegaConf.to_yaml({"hydra": hydra_cfg}))
 
 
 FAILED_JOBS_FILE = "failed_jobs.txt"  # in the sweep directory: a line per failed job
@@ -231,7 +243,7 @@ def parse_args(argv: list[str], required: tuple[str, ...], defaults: dict[str, A
 def load_run(run: str | Path) -> Workspace:
     """Rebuild the Workspace of an existing run directory from its resolved config."""
     run_dir = Path(run)
-    return make_workspace(load_run_config(run_dir), run_dir)
+    return make_workspace(read_run_config(run_dir), run_dir)
 
 
 def print_usage_on_help(command: Callable[[], None]) -> None:
@@ -240,20 +252,6 @@ def print_usage_on_help(command: Callable[[], None]) -> None:
     if any(a in ("-h", "--help") for a in sys.argv[1:]):
         print("usage: " + inspect.cleandoc(command.__doc__ or ""))
         raise SystemExit(0)
-
-
-def load_run_config(run_dir: Path) -> DictConfig:
-    """A run directory's resolved `config.yaml`; UserError when absent or not a mapping."""
-    config_path = run_dir / RESOLVED_CONFIG
-    if not config_path.is_file():
-        raise UserError(f"{run_dir} is not a gac run directory (no {RESOLVED_CONFIG})")
-    try:
-        cfg = OmegaConf.load(config_path)
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise UserError(f"{config_path} is not readable YAML: {str(exc).splitlines()[0]}") from None
-    if not isinstance(cfg, DictConfig):
-        raise UserError(f"{config_path} does not hold a config mapping")
-    return cfg
 
 
 def _run_command(main: Callable[[list[str]], None]) -> None:
@@ -287,7 +285,7 @@ def evaluate() -> None:
             result["video"] = ws.record_video(
                 integer(args.video_episodes, "video_episodes"), frames
             )
-        atomic_write_text(Path(args.run) / "evaluation.json", json.dumps(result, indent=2) + "\n")
+        atomic_write_text(Path(args.run) / EVALUATION_FILE, json.dumps(result, indent=2) + "\n")
         print(json.dumps(result, indent=2))
 
     print_usage_on_help(evaluate)
@@ -336,7 +334,7 @@ def _state_demos(args: DictConfig, num_episodes: int) -> None:
 
         print(f"wrote {ship_expert(load_run(args.run), num_episodes)}")
         return
-    out = Path(args.out) if args.out else Path(args.run) / "demos.pt"
+    out = Path(args.out) if args.out else Path(args.run) / STATE_DEMOS_FILE
     print(f"wrote {load_run(args.run).make_demonstrations(num_episodes, out)}")
 
 
@@ -370,7 +368,7 @@ def _pixel_source(
             "checkpoint_step": step,
             "algo": str(ws.cfg.algo.name),
         }
-        out = Path(args.out) if args.out else Path(args.run) / "demos_pixels.pt"
+        out = Path(args.out) if args.out else Path(args.run) / PIXEL_DEMOS_FILE
         seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
         return (
             partial(ws.agent.act, eval_mode=True),
@@ -562,7 +560,7 @@ def run_counterfactual(cfg: DictConfig) -> None:
         theta = np.array(json.loads(path.read_text())["theta_hat"])
         if len(theta) != model.num_params:
             raise UserError(f"{path}: {len(theta)} parameters, the model has {model.num_params}")
-    atomic_write_text(out_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    atomic_write_text(out_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(cfg, resolve=True))
     # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
     truth = true_theta(model, cfg.env)
     protocol = {

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 
-THETA_FILE = "theta.json"  # a run's estimate by name beside the truth, with its standard errors
 Z_95 = 1.959963984540054  # two-sided 95% normal quantile: intervals theta-hat +- Z_95 se
 
 

@@ -14,10 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from gac.checkpoint import atomic_write_text
-
-METRICS_JSONL = "metrics.jsonl"
-METRICS_CSV = "metrics.csv"
-METRICS_FINAL = "metrics.json"
+from gac.run_dir import METRICS_CSV, METRICS_FINAL, METRICS_JSONL
 
 
 def _plain(value: Any) -> Any:

@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from gac.checkpoint import atomic_write_json, read_json_object
+from gac.run_dir import ENVIRONMENT_FILE
 
-ENVIRONMENT_FILE = "environment.json"
 # The distributions whose builds decide a run's numbers.
 PACKAGES = ("gac", "torch", "numpy", "mujoco", "dm-control", "hydra-core", "omegaconf")
 

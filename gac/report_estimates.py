@@ -35,7 +35,8 @@ from typing import Any
 import numpy as np
 
 from gac.checkpoint import read_json_object
-from gac.inference import THETA_FILE, Z_95
+from gac.inference import Z_95
+from gac.run_dir import THETA_FILE
 
 
 @dataclass(frozen=True)

@@ -9,17 +9,25 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from omegaconf import DictConfig, OmegaConf
 
-from gac.algos.transfer import SOURCE_FILE, describe_source
+from gac.algos.transfer import describe_source
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.experts import expert_source_env
-from gac.logging import METRICS_FINAL, METRICS_JSONL, read_metrics
+from gac.logging import read_metrics
 from gac.report_estimates import estimates_doc
 from gac.report_plots import Curve
+from gac.run_dir import (
+    HYDRA_DIR,
+    METRICS_FINAL,
+    METRICS_JSONL,
+    RESOLVED_CONFIG,
+    SOURCE_FILE,
+    WANDB_DIR,
+    read_run_config,
+)
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -36,7 +44,7 @@ FINISHED, DIVERGED, INCOMPLETE, MISSING_METRIC = (
 COUNT_KEYS = (FINISHED, DIVERGED, INCOMPLETE, MISSING_METRIC)
 _COUNT_WORDS = {DIVERGED: "diverged", INCOMPLETE: "incomplete", MISSING_METRIC: "missing metric"}
 _BOOKKEEPING_KEYS = {"step", "status", "diverged_step", "diverged_quantity"}
-_SKIPPED_DIRS = {".hydra", "wandb"}
+_SKIPPED_DIRS = {HYDRA_DIR, WANDB_DIR}
 
 
 @dataclass(frozen=True)
@@ -235,7 +243,7 @@ def find_runs(sweep_dir: Path) -> list[Path]:
     nothing inside `wandb/`)."""
     sweep_dir = Path(sweep_dir)
     runs = []
-    for cfg_path in sweep_dir.rglob("config.yaml"):
+    for cfg_path in sweep_dir.rglob(RESOLVED_CONFIG):
         parts = cfg_path.parent.relative_to(sweep_dir).parts
         if not _SKIPPED_DIRS.intersection(parts):
             runs.append(cfg_path.parent)
@@ -261,11 +269,8 @@ def load_runs(paths: list[Path]) -> tuple[list[Run], list[tuple[Path, str]]]:
     for path in paths:
         try:
             run = load_run(path)
-        except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
+        except (UserError, OSError) as exc:
             unreadable.append((path, " ".join(str(exc).split())[:200] or type(exc).__name__))
-            continue
-        if not isinstance(run.cfg, DictConfig):
-            unreadable.append((path, "config.yaml holds no config mapping"))
             continue
         runs.append(run)
     return runs, unreadable
@@ -276,7 +281,7 @@ def load_run(run_dir: Path) -> Run:
     final = _read_final(run_dir)
     return Run(
         path=run_dir,
-        cfg=OmegaConf.load(run_dir / "config.yaml"),
+        cfg=read_run_config(run_dir),
         status=run_status(final),
         final=final or {},
         records=read_metrics(run_dir / METRICS_JSONL),
@@ -287,10 +292,12 @@ def load_run(run_dir: Path) -> Run:
 def transfer_source_algo(cfg) -> str | None:
     """The algorithm of a transfer run's source run (None if unreadable or not a transfer)."""
     source = OmegaConf.select(cfg, "algo.source", default=None)
-    path = Path(str(source)) / "config.yaml" if source else None
-    if path is None or not path.is_file():
+    if not source:
         return None
-    return str(OmegaConf.load(path).algo.name)
+    try:
+        return str(read_run_config(Path(str(source))).algo.name)
+    except UserError:
+        return None
 
 
 def _read_source(run_dir: Path) -> dict[str, Any] | None:

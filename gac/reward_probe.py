@@ -22,11 +22,12 @@ import torch
 from torch import nn
 
 from gac.algos.transfer import load_source_reward, source_config
-from gac.checkpoint import FINAL, LATEST, atomic_write_json, load_checkpoint
+from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
 from gac.experts import load_expert_policy
+from gac.run_dir import checkpoint_dir, checkpoint_path
 
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -92,8 +93,9 @@ def probe_policies(env_name: str, num_actions: int, seed: int) -> dict[str, Poli
 def replay_transitions(run_dir: Path, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The last `last` transitions of a run's replay buffer (its final or latest checkpoint):
     obs, action and the true reward the env gave."""
-    ckpt = run_dir / "checkpoints" / FINAL
-    ckpt = ckpt if ckpt.is_file() else run_dir / "checkpoints" / LATEST
+    ckpt = checkpoint_path(run_dir)
+    if ckpt is None:
+        raise CheckpointError(f"no checkpoint in {checkpoint_dir(run_dir)}")
     replay = load_checkpoint(ckpt)["replay"]
     size, nxt, capacity = int(replay["size"]), int(replay["next"]), int(replay["capacity"])
     index = (nxt - 1 - np.arange(min(last, size))[::-1]) % capacity  # oldest first

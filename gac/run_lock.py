@@ -17,8 +17,7 @@ import os
 from pathlib import Path
 
 from gac.errors import UserError
-
-LOCK_FILE = ".lock"
+from gac.run_dir import LOCK_FILE
 
 
 class RunLockedError(UserError):

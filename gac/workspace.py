@@ -38,15 +38,15 @@ import torch
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from gac.checkpoint import FINAL, LATEST, atomic_write_text, load_checkpoint, save_checkpoint
+from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
 from gac.errors import ConfigMismatchError, DivergenceError, UserError
 from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 from gac.preemption import Preempted, PreemptionGuard
 from gac.provenance import record_start
+from gac.run_dir import FINAL, LATEST, RESOLVED_CONFIG, checkpoint_dir, read_run_config
 from gac.run_lock import RunLock
 
-RESOLVED_CONFIG = "config.yaml"
 # metrics.json's status after an environment fault (a read-only or full disk): resumable.
 INTERRUPTED = "interrupted"
 # The errnos of environment faults (not the request's or the code's): one line, exit 2.
@@ -114,7 +114,7 @@ class Workspace(ABC):
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
-        self.checkpoint_dir = self.run_dir / "checkpoints"
+        self.checkpoint_dir = checkpoint_dir(self.run_dir)
         self.rng = seed_everything(int(cfg.seed))
         self.device = torch.device(cfg.get("device", "cpu"))
         if cfg.get("num_threads"):  # small networks on a shared CPU lose much to oversubscription
@@ -191,7 +191,7 @@ class Workspace(ABC):
         """Refuse a checkpoint of another config (see `prepare`)."""
         saved = state.get("config")
         if saved is None and (self.run_dir / RESOLVED_CONFIG).is_file():
-            saved = OmegaConf.to_container(OmegaConf.load(self.run_dir / RESOLVED_CONFIG))
+            saved = OmegaConf.to_container(read_run_config(self.run_dir))
         if saved is None:
             raise ConfigMismatchError(
                 f"{self.latest_checkpoint} records no config: cannot check it belongs to this "

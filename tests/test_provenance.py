@@ -7,7 +7,8 @@ import subprocess
 
 import torch
 
-from gac.provenance import ENVIRONMENT_FILE, git_state, record_start
+from gac.provenance import git_state, record_start
+from gac.run_dir import ENVIRONMENT_FILE
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train
 

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 import gac.cli
-from gac.run_lock import LOCK_FILE, RunLock, RunLockedError
+from gac.run_dir import LOCK_FILE
+from gac.run_lock import RunLock, RunLockedError
 from gac.workspace import make_workspace
 from tests.conftest import compose_train
 

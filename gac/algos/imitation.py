@@ -42,9 +42,9 @@ from gac.data.demos import Demonstrations
 from gac.errors import SettingError, UserError
 from gac.losses import squashed_gaussian_log_prob
 from gac.nets import PixelEncoder
+from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.score.networks import RewardMLP
 
-REWARD_FILE = "reward.pt"
 REWARD_FORMAT = "gac.learned_reward"
 REWARD_OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD}
 
@@ -233,18 +233,16 @@ def load_reward_file(path: str | Path) -> nn.Module:
 
 def export_reward(run_dir: str | Path) -> Path:
     """Write `<run dir>/reward.pt` from the run's final (else latest) checkpoint."""
-    run_dir = Path(run_dir)
-    for name in ("final.pt", "latest.pt"):
-        ckpt = run_dir / "checkpoints" / name
-        if ckpt.is_file():
-            agent = load_checkpoint(ckpt)["agent"]
-            if "reward" not in agent or "reward_kwargs" not in agent:
-                raise UserError(f"{ckpt} holds no learned reward (not an imitation run)")
-            kwargs = _reward_mlp_kwargs(agent["reward_kwargs"], str(ckpt))
-            net = RewardMLP(**kwargs)
-            net.load_state_dict(agent["reward"])
-            return save_reward_file(run_dir / REWARD_FILE, net, kwargs)
-    raise UserError(f"no checkpoint in {run_dir / 'checkpoints'}")
+    ckpt = checkpoint_path(run_dir)
+    if ckpt is None:
+        raise UserError(f"no checkpoint in {checkpoint_dir(run_dir)}")
+    agent = load_checkpoint(ckpt)["agent"]
+    if "reward" not in agent or "reward_kwargs" not in agent:
+        raise UserError(f"{ckpt} holds no learned reward (not an imitation run)")
+    kwargs = _reward_mlp_kwargs(agent["reward_kwargs"], str(ckpt))
+    net = RewardMLP(**kwargs)
+    net.load_state_dict(agent["reward"])
+    return save_reward_file(Path(run_dir) / REWARD_FILE, net, kwargs)
 
 
 class LearnedRewardImitation(Agent):

@@ -25,28 +25,31 @@ from typing import Any
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 from torch import Tensor, nn
 
 from gac.algos.agent import Agent
 from gac.algos.imitation import (
-    REWARD_FILE,
     check_state_observations,
     load_reward_file,
     make_sac,
     reward_for_critic,
 )
 from gac.algos.sac import Actor, mean_action
-from gac.checkpoint import FINAL, LATEST, load_checkpoint, read_json_object
+from gac.checkpoint import load_checkpoint, read_json_object
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations, load_demonstrations
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env, load_expert_actor
-from gac.logging import METRICS_FINAL
+from gac.run_dir import (
+    METRICS_FINAL,
+    RESOLVED_CONFIG,
+    REWARD_FILE,
+    checkpoint_path,
+    run_config_dict,
+)
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
-SOURCE_FILE = "source.json"  # in a transfer or DIRECT run: describe_source of its source
 
 
 def describe_source(source: str) -> dict[str, Any]:
@@ -60,19 +63,17 @@ def describe_source(source: str) -> dict[str, Any]:
         entry["return"] = info.get("eval_return")
         return entry
     path = Path(source)
-    if (path / "config.yaml").is_file():
-        cfg = OmegaConf.load(path / "config.yaml")
-        entry.update(env=str(cfg.env.name), algo=str(cfg.algo.name), num_demos=cfg.get("num_demos"))
+    if (path / RESOLVED_CONFIG).is_file():
+        cfg = run_config_dict(path)
+        env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
+        entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"))
     entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
     return entry
 
 
 def source_config(source: str | Path) -> dict[str, Any]:
     """The resolved config of a source run directory (UserError if it is not one)."""
-    path = Path(source) / "config.yaml"
-    if not path.is_file():
-        raise UserError(f"transfer source {source} is not a gac run directory (no config.yaml)")
-    return OmegaConf.to_container(OmegaConf.load(path), resolve=True)
+    return run_config_dict(source, role="transfer source")
 
 
 def check_shapes(source: Mapping[str, Any], obs_dim: int, action_dim: int, what: str) -> None:
@@ -135,11 +136,10 @@ def source_sac_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
 
 def source_agent_state(source: str | Path) -> dict[str, Any]:
     """The agent state of a source run's final (else latest) checkpoint."""
-    for name in (FINAL, LATEST):
-        path = Path(source) / "checkpoints" / name
-        if path.is_file():
-            return load_checkpoint(path)["agent"]
-    raise UserError(f"transfer source {source} has no checkpoint")
+    path = checkpoint_path(source)
+    if path is None:
+        raise UserError(f"transfer source {source} has no checkpoint")
+    return load_checkpoint(path)["agent"]
 
 
 # What a warm start (`start="source"`) copies of the source's SAC: its networks and temperature,

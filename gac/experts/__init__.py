@@ -24,6 +24,7 @@ import torch
 
 from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
 from gac.errors import UserError
+from gac.run_dir import METRICS_FINAL
 
 EXPERTS_DIR = Path(__file__).resolve().parent
 ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
@@ -109,7 +110,7 @@ def ship_expert(workspace: Any, num_episodes: int = 10) -> Path:
     )
     demos_path = workspace.make_demonstrations(num_episodes, out / DEMOS_FILE)
     returns = [float(r) for r in load_demonstrations(demos_path).episode_returns]
-    final_path = Path(workspace.run_dir) / "metrics.json"
+    final_path = Path(workspace.run_dir) / METRICS_FINAL
     final = json.loads(final_path.read_text()) if final_path.is_file() else {}
     info = {
         "env": str(cfg.env.name),

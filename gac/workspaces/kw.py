@@ -31,10 +31,8 @@ from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos, save_demos, simulate
 from gac.envs.kw.solve import KWModel, make_model, solve
-from gac.inference import THETA_FILE
+from gac.run_dir import KW_DEMOS_FILE, THETA_FILE
 from gac.workspace import NotAvailableError, Workspace
-
-DEMOS_FILE = "demos.npz"
 
 
 def mark_last(items: Iterable[Any], last_step: int | None) -> Iterator[tuple[Any, bool]]:
@@ -155,7 +153,7 @@ class KWWorkspace(Workspace):
         num_steps = int(self.cfg.num_steps)
         eval_every = int(self.cfg.env.get("eval_every", 10))
         start = self.step
-        save_demos(self.run_dir / DEMOS_FILE, self.demos)
+        save_demos(self.run_dir / KW_DEMOS_FILE, self.demos)
         init_metrics = {
             k.replace("eval/", "eval/init_"): v
             for k, v in self._evaluate(self.problem.theta_init).items()

@@ -28,8 +28,8 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from gac.algos.transfer import SOURCE_FILE, describe_source
-from gac.checkpoint import FINAL, CheckpointError, atomic_write_json, load_checkpoint
+from gac.algos.transfer import describe_source
+from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.data.replay import ReplayBuffer
@@ -37,6 +37,7 @@ from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
 from gac.errors import UserError
 from gac.experts import shipped_demonstrations
 from gac.guard import check_metrics
+from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path
 from gac.workspace import NotAvailableError, Workspace
 
 # Seed offsets keep training, evaluation and demonstration episodes apart.
@@ -166,13 +167,12 @@ class DMCWorkspace(Workspace):
 
     def load_policy(self) -> int:
         """Load the agent from `final.pt`, else `latest.pt`; returns the checkpoint's step."""
-        for name in (FINAL, self.latest_checkpoint.name):
-            path = self.checkpoint_dir / name
-            if path.is_file():
-                state = load_checkpoint(path, map_location=self.device)
-                self.agent.load_state_dict(state["agent"])
-                return int(state["step"])
-        raise CheckpointError(f"no checkpoint in {self.checkpoint_dir} (train the run first)")
+        path = checkpoint_path(self.run_dir)
+        if path is None:
+            raise CheckpointError(f"no checkpoint in {self.checkpoint_dir} (train the run first)")
+        state = load_checkpoint(path, map_location=self.device)
+        self.agent.load_state_dict(state["agent"])
+        return int(state["step"])
 
     # ----- the loop -------------------------------------------------------------------------
     def train_loop(self) -> dict[str, Any]:
@@ -240,7 +240,7 @@ class DMCWorkspace(Workspace):
             self.last_eval = self.run_eval(self.num_eval_episodes(self.step), self.step)
             self.log(self.last_eval, self.step)
         self.save_final()
-        self.agent.save_reward(self.run_dir / "reward.pt")  # learned rewards, for gac-transfer
+        self.agent.save_reward(self.run_dir / REWARD_FILE)  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
 
     def num_eval_episodes(self, step: int) -> int:

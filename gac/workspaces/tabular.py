@@ -21,7 +21,7 @@ from tqdm import tqdm
 from gac import tabular as gt
 from gac.checkpoint import atomic_write_json
 from gac.guard import check_metrics
-from gac.inference import THETA_FILE
+from gac.run_dir import REWARD_ARRAYS, THETA_FILE
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
 from gac.tabular.problem import TabularProblem
@@ -187,7 +187,7 @@ class TabularWorkspace(Workspace):
         arrays = (
             {"theta": theta} if theta_true is None else {"theta": theta, "theta_true": theta_true}
         )
-        np.savez(self.run_dir / "reward.npz", **arrays)
+        np.savez(self.run_dir / REWARD_ARRAYS, **arrays)
         self._write_theta(theta)
 
         final = {"step": num_steps, **self._metrics(theta), **self._counterfactual_metrics(theta)}

@@ -12,10 +12,11 @@ import pytest
 import torch
 from hydra.errors import InstantiationException
 
-from gac.algos.imitation import REWARD_FILE, export_reward, load_reward_file
+from gac.algos.imitation import export_reward, load_reward_file
 from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
 from gac.logging import read_metrics
+from gac.run_dir import REWARD_FILE
 from gac.workspace import NotAvailableError, make_workspace
 from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations

@@ -26,6 +26,7 @@ from gac.envs.kw.params import ACTIONS, MILITARY, SCHOOL, param_index
 from gac.envs.kw.simulate import action_shares, initial_distribution
 from gac.envs.kw.solve import KWModel, Solution, directional_scores, solve
 from gac.envs.kw.states import E_MIL, SCHOOLING
+from gac.run_dir import COUNTERFACTUAL_FILE
 
 SCENARIOS = {
     "tuition": "nonpec_school.hs_graduate",
@@ -215,7 +216,7 @@ def run(
     from gac.checkpoint import atomic_write_text
 
     doc = {"protocol": protocol or {}, "results": results}
-    atomic_write_text(out_dir / "counterfactual.json", json.dumps(doc, indent=1) + "\n")
+    atomic_write_text(out_dir / COUNTERFACTUAL_FILE, json.dumps(doc, indent=1) + "\n")
     plot_figure1(results, [float(a) for a in amounts], out_dir / "figure1.png")
     plot_breakdown(results, out_dir / "breakdown.png")
     return {"results": results, "out_dir": str(out_dir)}
