@@ -1,7 +1,9 @@
-"""Network builders shared by every algorithm: MLPs, a twin-Q head and a pixel encoder."""
+"""Network builders shared by every algorithm: MLPs, a twin-Q head, SAC's Gaussian actor (the
+policy of SAC, BC, DIRECT and the shipped experts) and a pixel encoder."""
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -56,6 +58,39 @@ class DoubleQ(nn.Module):
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         obs_action = torch.cat([obs, action], dim=-1)
         return self.q1(obs_action), self.q2(obs_action)
+
+
+class Actor(nn.Module):
+    """Gaussian policy head: features `[B, F]` -> mean `[B, A]` and log-std `[B, A]`.
+
+    The log-std is squashed by tanh into `log_std_bounds` (pytorch_sac), which keeps the entropy
+    bounded without clipping gradients away.
+    """
+
+    def __init__(
+        self,
+        feature_dim: int,
+        action_dim: int,
+        hidden_dim: int,
+        hidden_depth: int,
+        log_std_bounds: tuple[float, float],
+    ) -> None:
+        super().__init__()
+        self.log_std_bounds = (float(log_std_bounds[0]), float(log_std_bounds[1]))
+        self.trunk = mlp(feature_dim, hidden_dim, 2 * action_dim, hidden_depth)
+
+    def forward(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        mu, log_std = self.trunk(features).chunk(2, dim=-1)
+        lo, hi = self.log_std_bounds
+        log_std = lo + 0.5 * (hi - lo) * (torch.tanh(log_std) + 1.0)
+        return mu, log_std
+
+
+def mean_action(actor: Actor, obs: np.ndarray, device: torch.device | str = "cpu") -> np.ndarray:
+    """tanh(mu(x)) `[A]` for one state observation: a SAC actor acting deterministically."""
+    with torch.no_grad():
+        mu, _ = actor(torch.as_tensor(obs, device=device).float().unsqueeze(0))
+    return torch.tanh(mu)[0].cpu().numpy()
 
 
 class PixelEncoder(nn.Module):

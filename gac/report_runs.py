@@ -11,11 +11,10 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gac.algos.transfer import describe_source
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
-from gac.experts import expert_source_env
+from gac.experts import describe_source, expert_source_env
 from gac.logging import read_metrics
 from gac.report_estimates import estimates_doc
 from gac.report_plots import Curve

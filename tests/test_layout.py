@@ -1,9 +1,12 @@
-"""Package layout: nothing under gac/envs imports the Workspaces or the CLI (environments are
-used by them, never the other way round), read from the modules' import statements."""
+"""Package layout, read from the modules' import statements: nothing under gac/envs imports the
+Workspaces or the CLI (environments are used by them, never the other way round); gac's import
+graph has no cycle, between modules or between its top-level packages (a lazy import inside a
+function is an edge too); no run-directory file name is written outside gac.run_dir."""
 
 from __future__ import annotations
 
 import ast
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import gac
@@ -37,6 +40,98 @@ def test_the_check_sees_function_level_imports(tmp_path) -> None:
     probe = tmp_path / "probe.py"
     probe.write_text("def f():\n    from gac.cli import CONF_DIR\n")
     assert "gac.cli" in imported_modules(probe)
+
+
+def gac_modules() -> dict[str, Path]:
+    """`{dotted name: file}` of every module of the gac package (a package by its __init__)."""
+    root = Path(gac.__file__).parent
+    modules = {}
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return modules
+
+
+def gac_imports(path: Path, modules: Mapping[str, Path]) -> set[str]:
+    """The gac modules a file imports, at any depth: `from a import b` names `a.b` when that is
+    a module, else `a`; a name that is no module counts as its nearest enclosing one."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.update(
+                f"{node.module}.{alias.name}"
+                if f"{node.module}.{alias.name}" in modules
+                else node.module
+                for alias in node.names
+            )
+    found = set()
+    for name in names:
+        while name and name not in modules:
+            name = name.rpartition(".")[0]
+        if name.startswith("gac"):
+            found.add(name)
+    return found
+
+
+def import_graph(unit: Callable[[str], str] = lambda name: name) -> dict[str, set[str]]:
+    """`{unit: units it imports}` over gac's modules, each module mapped to its `unit`."""
+    modules = gac_modules()
+    graph: dict[str, set[str]] = {unit(name): set() for name in modules}
+    for name, path in modules.items():
+        graph[unit(name)].update(
+            unit(m) for m in gac_imports(path, modules) if unit(m) != unit(name)
+        )
+    return graph
+
+
+def top_package(name: str) -> str:
+    """`gac.algos.sac` -> `gac.algos`: the layer a module belongs to."""
+    return ".".join(name.split(".")[:2])
+
+
+def find_cycle(graph: Mapping[str, set[str]]) -> list[str]:
+    """One cycle of `graph` as `[a, b, ..., a]`, or [] when it has none (depth-first search)."""
+    state: dict[str, str] = {}  # "open" on the current path, "done" once fully explored
+    path: list[str] = []
+
+    def visit(node: str) -> list[str]:
+        state[node] = "open"
+        path.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == "open":
+                return path[path.index(nxt) :] + [nxt]
+            if nxt not in state and (cycle := visit(nxt)):
+                return cycle
+        state[node] = "done"
+        path.pop()
+        return []
+
+    for node in sorted(graph):
+        if node not in state and (cycle := visit(node)):
+            return cycle
+    return []
+
+
+def test_gac_modules_import_no_cycle() -> None:
+    assert " -> ".join(find_cycle(import_graph())) == ""
+
+
+def test_gac_packages_import_no_cycle() -> None:
+    """The layers (gac.algos, gac.experts, gac.report, gac.cli, ...) form a hierarchy: a lower
+    one never imports a higher, not even lazily."""
+    assert " -> ".join(find_cycle(import_graph(top_package))) == ""
+
+
+def test_the_cycle_check_finds_a_lazy_cycle(tmp_path) -> None:
+    probe = tmp_path / "probe.py"
+    probe.write_text("import gac.nets\n\ndef f():\n    from gac.algos.sac import SAC\n")
+    modules = {"gac.nets": probe, "gac.algos": probe, "gac.algos.sac": probe}
+    assert gac_imports(probe, modules) == {"gac.nets", "gac.algos.sac"}
+    graph = {"gac.experts": {"gac.algos"}, "gac.algos": {"gac.nets", "gac.experts"}}
+    assert find_cycle(graph) == ["gac.algos", "gac.experts", "gac.algos"]
+    assert find_cycle({"a": {"b"}, "b": set()}) == []
 
 
 # Run-directory file names: only gac.run_dir may write them as string literals.

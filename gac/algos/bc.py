@@ -19,13 +19,13 @@ import numpy as np
 import torch
 
 from gac.algos.agent import Agent
-from gac.algos.sac import Actor, squashed_gaussian_sample
+from gac.algos.sac import squashed_gaussian_sample
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.errors import SettingError
 from gac.losses import bc_loss, squashed_gaussian_log_prob
-from gac.nets import PixelEncoder
+from gac.nets import Actor, PixelEncoder
 
 
 class BC(Agent):

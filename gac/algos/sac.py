@@ -29,35 +29,9 @@ from gac.algos.agent import Agent
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.errors import SettingError
-from gac.nets import DoubleQ, PixelEncoder, mlp
+from gac.nets import Actor, DoubleQ, PixelEncoder
 
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
-
-
-class Actor(nn.Module):
-    """Gaussian policy head: features `[B, F]` -> mean `[B, A]` and log-std `[B, A]`.
-
-    The log-std is squashed by tanh into `log_std_bounds` (pytorch_sac), which keeps the entropy
-    bounded without clipping gradients away.
-    """
-
-    def __init__(
-        self,
-        feature_dim: int,
-        action_dim: int,
-        hidden_dim: int,
-        hidden_depth: int,
-        log_std_bounds: tuple[float, float],
-    ) -> None:
-        super().__init__()
-        self.log_std_bounds = (float(log_std_bounds[0]), float(log_std_bounds[1]))
-        self.trunk = mlp(feature_dim, hidden_dim, 2 * action_dim, hidden_depth)
-
-    def forward(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        mu, log_std = self.trunk(features).chunk(2, dim=-1)
-        lo, hi = self.log_std_bounds
-        log_std = lo + 0.5 * (hi - lo) * (torch.tanh(log_std) + 1.0)
-        return mu, log_std
 
 
 def squashed_gaussian_sample(
@@ -92,13 +66,6 @@ def soft_q_target(
     """
     next_v = torch.min(next_q1, next_q2) - alpha * next_log_prob
     return reward + gamma * discount * next_v
-
-
-def mean_action(actor: Actor, obs: np.ndarray, device: torch.device | str = "cpu") -> np.ndarray:
-    """tanh(mu(x)) `[A]` for one state observation: a SAC actor acting deterministically."""
-    with torch.no_grad():
-        mu, _ = actor(torch.as_tensor(obs, device=device).float().unsqueeze(0))
-    return torch.tanh(mu)[0].cpu().numpy()
 
 
 class SAC(Agent):

@@ -9,8 +9,9 @@ Two agents the DMC Workspace trains like any other, built from a *source run* di
   `source=expert:<env>` the env's shipped expert (`gac.experts`), acting deterministically in
   the target env, never updated.
 
-Each such run records what it was built from in `source.json` (`describe_source`: the source's
-env, algorithm, demonstrations and final return), so its report needs no copy of the source run.
+Each such run records what it was built from in `source.json` (`gac.experts.describe_source`:
+the source's env, algorithm, demonstrations and final return), so its report needs no copy of
+the source run.
 
 `check_source` refuses what cannot be transferred: a run without a learned reward (bc, dac,
 sac: DAC's logit is a discriminator, not a reward), and observation / action shapes that
@@ -34,41 +35,16 @@ from gac.algos.imitation import (
     make_sac,
     reward_for_critic,
 )
-from gac.algos.sac import Actor, mean_action
-from gac.checkpoint import load_checkpoint, read_json_object
+from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations, load_demonstrations
 from gac.errors import UserError
-from gac.experts import expert_info, expert_source_env, load_expert_actor
-from gac.run_dir import (
-    METRICS_FINAL,
-    RESOLVED_CONFIG,
-    REWARD_FILE,
-    checkpoint_path,
-    run_config_dict,
-)
+from gac.experts import expert_source_env, load_expert_actor
+from gac.nets import Actor, mean_action
+from gac.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
-
-
-def describe_source(source: str) -> dict[str, Any]:
-    """What a transfer or DIRECT run is built from: `{"run", "env", "algo", "num_demos",
-    "return"}` (the source run's own final `eval/episode_reward`; null fields when unreadable),
-    for a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and return."""
-    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
-    if (expert_env := expert_source_env(source)) is not None:
-        info = expert_info(expert_env)
-        entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
-        entry["return"] = info.get("eval_return")
-        return entry
-    path = Path(source)
-    if (path / RESOLVED_CONFIG).is_file():
-        cfg = run_config_dict(path)
-        env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
-        entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"))
-    entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
-    return entry
 
 
 def source_config(source: str | Path) -> dict[str, Any]:

@@ -11,6 +11,10 @@
 Imitation runs given no `demos=` use the env's shipped demonstrations (and say so); DIRECT
 (`algo=direct`) takes `algo.source=expert:<env>` for the shipped expert's policy. The files
 are written from a trained run by `gac-demos run=<expert run> ship=true`.
+
+A transfer or DIRECT run's source is a run directory or `expert:<env>`; `describe_source` says
+what either is (the run's `source.json`). This module sits below the algorithms: it builds the
+actor from `gac.nets`, never from `gac.algos`.
 """
 
 from __future__ import annotations
@@ -22,9 +26,10 @@ from typing import Any
 import numpy as np
 import torch
 
-from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from gac.checkpoint import atomic_write_text, load_checkpoint, read_json_object, save_checkpoint
 from gac.errors import UserError
-from gac.run_dir import METRICS_FINAL
+from gac.nets import Actor, mean_action
+from gac.run_dir import METRICS_FINAL, RESOLVED_CONFIG, run_config_dict
 
 EXPERTS_DIR = Path(__file__).resolve().parent
 ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
@@ -58,8 +63,6 @@ class ExpertPolicy:
         self.actor = actor.eval()
 
     def act(self, obs: np.ndarray, eval_mode: bool = True) -> np.ndarray:
-        from gac.algos.sac import mean_action
-
         return mean_action(self.actor, obs)
 
 
@@ -69,10 +72,28 @@ def expert_source_env(source: str | Path) -> str | None:
     return text[len(EXPERT_SOURCE_PREFIX) :] if text.startswith(EXPERT_SOURCE_PREFIX) else None
 
 
-def load_expert_actor(env_name: str) -> torch.nn.Module:
-    """The env's shipped SAC actor (`gac.algos.sac.Actor`), in eval mode."""
-    from gac.algos.sac import Actor
+def describe_source(source: str) -> dict[str, Any]:
+    """What a transfer or DIRECT run is built from (its `source.json`): `{"run", "env", "algo",
+    "num_demos", "return"}` of a source run directory (its own final `eval/episode_reward`; null
+    fields when unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped
+    expert)` and return."""
+    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
+    if (expert_env := expert_source_env(source)) is not None:
+        info = expert_info(expert_env)
+        entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
+        entry["return"] = info.get("eval_return")
+        return entry
+    path = Path(source)
+    if (path / RESOLVED_CONFIG).is_file():
+        cfg = run_config_dict(path)
+        env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
+        entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"))
+    entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
+    return entry
 
+
+def load_expert_actor(env_name: str) -> torch.nn.Module:
+    """The env's shipped SAC actor (`gac.nets.Actor`), in eval mode."""
     expert_info(env_name)  # a clear error if there is none
     state = load_checkpoint(EXPERTS_DIR / env_name / ACTOR_FILE)
     if state.get("format") != ACTOR_FORMAT:

@@ -28,14 +28,13 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from gac.algos.transfer import describe_source
 from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
 from gac.errors import UserError
-from gac.experts import shipped_demonstrations
+from gac.experts import describe_source, shipped_demonstrations
 from gac.guard import check_metrics
 from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path
 from gac.workspace import NotAvailableError, Workspace
