@@ -36,6 +36,17 @@ def test_envs_import_no_workspace_and_no_cli() -> None:
     assert {k: v for k, v in offenders.items() if v} == {}
 
 
+def test_the_report_reads_run_directories_without_algorithms() -> None:
+    """gac.report reads what runs wrote (gac.run_dir); it builds no algorithm, Workspace or CLI."""
+    report = Path(gac.__file__).parent / "report"
+    forbidden = ("gac.algos", *FORBIDDEN)
+    offenders = {
+        path.name: sorted(m for m in imported_modules(path) if m.startswith(forbidden))
+        for path in report.glob("*.py")
+    }
+    assert {k: v for k, v in offenders.items() if v} == {}
+
+
 def test_the_check_sees_function_level_imports(tmp_path) -> None:
     probe = tmp_path / "probe.py"
     probe.write_text("def f():\n    from gac.cli import CONF_DIR\n")

@@ -7,7 +7,7 @@ from omegaconf import OmegaConf
 from gac.data.demos import load_demonstrations
 from gac.errors import UserError
 from gac.report import write_report
-from gac.report_runs import column_label, find_runs
+from gac.report.runs import column_label, find_runs
 from tests.conftest import REPO, make_run
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -240,7 +240,7 @@ def test_the_console_script_exits_2_on_an_unknown_metric(tmp_path, command) -> N
 
 
 def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only() -> None:
-    from gac.report_runs import Run, protocol_of
+    from gac.report.runs import Run, protocol_of
 
     def run(env: str, algo: str, until: float) -> Run:
         cfg = OmegaConf.create(
@@ -262,7 +262,7 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
 def test_a_keane_wolpin_protocol_records_each_estimators_section_and_no_rl_preset() -> None:
     """Table 1's report names what its numbers depend on (optimizer, l2, the data settings),
     not the RL preset its configs carry unused."""
-    from gac.report_runs import Run, protocol_of
+    from gac.report.runs import Run, protocol_of
 
     def run(env: str, algo: str, l2: float) -> Run:
         cfg = {
@@ -282,7 +282,7 @@ def test_a_keane_wolpin_protocol_records_each_estimators_section_and_no_rl_prese
 
 def test_protocol_gives_a_budget_per_column_where_an_envs_runs_differ_in_it() -> None:
     """Table 3: DIRECT's 1000 steps beside the 60k-step runs of the same target env."""
-    from gac.report_runs import Run, protocol_of
+    from gac.report.runs import Run, protocol_of
 
     def run(env: str, algo: str, num_steps: int, seed: int = 0) -> Run:
         cfg = {"env": {"name": env}, "algo": {"name": algo}, "seed": seed, "num_steps": num_steps}
@@ -401,7 +401,7 @@ def test_an_envs_runs_under_several_perturbations_get_a_cell_per_perturbation(tm
 
 
 def test_table3_columns_come_in_the_papers_order_and_others_stay_alphabetical() -> None:
-    from gac.report_runs import ordered_columns
+    from gac.report.runs import ordered_columns
 
     table3 = ["sac", "gac reward", "direct (expert)", "airl reward", "direct", "gcl reward"]
     assert ordered_columns(table3) == [

@@ -1,4 +1,4 @@
-"""gac.report_estimates: standard errors checked against the truth and the seeds in a report."""
+"""gac.report.estimates: standard errors checked against the truth and the seeds in a report."""
 
 import json
 import math
@@ -8,7 +8,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from gac.report import write_report
-from gac.report_estimates import (
+from gac.report.estimates import (
     Estimate,
     coverage,
     estimates_markdown,

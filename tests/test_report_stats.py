@@ -1,4 +1,4 @@
-"""The rliable-style estimators of gac.report_stats and their use in gac-report."""
+"""The rliable-style estimators of gac.report.stats and their use in gac-report."""
 
 import itertools
 import json
@@ -9,10 +9,10 @@ import pytest
 from omegaconf import OmegaConf
 from scipy.stats import trim_mean
 
-import gac.report_runs
+import gac.report.runs
 from gac.report import write_report
-from gac.report_plots import mean_ci_over_covering_runs
-from gac.report_stats import (
+from gac.report.plots import mean_ci_over_covering_runs
+from gac.report.stats import (
     iqm,
     mann_whitney_fraction,
     mean_ci,
@@ -198,7 +198,7 @@ def imitation_run(sweep: Path, env: str, algo: str, seed: int, final: dict | Non
 def imitation_sweep(tmp_path, monkeypatch) -> Path:
     """2 envs x 2 algos x 5 seeds, gac ahead of bc, plus a diverged and an incomplete gac run."""
     monkeypatch.setattr(
-        gac.report_runs, "demonstration_returns", lambda cfg: [EXPERT[cfg.env.name]]
+        gac.report.runs, "demonstration_returns", lambda cfg: [EXPERT[cfg.env.name]]
     )
     sweep = tmp_path / "sweep"
     rng = np.random.default_rng(0)

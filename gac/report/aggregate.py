@@ -1,4 +1,4 @@
-"""The robust statistics of a report (`gac.report`'s `iqm`, `aggregate` and
+"""The robust statistics of a report (the report's `iqm`, `aggregate` and
 `probability_of_improvement`) and their Markdown: IQM intervals per cell, expert-normalised
 aggregates with performance profiles, and the probability that a GAC column beats another."""
 
@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from gac import report_stats
-from gac.report_runs import Summary, cell_notes, ordered_columns
-from gac.report_stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
+from gac.report import stats as report_stats
+from gac.report.runs import Summary, cell_notes, ordered_columns
+from gac.report.stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
 
 NORMALIZATION_LOW = 0.0  # normalised score = (value - 0) / (expert return - 0)
 PROFILE_TAUS = 101  # thresholds of the performance profiles

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from gac.errors import UserError
-from gac.report_runs import COUNT_KEYS, INCOMPLETE, Summary
+from gac.report.runs import COUNT_KEYS, INCOMPLETE, Summary
 
 # Protocol entries that may differ between the parts (they are merged) rather than must agree.
 _PER_ENV_SETTINGS = ("num_steps", "eval_every_steps")

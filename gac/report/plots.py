@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from gac import report_stats
-from gac.report_stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
+from gac.report import stats as report_stats
+from gac.report.stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
 
 Curve = tuple[np.ndarray, np.ndarray]  # (steps, values) of one run
 

@@ -1,5 +1,5 @@
 """Reading a sweep for `gac-report`: run directories, their status, and the `Summary` of cells,
-curves, exclusions and protocol that the report shows (its format: `gac.report`)."""
+curves, exclusions and protocol that the report shows (its format: `gac.report.tables`)."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
 from gac.experts import describe_source, expert_source_env
 from gac.logging import read_metrics
-from gac.report_estimates import estimates_doc
-from gac.report_plots import Curve
+from gac.report.estimates import estimates_doc
+from gac.report.plots import Curve
 from gac.run_dir import (
     HYDRA_DIR,
     METRICS_FINAL,
@@ -113,7 +113,7 @@ class Summary:
     )
     # (env, algo) -> the counted runs' directories
     counted: dict[tuple[str, str], list[Path]] = field(default_factory=lambda: defaultdict(list))
-    # env -> algo -> standard errors against the truth and the seeds (gac.report_estimates)
+    # env -> algo -> standard errors against the truth and the seeds (gac.report.estimates)
     estimates: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 

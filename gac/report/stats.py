@@ -30,7 +30,7 @@ Statistic = Callable[..., ArrayLike]  # of one or more resampled `{task: np.ndar
 
 DEFAULT_REPS = 2000
 DEFAULT_ALPHA = 0.05
-# The reports' intervals (gac.report, gac.report_plots): 95% percentile intervals of 2000
+# The reports' intervals (gac.report.aggregate, gac.report.plots): 95% percentile intervals of 2000
 # bootstrap resamples drawn with seed 0.
 CI_LEVEL = 1 - DEFAULT_ALPHA
 BOOTSTRAP_REPS = DEFAULT_REPS

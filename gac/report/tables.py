@@ -1,6 +1,6 @@
 """`gac-report <sweep dir>`: a Markdown table of mean ± std over seeds, a JSON twin, curve PNGs.
 
-The runs are read into a `Summary` by `gac.report_runs`; this module writes the tables.
+The runs are read into a `Summary` by `gac.report.runs`; this module writes the tables.
 
 A run directory is any folder under the sweep (any depth) holding `config.yaml` directly, except
 Hydra's `.hydra/` folders and anything inside a `wandb/` folder (the wandb logger keeps its own
@@ -36,20 +36,20 @@ also a Markdown table), `reward_quality` (only with transfer runs: `{env: {algo:
 source's own return, and the reward's correlation with the true one on the demonstrations and
 the re-optimised replay; a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
 `expert`), `included` (only with `include=`: the earlier report JSONs whose cells were merged
-in, `gac.report_include`) and `estimates` (only when counted runs' theta.json carry standard
+in, `gac.report.include`) and `estimates` (only when counted runs' theta.json carry standard
 errors: coverage of the truth, calibration against the seeds, reward contrasts;
-`gac.report_estimates`, also two Markdown tables).
+`gac.report.estimates`, also two Markdown tables).
 The four counts partition a cell's runs: `finished` counts the finished runs with
 the metric (the `n` of the statistics, `len` of the results list), `missing_metric` the finished
 runs without it. Values are in the sorted order of the run directories (after those of
-included reports). Curves (one PNG per env, `gac.report_plots`) are drawn from finished and
+included reports). Curves (one PNG per env, `gac.report.plots`) are drawn from finished and
 incomplete runs, each run over the steps it reached: the mean over the runs that reached a
 step, its band a 95% bootstrap interval of that mean. Figures go beside
 the Markdown, named after it unless it is `report.md` (`out=docs/results/table2_cpu.md`:
 `table2_cpu_curves_<env>.png`, `table2_cpu_profiles.png`); runs that log a diagnostic trace
 (GCL's effective sample size) add one PNG per trace and env, `diagnostics_<trace>_<env>.png`.
 
-Robust statistics (`gac.report_aggregate` on `gac.report_stats`, after Agarwal et al., 2021;
+Robust statistics (`gac.report.aggregate` on `gac.report.stats`, after Agarwal et al., 2021;
 every interval a 95% percentile interval of 2000 bootstrap resamples with seed 0, resampling runs
 within each env), over the same counted runs as mean ± std (runs left out stay counted in the
 cells):
@@ -98,14 +98,14 @@ import numpy as np
 
 from gac.checkpoint import atomic_write_text
 from gac.errors import UserError
-from gac.report_aggregate import (
+from gac.report.aggregate import (
     improvement_markdown,
     iqm_markdown,
     report_statistics,
 )
-from gac.report_estimates import estimates_markdown
-from gac.report_plots import plot_curves, plot_demos, plot_diagnostics, plot_profiles
-from gac.report_runs import (
+from gac.report.estimates import estimates_markdown
+from gac.report.plots import plot_curves, plot_demos, plot_diagnostics, plot_profiles
+from gac.report.runs import (
     COUNT_KEYS,
     DIVERGED,
     FINISHED,
@@ -380,9 +380,9 @@ def write_report(
 ) -> Path:
     """Write `<sweep>/report.md` (or `out`, its folder created if missing), its `.json` twin and
     curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells
-    join the sweep's (`gac.report_include`). Raises ValueError (writing nothing) for a `metric`
+    join the sweep's (`gac.report.include`). Raises ValueError (writing nothing) for a `metric`
     no run reports, UserError (writing nothing) for an included file that cannot be merged."""
-    from gac.report_include import include_report, included_markdown
+    from gac.report.include import include_report, included_markdown
 
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():

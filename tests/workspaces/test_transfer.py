@@ -242,7 +242,7 @@ def test_table3_protocols_compose(experiment, algo, steps) -> None:
 
 
 def test_finetune_starts_from_the_source_sac_and_keeps_the_reward_frozen(tmp_path, sources) -> None:
-    from gac.report_runs import column_label
+    from gac.report.runs import column_label
 
     overrides = [*TRANSFER, "algo=transfer_finetune", f"algo.source={sources['gac']}"]
     cfg = compose_train(overrides)
