@@ -17,10 +17,9 @@ import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import hydra
-import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
 from hydra.experimental.callback import Callback
@@ -38,21 +37,15 @@ from gac.run_dir import (
     HYDRA_OVERRIDES,
     HYDRA_SETTINGS,
     PIXEL_DEMOS_FILE,
-    RESOLVED_CONFIG,
     STATE_DEMOS_FILE,
-    THETA_FILE,
     read_run_config,
 )
 from gac.run_lock import RunLock
 from gac.validation import integer, validate_config
 from gac.workspace import ENVIRONMENT_ERRNOS, Workspace, make_workspace
 
-if TYPE_CHECKING:
-    from gac.data.pixel_demos import PixelProtocol
-
-CONF_DIR = str(
-    Path(__file__).resolve().parent / "conf"
-)  # gac/conf: the repo's conf/, shipped in the package
+# gac/conf: the repo's conf/, shipped in the package
+CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 
 
@@ -338,68 +331,24 @@ def _state_demos(args: DictConfig, num_episodes: int) -> None:
     print(f"wrote {load_run(args.run).make_demonstrations(num_episodes, out)}")
 
 
-def _pixel_source(
-    args: DictConfig, num_episodes: int
-) -> tuple[Callable[[np.ndarray], np.ndarray], PixelProtocol, int, dict[str, Any], Path]:
-    """(state policy, pixel protocol, seed, metadata, out path) of `gac-demos pixels=true`, from
-    a DMC state run (`run=`) or a shipped expert (`expert=`)."""
-    from functools import partial
-
-    from gac.data.pixel_demos import pixel_protocol
-    from gac.workspaces.rl import DEMO_SEED_OFFSET
-
-    if args.run:
-        ws = load_run(args.run)
-        env = ws.cfg.env
-        if env.get("family") != "dmc" or env.get("from_pixels", False):
-            kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
-            raise UserError(
-                f"pixels=true takes a DMC state run; {args.run} is a {kind} run (env={env.name})"
-            )
-        protocol = pixel_protocol(str(env.name), CONF_DIR)
-        if (protocol.domain, protocol.task) != (env.domain, env.task):
-            raise UserError(
-                f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
-                f"env {env.name} is {env.domain}_{env.task}"
-            )
-        step = ws.load_policy()
-        metadata = {
-            "source": str(ws.run_dir),
-            "checkpoint_step": step,
-            "algo": str(ws.cfg.algo.name),
-        }
-        out = Path(args.out) if args.out else Path(args.run) / PIXEL_DEMOS_FILE
-        seed = int(ws.cfg.seed) + DEMO_SEED_OFFSET
-        return (
-            partial(ws.agent.act, eval_mode=True),
-            protocol,
-            seed,
-            metadata | {"state_env": str(env.name)},
-            out,
-        )
-    from gac.experts import ACTOR_FILE, EXPERTS_DIR, expert_info, load_expert_policy
-
-    state_env = str(args.expert)
-    info = expert_info(state_env)  # a clear error if none is shipped
-    protocol = pixel_protocol(state_env, CONF_DIR)
-    metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE), "state_env": state_env}
-    default = Path("outputs") / "demos" / f"{protocol.env_name}_{num_episodes}.pt"
-    out = Path(args.out) if args.out else default
-    seed = int(info["seed"]) + DEMO_SEED_OFFSET
-    return load_expert_policy(state_env).act, protocol, seed, metadata, out
-
-
 def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
     """`gac-demos pixels=true run=... | expert=...`: a state expert, pixels recorded."""
     from gac.data.demos import save_demonstrations
     from gac.data.pixel_demos import make_pixel_demonstrations
+    from gac.workspaces.rl import pixel_demo_source
 
     if args.ship:
         raise UserError("ship=true ships a state expert; it does not take pixels=true")
     if not args.run and not args.expert:
         raise UserError("pixels=true takes run=<state expert run dir> or expert=<env name>")
     max_steps = None if args.max_steps is None else integer(args.max_steps, "max_steps")
-    policy, protocol, seed, metadata, out = _pixel_source(args, num_episodes)
+    policy, protocol, seed, metadata = pixel_demo_source(args.run, args.expert, CONF_DIR)
+    if args.out:
+        out = Path(args.out)
+    elif args.run:
+        out = Path(args.run) / PIXEL_DEMOS_FILE
+    else:
+        out = Path("outputs") / "demos" / f"{protocol.env_name}_{num_episodes}.pt"
     demos = make_pixel_demonstrations(policy, protocol, num_episodes, seed, metadata, max_steps)
     path = save_demonstrations(out, demos)
     returns = demos.episode_returns
@@ -407,63 +356,6 @@ def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
         f"wrote {path}: {demos.num_episodes} episodes, returns mean {returns.mean():.1f} "
         f"({returns.min():.1f}, {returns.max():.1f})"
     )
-
-
-# gac-transfer's modes and the algo config each runs: the reward re-optimised from scratch, the
-# same from the source's own SAC, or DIRECT (the source's policy, no training).
-TRANSFER_MODES = {"reward": "transfer", "finetune": "transfer_finetune", "direct": "direct"}
-
-
-def transfer_overrides(args: DictConfig, extra: list[str]) -> list[str]:
-    """The `gac-train` overrides of a transfer run (see `transfer`)."""
-    from gac.algos.transfer import source_config
-    from gac.experts import expert_info, expert_source_env
-
-    if args.mode not in TRANSFER_MODES:
-        raise UserError(f"mode must be one of {', '.join(TRANSFER_MODES)}; got {args.mode!r}")
-    if (expert_env := expert_source_env(args.run)) is not None:  # DIRECT from a shipped expert
-        if args.mode != "direct":
-            raise UserError(
-                f"run={args.run} is a shipped expert: a policy (mode=direct), no learned reward"
-                " to transfer"
-            )
-        info = expert_info(expert_env)
-        source: Path | str = args.run
-        src = {"rl": {"name": info["rl"]}, "seed": 0, "algo": {"name": "expert"}}
-    else:
-        source = Path(args.run).resolve()
-        src = source_config(source)
-        if src["env"].get("family") != "dmc":
-            raise UserError(f"transfer source {source} is not a DMC run")
-    if args.env in (None, ""):  # re-optimisation in the source's own env: the reward's test
-        if expert_env is not None:
-            raise UserError(f"run={args.run} is a shipped expert: name its target env=...")
-        args.env = str(src["env"]["name"])
-    target = Path(CONF_DIR) / "env" / f"{args.env}.yaml"
-    if not target.is_file():
-        options = sorted(p.stem for p in (Path(CONF_DIR) / "env").glob("*.yaml"))
-        raise UserError(f"unknown env {args.env!r}; options: {', '.join(options)}")
-    if OmegaConf.load(target).get("family") != "dmc":
-        raise UserError(f"transfer target {args.env!r} is not a DMC env")
-    algo = TRANSFER_MODES[args.mode]
-    overrides = [
-        f"env={args.env}",
-        f"algo={algo}",
-        f"algo.source={source}",
-        f"rl={src['rl']['name']}",
-    ]
-    overrides.append(f"seed={args.seed if args.seed is not None else src['seed']}")
-    protocol = any(o.startswith(("experiment=", "+experiment=")) for o in extra)
-    if args.mode == "direct":  # one episode of acting, then the final evaluation
-        overrides.append("num_steps=1000")
-    elif args.num_steps or not protocol:  # else the experiment's budget
-        overrides.append(f"num_steps={args.num_steps or src['num_steps']}")
-    if not any(o.startswith("hydra.run.dir=") for o in extra):
-        overrides.append(
-            f"hydra.run.dir=outputs/transfer/{args.env}/{src['algo']['name']}"
-            "/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}"
-        )
-    return overrides + extra
 
 
 def check_overrides(overrides: list[str]) -> None:
@@ -493,19 +385,14 @@ def transfer() -> None:
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
     shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
     gac-evaluate and gac-report treat it as any run."""
+    from gac.transfer_run import TRANSFER_ARGS, split_argv, transfer_overrides
+
     print_usage_on_help(transfer)
-    own = ("run", "env", "num_steps", "seed", "mode")
-    argv = sys.argv[1:]
-    mine = [a for a in argv if a.split("=", 1)[0] in own]
-    extra = [a for a in argv if a not in mine]
+    mine, extra = split_argv(sys.argv[1:])
 
     def build() -> list[str]:
-        args = parse_args(
-            mine,
-            ("run",),
-            {"run": None, "env": None, "num_steps": None, "seed": None, "mode": "reward"},
-        )
-        overrides = transfer_overrides(args, extra)
+        args = parse_args(mine, ("run",), TRANSFER_ARGS)
+        overrides = transfer_overrides(args, extra, CONF_DIR)
         check_overrides(overrides)
         return overrides
 
@@ -541,49 +428,12 @@ def report() -> None:
 # ----- gac-counterfactual -------------------------------------------------------------------
 @hydra.main(config_path=CONF_DIR, config_name="counterfactual", version_base="1.3")
 def _counterfactual(cfg: DictConfig) -> None:
-    run_reporting_errors(lambda: run_counterfactual(cfg), setup=True)
+    from gac.workspaces.kw import run_counterfactual
 
-
-def run_counterfactual(cfg: DictConfig) -> None:
-    """Eq. 9 predictions from `cfg.theta` (true, or a KW run's theta.json) against re-solves."""
-    from gac.envs.kw.counterfactual import run
-    from gac.workspaces.kw import model_from_cfg, true_theta
-
-    out_dir = Path(HydraConfig.get().runtime.output_dir)
-    model = model_from_cfg(cfg.env)
-    if cfg.theta is True or str(cfg.theta).lower() == "true":
-        theta = true_theta(model, cfg.env)
-    else:
-        path = Path(str(cfg.theta)) / THETA_FILE
-        if not path.is_file():
-            raise UserError(f"theta={cfg.theta}: no theta.json there (use theta=true)")
-        theta = np.array(json.loads(path.read_text())["theta_hat"])
-        if len(theta) != model.num_params:
-            raise UserError(f"{path}: {len(theta)} parameters, the model has {model.num_params}")
-    atomic_write_text(out_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(cfg, resolve=True))
-    # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
-    truth = true_theta(model, cfg.env)
-    protocol = {
-        "command": "gac-counterfactual " + " ".join(HydraConfig.get().overrides.task),
-        "env": OmegaConf.to_container(cfg.env, resolve=True),
-        "theta": str(cfg.theta),
-        "scenarios": list(cfg.scenarios),
-        "amounts": list(cfg.amounts),
-        "sweep": list(cfg.sweep),
-    }
-    out = run(
-        model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth,
-        protocol=protocol,
-    )  # fmt: skip
-    for res in out["results"]:
-        for r in res["subsidies"]:
-            print(
-                f"{res['scenario']:>8} {r['amount']:>7.0f}: schooling "
-                f"{r['predicted']['schooling']:.3f} pred vs {r['resolved']['schooling']:.3f} "
-                f"true; military {r['predicted']['military']:.3f} vs "
-                f"{r['resolved']['military']:.3f}; max share err {r['share_max_abs_error']:.4f}"
-            )
-    print(f"wrote {out_dir}")
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
+    command = "gac-counterfactual " + " ".join(hydra_cfg.overrides.task)
+    run_reporting_errors(lambda: run_counterfactual(cfg, out_dir, command), setup=True)
 
 
 def counterfactual() -> None:

@@ -24,14 +24,15 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.algos.kw.build import EstimatorContext
 from gac.algos.kw.estimators import AdamState, KWProblem
-from gac.checkpoint import atomic_write_json
+from gac.checkpoint import atomic_write_json, atomic_write_text
 from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos, save_demos, simulate
 from gac.envs.kw.solve import KWModel, make_model, solve
-from gac.run_dir import KW_DEMOS_FILE, THETA_FILE
+from gac.errors import UserError
+from gac.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
 from gac.workspace import NotAvailableError, Workspace
 
 
@@ -70,6 +71,54 @@ def true_theta(model: KWModel, env: DictConfig) -> np.ndarray:
     if isinstance(edits, DictConfig):
         edits = OmegaConf.to_container(edits, resolve=True)
     return edit_theta(model.params.theta, model.params.names, edits)
+
+
+def counterfactual_theta(model: KWModel, cfg: DictConfig) -> np.ndarray:
+    """The theta `gac-counterfactual` predicts from: the truth (`theta=true`) or a KW run's
+    estimate (`theta=<run dir>`: its theta.json)."""
+    if cfg.theta is True or str(cfg.theta).lower() == "true":
+        return true_theta(model, cfg.env)
+    path = Path(str(cfg.theta)) / THETA_FILE
+    if not path.is_file():
+        raise UserError(f"theta={cfg.theta}: no {THETA_FILE} there (use theta=true)")
+    theta = np.array(json.loads(path.read_text())["theta_hat"])
+    if len(theta) != model.num_params:
+        raise UserError(f"{path}: {len(theta)} parameters, the model has {model.num_params}")
+    return theta
+
+
+def run_counterfactual(cfg: DictConfig, out_dir: Path, command: str) -> None:
+    """`gac-counterfactual`: Eq. 9 predictions from `cfg.theta` (true, or a KW run's theta.json)
+    against re-solves (`gac.envs.kw.counterfactual.run`), written to `out_dir` with its resolved
+    config; `command` is recorded in the protocol. Prints a line per scenario and amount."""
+    from gac.envs.kw.counterfactual import run
+
+    model = model_from_cfg(cfg.env)
+    theta = counterfactual_theta(model, cfg)
+    atomic_write_text(out_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(cfg, resolve=True))
+    # Predict from theta (true or estimated); the re-solved truth is always the env's theta.
+    truth = true_theta(model, cfg.env)
+    protocol = {
+        "command": command,
+        "env": OmegaConf.to_container(cfg.env, resolve=True),
+        "theta": str(cfg.theta),
+        "scenarios": list(cfg.scenarios),
+        "amounts": list(cfg.amounts),
+        "sweep": list(cfg.sweep),
+    }
+    out = run(
+        model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth,
+        protocol=protocol,
+    )  # fmt: skip
+    for res in out["results"]:
+        for r in res["subsidies"]:
+            print(
+                f"{res['scenario']:>8} {r['amount']:>7.0f}: schooling "
+                f"{r['predicted']['schooling']:.3f} pred vs {r['resolved']['schooling']:.3f} "
+                f"true; military {r['predicted']['military']:.3f} vs "
+                f"{r['resolved']['military']:.3f}; max share err {r['share_max_abs_error']:.4f}"
+            )
+    print(f"wrote {out_dir}")
 
 
 def free_scale(model: KWModel, free: str) -> np.ndarray:

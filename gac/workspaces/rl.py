@@ -13,14 +13,26 @@ and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval
 `checkpoints/final.pt` at the end. A run that finds `latest.pt` resumes from it: step counters,
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
+
+Preemption (SIGTERM / SIGUSR1 / SIGUSR2, gac.preemption) stops the loop at the next agent step
+boundary, at an episode end or in the middle of one. Mid-episode, `latest.pt` also holds the
+episode in progress (`episode_in_progress`, see `snapshot_episode`: the env chain's
+`get_state()`, the current time step, the episode's return and length so far), and the resumed
+loop continues that episode, so the run's records and final checkpoint are those of an
+uninterrupted run, bit for bit (states and pixels alike: a pixel env's snapshot holds its stacked
+frames). Only a preemption checkpoints mid-episode; a checkpoint without the key (the regular
+cadence, earlier runs) resumes at an episode start.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+import dm_env
 import numpy as np
 import torch
 from hydra.errors import InstantiationException
@@ -31,13 +43,21 @@ from tqdm import tqdm
 from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
+from gac.data.pixel_demos import PixelProtocol, pixel_protocol
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
 from gac.errors import UserError
-from gac.experts import describe_source, shipped_demonstrations
+from gac.experts import (
+    ACTOR_FILE,
+    EXPERTS_DIR,
+    describe_source,
+    expert_info,
+    load_expert_policy,
+    shipped_demonstrations,
+)
 from gac.guard import check_metrics
-from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path
-from gac.workspace import NotAvailableError, Workspace
+from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, read_run_config
+from gac.workspace import NotAvailableError, Workspace, make_workspace
 
 # Seed offsets keep training, evaluation and demonstration episodes apart.
 EVAL_SEED_OFFSET = 100_000
@@ -71,6 +91,8 @@ class DMCWorkspace(Workspace):
             self.replay = ReplayBuffer(self.obs_shape, self.action_dim, capacity)
         self.episode = 0
         self.last_eval: dict[str, float] = {}  # the latest eval/* metrics (kept in checkpoints)
+        # the episode a preemption interrupted (`snapshot_episode`), until the loop resumes it
+        self.episode_in_progress: dict[str, Any] | None = None
         self.update_start_step = int(cfg.rl.seed_steps)
 
     # ----- construction -------------------------------------------------------------------
@@ -141,7 +163,8 @@ class DMCWorkspace(Workspace):
 
     # ----- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        """Everything a resumed run needs; the replay only when `rl.save_replay`."""
+        """Everything a resumed run needs; the replay only when `rl.save_replay`, the episode in
+        progress only when a preemption stopped the loop mid-episode."""
         state = {
             "episode": self.episode,
             "last_eval": dict(self.last_eval),
@@ -151,6 +174,8 @@ class DMCWorkspace(Workspace):
         }
         if self.cfg.rl.get("save_replay", True):
             state["replay"] = self.replay.state_dict()
+        if self.episode_in_progress is not None:
+            state["episode_in_progress"] = self.episode_in_progress
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -159,6 +184,7 @@ class DMCWorkspace(Workspace):
         self.agent.load_state_dict(state["agent"])
         self.rng.bit_generator.state = state["rng"]
         random_state(self.env).set_state(state["env_random"])
+        self.episode_in_progress = state.get("episode_in_progress")  # absent: an episode start
         if "replay" in state:
             self.replay.load_state_dict(state["replay"])
         else:  # replay not saved: refill it with fresh random steps before updating again
@@ -182,6 +208,10 @@ class DMCWorkspace(Workspace):
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
         time_step = None  # episodes start at the top of the loop, so a run that stops at an
         episode_reward, episode_length = 0.0, 0  # episode end and one extended from there agree
+        if self.episode_in_progress is not None:  # resumed from a mid-episode preemption
+            restored = self.restore_episode(self.episode_in_progress)
+            time_step, episode_reward, episode_length, next_checkpoint, update_metrics = restored
+            self.episode_in_progress = None
         start_time, start_step = time.perf_counter(), self.step
         while self.step < num_steps:
             if time_step is None or time_step.last():
@@ -233,6 +263,11 @@ class DMCWorkspace(Workspace):
                     self.save()
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
                 self.preemption_point()
+            elif self.guard.requested is not None:  # mid-episode: stop now, keep the episode
+                self.episode_in_progress = self.snapshot_episode(
+                    time_step, episode_reward, episode_length, next_checkpoint, update_metrics
+                )
+                self.preemption_point()
         bar.close()
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:
@@ -241,6 +276,54 @@ class DMCWorkspace(Workspace):
         self.save_final()
         self.agent.save_reward(self.run_dir / REWARD_FILE)  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
+
+    def snapshot_episode(
+        self,
+        time_step: dm_env.TimeStep,
+        episode_reward: float,
+        episode_length: int,
+        next_checkpoint: int,
+        update_metrics: dict[str, float],
+    ) -> dict[str, Any]:
+        """The episode in progress and the loop's variables, as plain containers of numbers and
+        numeric arrays (a checkpoint entry): `env` (`self.env.get_state()`, see
+        gac.envs.wrappers), the current `time_step` (its observation `obs[D]` or
+        `[K*C, H, W]` as the agent sees it), the return and length so far, the step of the next
+        regular checkpoint and the latest update's metrics (logged at the next log step)."""
+        return {
+            "env": self.env.get_state(),
+            "time_step": {
+                "step_type": int(time_step.step_type),
+                "reward": float(time_step.reward),
+                "discount": float(time_step.discount),
+                "observation": np.array(time_step.observation),
+            },
+            "episode_reward": float(episode_reward),
+            "episode_length": int(episode_length),
+            "next_checkpoint": int(next_checkpoint),
+            "update_metrics": dict(update_metrics),
+        }
+
+    def restore_episode(
+        self, episode: dict[str, Any]
+    ) -> tuple[dm_env.TimeStep, float, int, int, dict[str, float]]:
+        """Put `snapshot_episode`'s env state back; returns the loop's variables (time_step,
+        episode_reward, episode_length, next_checkpoint, update_metrics)."""
+        self.env.set_state(episode["env"])
+        saved = episode["time_step"]
+        time_step = dm_env.TimeStep(
+            step_type=dm_env.StepType(int(saved["step_type"])),
+            reward=float(saved["reward"]),
+            discount=float(saved["discount"]),
+            observation=np.array(saved["observation"]),
+        )
+        return (
+            time_step,
+            float(episode["episode_reward"]),
+            int(episode["episode_length"]),
+            int(episode["next_checkpoint"]),
+            dict(episode["update_metrics"]),
+        )
 
     def num_eval_episodes(self, step: int) -> int:
         """Episodes of the evaluation at `step`: `rl.num_final_eval_episodes` at the last step
@@ -415,3 +498,48 @@ class DMCWorkspace(Workspace):
             },
         )
         return save_demonstrations(path, demos)
+
+
+class PixelDemoSource(NamedTuple):
+    """A state expert whose episodes `gac-demos pixels=true` records as pixels."""
+
+    policy: Callable[[np.ndarray], np.ndarray]  # flattened state [D] -> action [A], deterministic
+    protocol: PixelProtocol  # the pixel env's (conf/env/<env>_pixels.yaml)
+    seed: int  # of the demonstrations: the expert's seed + DEMO_SEED_OFFSET
+    metadata: dict[str, Any]  # recorded in the demonstrations file
+
+
+def pixel_demo_source(run: str | None, expert: str | None, conf_dir: str | Path) -> PixelDemoSource:
+    """The state expert of `gac-demos pixels=true`: a DMC state run's own policy (`run`: its
+    directory; final, else latest checkpoint) or a shipped expert (`expert`: its env name), with
+    the pixel protocol of its env in `conf_dir`."""
+    if run:
+        cfg = read_run_config(run)
+        env = cfg.env
+        if env.get("family") != "dmc" or env.get("from_pixels", False):
+            kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
+            raise UserError(
+                f"pixels=true takes a DMC state run; {run} is a {kind} run (env={env.name})"
+            )
+        protocol = pixel_protocol(str(env.name), conf_dir)
+        if (protocol.domain, protocol.task) != (env.domain, env.task):
+            raise UserError(
+                f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
+                f"env {env.name} is {env.domain}_{env.task}"
+            )
+        ws = make_workspace(cfg, run)
+        step = ws.load_policy()
+        metadata = {
+            "source": str(ws.run_dir),
+            "checkpoint_step": step,
+            "algo": str(cfg.algo.name),
+            "state_env": str(env.name),
+        }
+        policy = partial(ws.agent.act, eval_mode=True)
+        return PixelDemoSource(policy, protocol, int(cfg.seed) + DEMO_SEED_OFFSET, metadata)
+    state_env = str(expert)
+    info = expert_info(state_env)  # a clear error if none is shipped
+    protocol = pixel_protocol(state_env, conf_dir)
+    metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE), "state_env": state_env}
+    seed = int(info["seed"]) + DEMO_SEED_OFFSET
+    return PixelDemoSource(load_expert_policy(state_env).act, protocol, seed, metadata)

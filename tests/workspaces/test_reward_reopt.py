@@ -12,9 +12,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from gac.cli import transfer_overrides
+from gac.transfer_run import transfer_overrides
 from gac.workspace import make_workspace
-from tests.conftest import compose_train
+from tests.conftest import CONF_DIR, compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 REOPT = ["env=mock_reach", "experiment=smoke", "num_steps=300", "progress=false"]
@@ -46,12 +46,14 @@ def _args(source: Path, **given) -> OmegaConf:
 
 
 def test_without_env_the_reward_is_re_optimised_in_the_source_env(gac_source) -> None:
-    overrides = transfer_overrides(_args(gac_source), [])
+    overrides = transfer_overrides(_args(gac_source), [], CONF_DIR)
     assert "env=mock_reach" in overrides and "algo=transfer" in overrides
     assert "num_steps=300" in overrides  # the source's budget by default
-    with_protocol = transfer_overrides(_args(gac_source), ["experiment=reward_reopt_cpu"])
+    with_protocol = transfer_overrides(_args(gac_source), ["experiment=reward_reopt_cpu"], CONF_DIR)
     assert not any(o.startswith("num_steps=") for o in with_protocol)  # the protocol's budget
-    given = transfer_overrides(_args(gac_source, num_steps=50), ["experiment=reward_reopt_cpu"])
+    given = transfer_overrides(
+        _args(gac_source, num_steps=50), ["experiment=reward_reopt_cpu"], CONF_DIR
+    )
     assert "num_steps=50" in given
 
 

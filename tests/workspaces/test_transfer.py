@@ -267,11 +267,12 @@ def test_finetune_starts_from_the_source_sac_and_keeps_the_reward_frozen(tmp_pat
 def test_gac_transfer_modes_pick_their_algo(sources) -> None:
     from omegaconf import OmegaConf
 
-    from gac.cli import transfer_overrides
+    from gac.transfer_run import transfer_overrides
+    from tests.conftest import CONF_DIR
 
     for mode, algo in (("reward", "transfer"), ("finetune", "transfer_finetune")):
         args = OmegaConf.create(
             {"run": str(sources["gac"]), "env": "mock_reach", "mode": mode, "num_steps": None,
              "seed": None}
         )  # fmt: skip
-        assert f"algo={algo}" in transfer_overrides(args, [])
+        assert f"algo={algo}" in transfer_overrides(args, [], CONF_DIR)
