@@ -8,6 +8,7 @@ trainings, wandb) and `slow`."""
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 import os
@@ -63,10 +64,18 @@ SCORE = {
 }
 
 
+_COMPOSED: dict[tuple[str, ...], DictConfig] = {}
+
+
 def compose_train(overrides: list[str]) -> DictConfig:
-    """The `gac-train` config for `overrides`, without the hydra section."""
-    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
-        return compose(config_name="train", overrides=overrides)
+    """The `gac-train` config for `overrides`, without the hydra section. Composing takes a
+    fifth of a second and many tests compose the same overrides: each list is composed once
+    per session, and every call gets its own deep copy."""
+    key = tuple(overrides)
+    if key not in _COMPOSED:
+        with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+            _COMPOSED[key] = compose(config_name="train", overrides=list(overrides))
+    return copy.deepcopy(_COMPOSED[key])
 
 
 def random_replay(num: int = 256, seed: int = 0) -> ReplayBuffer:
@@ -145,6 +154,17 @@ class CliResult(NamedTuple):
     stderr: str
 
 
+def _flush_handlers(handler_refs=()) -> None:
+    """`logging.shutdown` without the closing: flush the (weakly referenced) handlers and leave
+    their streams open."""
+    for ref in handler_refs:
+        try:
+            if (handler := ref()) is not None:
+                handler.flush()
+        except (OSError, ValueError):
+            pass
+
+
 @pytest.fixture
 def cli(monkeypatch, capsys):
     """Run a console script's entry point (pyproject's [project.scripts]) in this process:
@@ -165,6 +185,9 @@ def cli(monkeypatch, capsys):
                 patch.chdir(cwd)
             for key, value in (env or {}).items():
                 patch.setenv(key, value)
+            # Hydra's dictConfig "shuts down" every live handler; in the test process one of
+            # them (absl's, from dm_control) would close the stream pytest writes to.
+            patch.setattr(logging, "shutdown", _flush_handlers)
             root = logging.getLogger()
             handlers, level = root.handlers[:], root.level
             code = 0

@@ -83,6 +83,7 @@ def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, cons
 KW_SCIPY_BUDGET = {"mle": 200, "msm": 40, "msm_powell": 40}  # mle converges before 200
 
 
+@pytest.mark.integration  # three KW runs to convergence, each twice
 @pytest.mark.parametrize("algo", sorted(KW_SCIPY))
 def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, algo) -> None:
     """The bug this guards: L-BFGS (mle) and MSM's optimizer ran whole inside scipy and only then

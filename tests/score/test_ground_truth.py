@@ -73,6 +73,7 @@ def test_offline_converges_to_behaviour_q_gradient(problem, buffer) -> None:
     assert relative_error(g, exact_q_gradient(problem, problem.soft_optimal)) > 0.15
 
 
+@pytest.mark.integration  # a 1500-iteration convergence run
 def test_online_expected_converges_to_soft_optimal_q_gradient_and_score(problem, buffer) -> None:
     """a' ~ pi* taken in exact expectation; the score net regresses Eq. 5 with E_{a'~pi*}."""
     run, _, error = run_mode(problem, buffer, "online_expected", use_score_net=True)
@@ -84,12 +85,14 @@ def test_online_expected_converges_to_soft_optimal_q_gradient_and_score(problem,
     assert relative_error(s, exact_score) < BOUND_SCORE
 
 
+@pytest.mark.integration  # a 1500-iteration convergence run
 def test_online_sampled_next_actions(problem, buffer) -> None:
     """a' ~ pi* sampled (one sample per transition): looser bound for the extra noise."""
     _, _, error = run_mode(problem, buffer, "online_sampled")
     assert error < BOUND_SAMPLED
 
 
+@pytest.mark.integration  # a 1500-iteration convergence run
 def test_with_rl_step_tracks_the_improving_policy(problem, buffer) -> None:
     """Algorithm 2 with an RL step (one soft Bellman backup per iteration, pi from uniform):
     g_psi follows the improving pi to the soft-optimal Q-gradient."""

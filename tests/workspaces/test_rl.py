@@ -47,6 +47,7 @@ def test_every_env_config_composes_with_sac(name: str) -> None:
     assert (paper.rl.seed_steps, paper.algo.dmc.init_temperature) == (5000, 0.01)  # the authors'
 
 
+@pytest.mark.integration  # a training run to a return threshold
 def test_sac_solves_the_mock_task(tmp_path: Path) -> None:
     """Threshold: eval return >= 45 of a best possible ~49 after 1500 steps; the zero action
     policy gets ~37 (50 E[1 - |g|], g uniform on [-1, 1])."""
@@ -190,6 +191,7 @@ def test_agents_that_ask_receive_demonstrations(tmp_path: Path) -> None:
         DMCWorkspace(cfg, tmp_path / "imitator2")
 
 
+@pytest.mark.integration  # a full 1000-step dm_control episode
 def test_one_dm_control_episode_end_to_end(tmp_path: Path) -> None:
     cfg = compose_train(
         ["env=cartpole_swingup", "algo=sac", "experiment=smoke", "num_steps=1000"]

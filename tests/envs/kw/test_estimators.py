@@ -234,6 +234,7 @@ def test_each_estimator_identifies_the_reward_on_a_small_problem(tmp_path, algo,
         assert not any("msm" in key for key in saved)
 
 
+@pytest.mark.integration  # the identification problem's size
 def test_same_seed_same_metrics_and_resume(tmp_path):
     cfg = _cfg("gac", "num_steps=20", "env.eval_every=10")
     a = KWWorkspace(cfg, tmp_path / "a").train()
