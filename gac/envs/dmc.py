@@ -6,7 +6,8 @@
     (84x84x3 frames, 3 stacked, action repeat 2; Yarats et al., 2022);
 and whose actions are float32 in [-1, 1]^A (rescaled to the task's bounds). Episodes last
 1000 simulator steps (1000 / action_repeat agent steps); the time limit gives
-`step_type=LAST` with `discount=1`, i.e. it is *not* a terminal state. The domain `mock`
+`step_type=LAST` with `discount=1`, i.e. it is *not* a terminal state. `env.get_state()` /
+`env.set_state()` snapshot an episode in progress (`gac.envs.wrappers`). The domain `mock`
 (task `reach`) is a tiny pure-numpy env for fast tests (`gac.envs.mock`).
 """
 
@@ -62,6 +63,7 @@ def make_env(
         env = suite.load(domain, task, task_kwargs={"random": int(seed)})
         if factors:
             apply_perturbation(env.physics, **factors)
+        env = wrappers.ControlState(env)
     env = wrappers.ActionRepeat(env, action_repeat)
     env = wrappers.ActionRescale(env)
     env = wrappers.ActionCheck(env)

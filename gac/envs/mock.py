@@ -5,11 +5,14 @@ episode. Observation `obs = [x, g]` (dict with one key, like dm_control). Action
 `x <- clip(x + 0.25 a, -1, 1)`. Reward `1 - min(|x - g|, 1)` in [0, 1] after each step.
 Episodes end by time limit after `episode_length` steps (`discount=1`, not terminal), so the best
 return is close to `episode_length` and a uniformly random policy gets about half of it.
+`get_state()` / `set_state()` snapshot an episode in progress, as `gac.envs.wrappers` does for
+dm_control envs.
 """
 
 from __future__ import annotations
 
 import collections
+from typing import Any
 
 import dm_env
 import numpy as np
@@ -50,6 +53,22 @@ class ReachEnv(dm_env.Environment):
             self._needs_reset = True
             return dm_env.truncation(reward, self._observation())  # time limit: discount 1
         return dm_env.transition(reward, self._observation())
+
+    def get_state(self) -> dict[str, Any]:
+        """Position, goal, time, whether the next step resets, and the RandomState."""
+        return {
+            "x": self._x,
+            "goal": self._goal,
+            "t": self._t,
+            "needs_reset": self._needs_reset,
+            "random": self.random.get_state(legacy=False),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore `get_state()`."""
+        self._x, self._goal = float(state["x"]), float(state["goal"])
+        self._t, self._needs_reset = int(state["t"]), bool(state["needs_reset"])
+        self.random.set_state(state["random"])
 
     def observation_spec(self) -> collections.OrderedDict:
         return collections.OrderedDict(state=specs.Array((2,), np.float64, name="state"))

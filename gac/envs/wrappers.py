@@ -4,6 +4,13 @@ Every wrapper keeps the `dm_env.Environment` interface (`reset`, `step`, `observ
 `action_spec`) and forwards unknown attributes to the environment it wraps, so `env.physics`
 and `env.task` still reach the dm_control environment at the bottom of the chain.
 
+Snapshots: `get_state()` returns everything the chain needs to continue an episode exactly as it
+would have gone on, as tensors-free plain containers of numbers and numeric numpy arrays (a
+checkpoint loads them with `torch.load(weights_only=True)`); `set_state(state)` puts it back
+into an env built the same way. A wrapper that keeps nothing between steps forwards both; one
+that does (`FrameStack`) nests the inner state under `"env"` beside its own. The bottom of the
+chain is `ControlState` (a dm_control env) or the mock, which implements both itself.
+
 Time limits: dm_control ends an episode at its time limit with `step_type=LAST` and
 `discount=1.0`; only a true terminal state has `discount=0.0`. The wrappers keep that
 distinction so learners bootstrap through time limits.
@@ -37,10 +44,93 @@ class Wrapper(dm_env.Environment):
     def action_spec(self) -> specs.BoundedArray:
         return self.env.action_spec()
 
+    def get_state(self) -> dict[str, Any]:
+        """The chain's state mid-episode (this wrapper keeps none of its own)."""
+        return self.env.get_state()
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore `get_state()`."""
+        self.env.set_state(state)
+
     def __getattr__(self, name: str) -> Any:
         if name == "env":  # not set yet (e.g. during unpickling): avoid infinite recursion
             raise AttributeError(name)
         return getattr(self.env, name)
+
+
+class ControlState(Wrapper):
+    """`get_state` / `set_state` for a dm_control `control.Environment` (the bottom of the chain).
+
+    The state is
+      - the MuJoCo integration state (`physics.get_state(sig=mjSTATE_INTEGRATION)`: time, qpos,
+        qvel, act, the solver's warm start, ctrl, applied forces, mocap, equality flags). The
+        plain `physics.get_state()` (qpos, qvel, act) is not enough: cheetah, walker and
+        quadruped then drift in the last bits within a few steps;
+      - the model arrays the suite's tasks rewrite at each episode start (`EPISODE_MODEL_FIELDS`:
+        fish's, reacher's and swimmer's targets, finger turn's target site, point_mass's
+        wrapping, quadruped escape's terrain);
+      - the task's RandomState and the time limit's counters (`_step_count`, `_reset_next_step`).
+    Restoring ends with `physics.forward()`, so every derived quantity (`mj_step1`'s, which a
+    legacy Euler step reuses) is as the uninterrupted run had it.
+
+    Limit: a task that keeps other per-episode state (Python attributes, other model arrays) is
+    not covered; no suite task of gac's env configs does (cheetah's and hopper's
+    `_timeout_progress` is written, never read).
+    """
+
+    EPISODE_MODEL_FIELDS = (
+        "geom_pos",
+        "geom_size",
+        "site_pos",
+        "site_size",
+        "light_pos",
+        "wrap_prm",
+        "hfield_data",
+    )
+
+    def get_state(self) -> dict[str, Any]:
+        env, model = self.env, self.env.physics.model
+        return {
+            "physics": env.physics.get_state(sig=_integration_state()),
+            "model": {k: np.array(getattr(model, k)) for k in self.EPISODE_MODEL_FIELDS},
+            "task_random": random_state_to_dict(env.task.random),
+            "step_count": int(env._step_count),
+            "reset_next_step": bool(env._reset_next_step),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        env, physics = self.env, self.env.physics
+        for key, value in state["model"].items():
+            getattr(physics.model, key)[...] = value
+        contexts = physics._contexts  # a renderer's, if one was made (`.contexts` makes one)
+        if contexts and physics.model.nhfield:  # it holds its own copy of the terrain
+            import mujoco
+
+            with contexts.gl.make_current() as ctx:
+                for i in range(physics.model.nhfield):
+                    ctx.call(mujoco.mjr_uploadHField, physics.model.ptr, contexts.mujoco.ptr, i)
+        physics.set_state(np.asarray(state["physics"], np.float64), sig=_integration_state())
+        physics.forward()
+        random_state_from_dict(env.task.random, state["task_random"])
+        env._step_count = int(state["step_count"])
+        env._reset_next_step = bool(state["reset_next_step"])
+
+
+def _integration_state() -> int:
+    """MuJoCo's `mjSTATE_INTEGRATION` (imported here: gac.envs.dmc sets MUJOCO_GL first)."""
+    import mujoco
+
+    return int(mujoco.mjtState.mjSTATE_INTEGRATION)
+
+
+def random_state_to_dict(random: np.random.RandomState) -> dict[str, Any]:
+    """A RandomState's state as a dict of a str, numbers and a uint32 array (checkpoint-safe)."""
+    return random.get_state(legacy=False)
+
+
+def random_state_from_dict(random: np.random.RandomState, state: dict[str, Any]) -> None:
+    """Restore `random_state_to_dict` into `random`."""
+    random.set_state(state)
 
 
 class ActionRepeat(Wrapper):
@@ -193,3 +283,16 @@ class FrameStack(Wrapper):
 
     def observation_spec(self) -> specs.BoundedArray:
         return self._spec
+
+    def get_state(self) -> dict[str, Any]:
+        """The stacked frames themselves `frames[num_frames, C, H, W]` (oldest first) beside
+        the inner state: the frames of past steps cannot be rendered again."""
+        return {"env": self.env.get_state(), "frames": np.stack(list(self._frames))}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        frames = np.asarray(state["frames"])
+        if len(frames) != self.num_frames:
+            raise ValueError(f"{len(frames)} frames saved, the stack holds {self.num_frames}")
+        self.env.set_state(state["env"])
+        self._frames.clear()
+        self._frames.extend(np.ascontiguousarray(f) for f in frames)
