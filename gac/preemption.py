@@ -4,12 +4,13 @@ before a time limit; SIGUSR2 is submitit's preemption / time-out signal, sent by
 consistent point.
 
 `PreemptionGuard` installs the handlers for the duration of a run and remembers the ones it
-replaced. The Workspace asks `requested` at its checkpoint points (every step for tabular and
-KW runs, every episode end for DMC runs: at most one episode after the signal), saves
-`latest.pt` and raises `Preempted`. The CLI then hands the signal to the handler that was there
-before (submitit's: on SIGUSR2 it requeues the job and exits, locally with code 144; on SIGTERM
-it only logs) or exits with `PREEMPTED_EXIT` (143, as a SIGTERM-killed process); the requeued
-or rerun job resumes from the checkpoint.
+replaced. The Workspace asks `requested` at its checkpoint points (every step for tabular and KW
+runs, every agent step for DMC runs: mid-episode the checkpoint also holds the episode in
+progress, gac.workspaces.rl), saves `latest.pt` and raises `Preempted`: within one step of the
+signal. The CLI then hands the signal to the handler that was there before (submitit's: on
+SIGUSR2 it requeues the job and exits, locally with code 144; on SIGTERM it only logs) or exits
+with `PREEMPTED_EXIT` (143, as a SIGTERM-killed process); the requeued or rerun job resumes from
+the checkpoint.
 """
 
 from __future__ import annotations

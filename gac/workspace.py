@@ -18,7 +18,8 @@ The base class owns everything about a run directory, once for all families:
   - `train()`: the template around the family's `train_loop()`; `metrics.json` gets
     `status: finished`, or on divergence `status: diverged` with the step and the quantity;
   - `preemption_point()`: on SIGTERM / SIGUSR1 / SIGUSR2 (gac.preemption) the loop checkpoints
-    at its next such point and stops (`status: preempted`); a rerun or requeued job resumes.
+    at its next such point (the next step: a DMC loop mid-episode first puts the episode in
+    progress into its state) and stops (`status: preempted`); a rerun or requeued job resumes.
 Subclasses supply `state_dict()` / `load_state_dict()` (their own state, with `self.step`
 restored by the base) and `train_loop()`.
 """

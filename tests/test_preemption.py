@@ -1,5 +1,6 @@
 """Preemption-safe runs: SIGTERM / SIGUSR1 make a run checkpoint at its next consistent point
-and exit 143 (`status: preempted`); the rerun resumes and ends as an uninterrupted run."""
+and exit 143 (`status: preempted`); the rerun resumes and ends as an uninterrupted run (a DMC
+run mid-episode in detail: tests/workspaces/test_preempt_mid_episode.py)."""
 
 from __future__ import annotations
 
@@ -31,15 +32,15 @@ def test_a_preempted_dmc_run_resumes_to_the_uninterrupted_result(tmp_path) -> No
     update = ws.agent.update
 
     def signal_midway(batch, step):
-        if step == 120:  # mid-episode: the run stops at the episode end, step 150
+        if step == 120:  # mid-episode: the run stops at the next step, keeping the episode
             signal.raise_signal(signal.SIGTERM)
         return update(batch, step)
 
     ws.agent.update = signal_midway
     with pytest.raises(Preempted) as exc:
         ws.train()
-    assert exc.value.step == 150 and exc.value.signum == signal.SIGTERM
-    assert load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")["step"] == 150
+    assert exc.value.step == 121 and exc.value.signum == signal.SIGTERM
+    assert load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")["step"] == 121
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "preempted"
     resumed = make_workspace(compose_train(SMOKE), tmp_path / "run").train()
     assert resumed == full

@@ -13,6 +13,15 @@ and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval
 `checkpoints/final.pt` at the end. A run that finds `latest.pt` resumes from it: step counters,
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
+
+Preemption (SIGTERM / SIGUSR1 / SIGUSR2, gac.preemption) stops the loop at the next agent step
+boundary, at an episode end or in the middle of one. Mid-episode, `latest.pt` also holds the
+episode in progress (`episode_in_progress`, see `snapshot_episode`: the env chain's
+`get_state()`, the current time step, the episode's return and length so far), and the resumed
+loop continues that episode, so the run's records and final checkpoint are those of an
+uninterrupted run, bit for bit (states and pixels alike: a pixel env's snapshot holds its stacked
+frames). Only a preemption checkpoints mid-episode; a checkpoint without the key (the regular
+cadence, earlier runs) resumes at an episode start.
 """
 
 from __future__ import annotations
@@ -23,6 +32,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import dm_env
 import numpy as np
 import torch
 from hydra.errors import InstantiationException
@@ -81,6 +91,8 @@ class DMCWorkspace(Workspace):
             self.replay = ReplayBuffer(self.obs_shape, self.action_dim, capacity)
         self.episode = 0
         self.last_eval: dict[str, float] = {}  # the latest eval/* metrics (kept in checkpoints)
+        # the episode a preemption interrupted (`snapshot_episode`), until the loop resumes it
+        self.episode_in_progress: dict[str, Any] | None = None
         self.update_start_step = int(cfg.rl.seed_steps)
 
     # ----- construction -------------------------------------------------------------------
@@ -151,7 +163,8 @@ class DMCWorkspace(Workspace):
 
     # ----- checkpoints ----------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        """Everything a resumed run needs; the replay only when `rl.save_replay`."""
+        """Everything a resumed run needs; the replay only when `rl.save_replay`, the episode in
+        progress only when a preemption stopped the loop mid-episode."""
         state = {
             "episode": self.episode,
             "last_eval": dict(self.last_eval),
@@ -161,6 +174,8 @@ class DMCWorkspace(Workspace):
         }
         if self.cfg.rl.get("save_replay", True):
             state["replay"] = self.replay.state_dict()
+        if self.episode_in_progress is not None:
+            state["episode_in_progress"] = self.episode_in_progress
         return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -169,6 +184,7 @@ class DMCWorkspace(Workspace):
         self.agent.load_state_dict(state["agent"])
         self.rng.bit_generator.state = state["rng"]
         random_state(self.env).set_state(state["env_random"])
+        self.episode_in_progress = state.get("episode_in_progress")  # absent: an episode start
         if "replay" in state:
             self.replay.load_state_dict(state["replay"])
         else:  # replay not saved: refill it with fresh random steps before updating again
@@ -192,6 +208,10 @@ class DMCWorkspace(Workspace):
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
         time_step = None  # episodes start at the top of the loop, so a run that stops at an
         episode_reward, episode_length = 0.0, 0  # episode end and one extended from there agree
+        if self.episode_in_progress is not None:  # resumed from a mid-episode preemption
+            restored = self.restore_episode(self.episode_in_progress)
+            time_step, episode_reward, episode_length, next_checkpoint, update_metrics = restored
+            self.episode_in_progress = None
         start_time, start_step = time.perf_counter(), self.step
         while self.step < num_steps:
             if time_step is None or time_step.last():
@@ -243,6 +263,11 @@ class DMCWorkspace(Workspace):
                     self.save()
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
                 self.preemption_point()
+            elif self.guard.requested is not None:  # mid-episode: stop now, keep the episode
+                self.episode_in_progress = self.snapshot_episode(
+                    time_step, episode_reward, episode_length, next_checkpoint, update_metrics
+                )
+                self.preemption_point()
         bar.close()
 
         if self.step % int(rl.eval_every_steps) != 0 or not self.last_eval:
@@ -251,6 +276,54 @@ class DMCWorkspace(Workspace):
         self.save_final()
         self.agent.save_reward(self.run_dir / REWARD_FILE)  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
+
+    def snapshot_episode(
+        self,
+        time_step: dm_env.TimeStep,
+        episode_reward: float,
+        episode_length: int,
+        next_checkpoint: int,
+        update_metrics: dict[str, float],
+    ) -> dict[str, Any]:
+        """The episode in progress and the loop's variables, as plain containers of numbers and
+        numeric arrays (a checkpoint entry): `env` (`self.env.get_state()`, see
+        gac.envs.wrappers), the current `time_step` (its observation `obs[D]` or
+        `[K*C, H, W]` as the agent sees it), the return and length so far, the step of the next
+        regular checkpoint and the latest update's metrics (logged at the next log step)."""
+        return {
+            "env": self.env.get_state(),
+            "time_step": {
+                "step_type": int(time_step.step_type),
+                "reward": float(time_step.reward),
+                "discount": float(time_step.discount),
+                "observation": np.array(time_step.observation),
+            },
+            "episode_reward": float(episode_reward),
+            "episode_length": int(episode_length),
+            "next_checkpoint": int(next_checkpoint),
+            "update_metrics": dict(update_metrics),
+        }
+
+    def restore_episode(
+        self, episode: dict[str, Any]
+    ) -> tuple[dm_env.TimeStep, float, int, int, dict[str, float]]:
+        """Put `snapshot_episode`'s env state back; returns the loop's variables (time_step,
+        episode_reward, episode_length, next_checkpoint, update_metrics)."""
+        self.env.set_state(episode["env"])
+        saved = episode["time_step"]
+        time_step = dm_env.TimeStep(
+            step_type=dm_env.StepType(int(saved["step_type"])),
+            reward=float(saved["reward"]),
+            discount=float(saved["discount"]),
+            observation=np.array(saved["observation"]),
+        )
+        return (
+            time_step,
+            float(episode["episode_reward"]),
+            int(episode["episode_length"]),
+            int(episode["next_checkpoint"]),
+            dict(episode["update_metrics"]),
+        )
 
     def num_eval_episodes(self, step: int) -> int:
         """Episodes of the evaluation at `step`: `rl.num_final_eval_episodes` at the last step
