@@ -22,10 +22,12 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 
 import gac  # noqa: F401  (registers the config resolvers, as gac-train does)
+from gac.data.demos import Demonstrations
 from gac.data.replay import ReplayBuffer
 from gac.logging import read_metrics
 
@@ -86,6 +88,28 @@ def random_replay(num: int = 256, seed: int = 0) -> ReplayBuffer:
         obs = rng.uniform(-1, 1, 2).astype(np.float32)
         replay.add(obs, rng.uniform(-1, 1, 1).astype(np.float32), 0.0, obs, 1.0)
     return replay
+
+
+def pixel_demos(
+    n: int = 24, obs_shape: tuple[int, ...] = (6, 32, 32), env: str = "test"
+) -> Demonstrations:
+    """One episode of `n` random uint8 frames with random actions (a schema-valid file); the
+    default shape is two stacked 32x32 RGB frames."""
+    gen = torch.Generator().manual_seed(0)
+    frames = torch.randint(0, 256, (n + 1, *obs_shape), generator=gen, dtype=torch.uint8)
+    action = torch.rand(n + 1, 1, generator=gen) * 2 - 1
+    return Demonstrations(
+        env_name=env,
+        obs=frames[:-1],
+        action=action[:-1],
+        reward=torch.zeros(n),
+        next_obs=frames[1:],
+        next_action=action[1:],
+        discount=torch.ones(n),
+        episode_lengths=torch.tensor([n]),
+        episode_returns=torch.tensor([0.0], dtype=torch.float64),
+        metadata={"from_pixels": True},
+    )
 
 
 def records(run_dir: Path) -> list[dict]:
@@ -248,8 +272,6 @@ def one_error_line(out, code: int = 2) -> str:
 def _one_torch_thread():
     """Tests run tiny networks: one intra-op thread is fastest and does not oversubscribe a
     shared 2-core machine (with the default count and a loaded CPU some ran 20x slower)."""
-    import torch
-
     before = torch.get_num_threads()
     torch.set_num_threads(1)
     yield

@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 import torch
 
+from gac.algos.imitation import REWARD_FILE, load_reward_file
+from gac.checkpoint import load_checkpoint
 from gac.workspace import make_workspace
-from tests.conftest import compose_train
+from tests.conftest import compose_train, pixel_demos
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 pytestmark = [
@@ -33,6 +35,14 @@ def test_replay_batches_arrive_on_the_device() -> None:
     assert batch.obs.is_cuda and batch.obs.dtype == torch.float32 and batch.reward.is_cuda
 
 
+def _check_what_the_run_wrote(run, algo: str, final: dict) -> None:
+    """The final checkpoint is at the budget's step; a learned-reward run's reward.pt loads."""
+    assert load_checkpoint(run / "checkpoints" / "final.pt")["step"] == final["step"]
+    if algo not in ("sac", "bc"):
+        assert -1.0 <= final["eval/reward_corr_replay"] <= 1.0
+        load_reward_file(run / REWARD_FILE)
+
+
 @pytest.mark.parametrize("algo", ["sac", "bc", "dac", "airl", "gcl", "gac"])
 def test_every_dmc_algorithm_trains_on_cuda(tmp_path, algo) -> None:
     demos = save_reach_demonstrations(tmp_path / "demos.pt", 2)
@@ -42,13 +52,13 @@ def test_every_dmc_algorithm_trains_on_cuda(tmp_path, algo) -> None:
     )
     final = make_workspace(cfg, tmp_path / "run").train()
     assert final["status"] == "finished" and np.isfinite(final["eval/episode_reward"])
+    _check_what_the_run_wrote(tmp_path / "run", algo, final)
 
 
 @pytest.mark.parametrize("algo", ["bc", "dac", "airl", "gcl", "gac"])
 def test_every_algorithm_trains_from_pixels_on_cuda(tmp_path, algo) -> None:
     """The pixel path on CUDA: frame replay batches, random shifts, encoder features, heads."""
     from gac.data.demos import save_demonstrations
-    from tests.algos.test_pixel_imitation import pixel_demos
 
     demos = save_demonstrations(
         tmp_path / "demos.pt", pixel_demos(30, (9, 32, 32), "cartpole_swingup_pixels")
@@ -61,3 +71,4 @@ def test_every_algorithm_trains_from_pixels_on_cuda(tmp_path, algo) -> None:
     )
     final = make_workspace(cfg, tmp_path / "run").train()
     assert final["status"] == "finished" and np.isfinite(final["eval/episode_reward"])
+    _check_what_the_run_wrote(tmp_path / "run", algo, final)

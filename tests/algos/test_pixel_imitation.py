@@ -21,32 +21,13 @@ from gac.algos.imitation import EncodedReward, load_reward_file
 from gac.algos.sac import SAC
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
-from gac.data.demos import Demonstrations, save_demonstrations
+from gac.data.demos import save_demonstrations
 from gac.score.reward_grad import num_params
 from gac.workspace import make_workspace
-from tests.conftest import SCORE, compose_train
+from tests.conftest import SCORE, compose_train, pixel_demos
 
 OBS = (6, 32, 32)  # two stacked 32x32 RGB frames: the encoder's convs at a test's size
 SAC_PIXELS = {"hidden_dim": 32, "hidden_depth": 1, "augment_pad": 4}
-
-
-def pixel_demos(n: int = 24, obs_shape: tuple[int, ...] = OBS, env: str = "test") -> Demonstrations:
-    """One episode of `n` random uint8 frames with random actions (a schema-valid file)."""
-    gen = torch.Generator().manual_seed(0)
-    frames = torch.randint(0, 256, (n + 1, *obs_shape), generator=gen, dtype=torch.uint8)
-    action = torch.rand(n + 1, 1, generator=gen) * 2 - 1
-    return Demonstrations(
-        env_name=env,
-        obs=frames[:-1],
-        action=action[:-1],
-        reward=torch.zeros(n),
-        next_obs=frames[1:],
-        next_action=action[1:],
-        discount=torch.ones(n),
-        episode_lengths=torch.tensor([n]),
-        episode_returns=torch.tensor([0.0], dtype=torch.float64),
-        metadata={"from_pixels": True},
-    )
 
 
 def pixel_batch(n: int = 16, seed: int = 1) -> TransitionBatch:

@@ -72,6 +72,8 @@ def test_every_algo_runs_through_the_real_configs(algo: str, demos_path: Path, t
     ]
     assert rows, "no train/* metrics logged"
     assert all(math.isfinite(v) for r in rows for k, v in r.items() if k.startswith("train/"))
+    if algo == "bc":  # BC fits the demonstrations: its loss (negative log-likelihood) falls
+        assert rows[-1]["train/bc_loss"] < rows[0]["train/bc_loss"]
     agent_state = load_checkpoint(tmp_path / "checkpoints" / "final.pt")["agent"]
     if algo != "bc":  # the learned reward is in the checkpoint and exports to reward.pt
         assert {"reward", "reward_kwargs"} <= agent_state.keys()
