@@ -120,8 +120,8 @@ def make_agent(algo: str, shape, dim: int, demos, device: str):
         OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "score" / "learned.yaml")
     )
     score["discount"] = 0.99  # the group's value interpolates the env's gamma
-    overrides = {"hidden_dim": 256, "batch_size": 128, "num_indicators": 2}
-    return GAC(shape, dim, demos, sac=sac, score=score, score_overrides=overrides, device=device,
+    score.update(hidden_dim=256, batch_size=128, num_indicators=2)  # score=learned_cpu's sizes
+    return GAC(shape, dim, demos, sac=sac, score=score, device=device,
                reward_update_every_steps=20)  # fmt: skip
 
 

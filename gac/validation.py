@@ -42,10 +42,11 @@ INTEGERS: dict[str, int] = {
     "rl.target_update_every_steps": 1,
     "rl.actor_update_every_steps": 1,
     "rl.q_gradient_check_rollouts": 0,
-    "rl.gac.q_gradient_batch_size": 1,
+    "score.batch_size": 1,
     "rl.gac.reward_update_every_steps": 1,
     "rl.gac.actor_update_every_steps": 1,
-    "rl.gac.target_update_every": 1,
+    "score.target_update_every": 1,
+    "score.hidden_dim": 1,
     "rl.gac.initial_batch_size": 1,
     "rl.gac.warmup_updates": 0,
 }
@@ -55,9 +56,9 @@ REALS: dict[str, tuple[float, float, bool]] = {
     "rl.tau": (0.0, 1.0, False),
     "rl.discount": (0.0, 1.0, False),
     "rl.init_temperature": (0.0, math.inf, False),
-    "rl.gac.alpha_g": (0.0, 1.0, False),
+    "score.alpha_g": (0.0, 1.0, False),
     "rl.gac.reward_lr": (0.0, math.inf, True),
-    "rl.gac.lr_q_gradient": (0.0, math.inf, False),
+    "score.lr_q_gradient": (0.0, math.inf, False),
 }
 BOOLEANS = ("progress", "rl.save_replay")
 DEVICE_TYPES = ("cpu", "cuda", "mps")

@@ -178,7 +178,7 @@ class CliResult(NamedTuple):
     stderr: str
 
 
-def _flush_handlers(handler_refs=()) -> None:
+def flush_log_handlers(handler_refs=()) -> None:
     """`logging.shutdown` without the closing: flush the (weakly referenced) handlers and leave
     their streams open."""
     for ref in handler_refs:
@@ -187,6 +187,14 @@ def _flush_handlers(handler_refs=()) -> None:
                 handler.flush()
         except (OSError, ValueError):
             pass
+
+
+@pytest.fixture(autouse=True)
+def _keep_log_streams_open(monkeypatch):
+    """Every in-process gac command runs Hydra's logging set-up, whose `logging.shutdown` closes
+    each live handler, absl's (from dm_control) among them, and with it the stream pytest
+    captures: in tests it only flushes."""
+    monkeypatch.setattr(logging, "shutdown", flush_log_handlers)
 
 
 @pytest.fixture
@@ -211,7 +219,7 @@ def cli(monkeypatch, capsys):
                 patch.setenv(key, value)
             # Hydra's dictConfig "shuts down" every live handler; in the test process one of
             # them (absl's, from dm_control) would close the stream pytest writes to.
-            patch.setattr(logging, "shutdown", _flush_handlers)
+            patch.setattr(logging, "shutdown", flush_log_handlers)
             root = logging.getLogger()
             handlers, level = root.handlers[:], root.level
             code = 0

@@ -115,16 +115,16 @@ def test_integers_are_integers() -> None:
             integer(bad, "n")
 
 
-def test_a_bug_during_setup_keeps_its_traceback(tmp_path, monkeypatch, capsys) -> None:
+def test_a_bug_during_setup_keeps_its_traceback(tmp_path, monkeypatch, cli) -> None:
     def broken(*args, **kwargs):
         raise ValueError("a bug in our code")
 
     monkeypatch.setattr(gac.cli, "make_workspace", broken)
-    monkeypatch.setattr(sys, "argv", ["gac-train", *GRID, f"hydra.run.dir={tmp_path / 'r'}"])
-    with pytest.raises(SystemExit) as exc:  # Hydra prints the traceback and exits 1
-        gac.cli.train()
-    err = capsys.readouterr().err
-    assert exc.value.code == 1 and "Traceback" in err and "ValueError: a bug in our code" in err
+    # Hydra prints the traceback and exits 1 (under a tracer such as coverage it re-raises;
+    # the cli fixture then does what the interpreter would)
+    out = cli("gac-train", [*GRID, f"hydra.run.dir={tmp_path / 'r'}"])
+    err = out.stderr
+    assert out.returncode == 1 and "Traceback" in err and "ValueError: a bug in our code" in err
     assert "error: a bug" not in err
 
 

@@ -45,14 +45,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
     discount: ${rl.discount}
     log_std_bounds: ${rl.log_std_bounds}
     augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
-  score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators) ...
-  score_overrides:            # ... with these DMC values over it (null keeps the group's)
-    hidden_dim: ${rl.hidden_dim}  # g_psi as wide as SAC's critic (the authors': 1024 and 1024)
-    batch_size: ${rl.gac.q_gradient_batch_size}  # rows per side per Eq. 4 step (the rl preset's)
-    alpha_g: ${rl.gac.alpha_g}
-    target_update_every: ${rl.gac.target_update_every}  # mix alpha_g every k Eq. 4 steps (the authors': 2)
-    lr_q_gradient: ${rl.gac.lr_q_gradient}
-    num_indicators: 2         # one g_psi with a learner/expert input (the authors'); 0: two networks
+  score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators; DMC: score=learned_${rl})
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1
   reward_sigmoid: true

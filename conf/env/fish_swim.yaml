@@ -1,6 +1,6 @@
 # DeepMind Control fish swim, from states (Table 2 of the paper).
 defaults:
-  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
+  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
 name: fish_swim
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

@@ -1,7 +1,7 @@
 # DeepMind Control walker stand, from pixels (Figure 2 of the paper):
 # 84x84x3 frames, 3 stacked, action repeat 2 (the standard visual-control protocol).
 defaults:
-  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
+  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
 name: walker_stand_pixels
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

@@ -1,7 +1,7 @@
 # DeepMind Control walker walk, from states, SLIPPERY WALKER (reward transfer, Table 3 of the paper):
 # "about 80% less friction on the walking surface". Train, eval and demo envs are all perturbed (same make_env).
 defaults:
-  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
+  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
 name: walker_walk_slippery
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

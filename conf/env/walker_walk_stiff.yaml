@@ -1,7 +1,7 @@
 # DeepMind Control walker walk, from states, STIFF WALKER (reward transfer, Table 3 of the paper):
 # "roughly 150% more friction on the robot's joints". Train, eval and demo envs are all perturbed (same make_env).
 defaults:
-  - override /score@_global_.score: learned   # Q-gradients by score-learning: a DMC task has no tabular model (score=exact: an error)
+  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
 name: walker_walk_stiff
 family: dmc
 workspace: gac.workspaces.rl.DMCWorkspace

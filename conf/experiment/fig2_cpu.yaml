@@ -9,7 +9,6 @@
 #   gac-train -m experiment=fig2_cpu hydra/launcher=parallel
 #   gac-report outputs/multirun/<sweep> out=docs/results/fig2_cpu.md
 defaults:
-  - override /score: learned
   - override /rl: cpu
 
 protocol:
@@ -27,8 +26,8 @@ rl:
   eval_every_steps: ${steps_of:${num_steps},0.1}
   num_eval_episodes: 5
   num_final_eval_episodes: 20
-  gac:
-    q_gradient_batch_size: 32
+score:
+  batch_size: 32            # GAC's learner + expert rows per Eq. 4 step: this protocol's SAC batch in halves
 
 hydra:
   sweeper:

@@ -10,7 +10,6 @@
 # Other tasks need a state expert first (gac-train env=<task> algo=sac, then
 # gac-demos run=<it> pixels=true out=outputs/demos/<task>_pixels_10.pt).
 defaults:
-  - override /score: learned
   - override /rl: paper
 
 protocol:

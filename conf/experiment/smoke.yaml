@@ -5,10 +5,11 @@ progress: false
 rl:
   seed_steps: 100
   batch_size: 32
-  gac:
-    q_gradient_batch_size: 16
   hidden_dim: 32
   eval_every_steps: 100
   num_eval_episodes: 2
   log_every_steps: 50
   checkpoint_every_steps: 100
+score:                    # learned Q-gradients (unused with score=exact)
+  hidden_dim: 32
+  batch_size: 16

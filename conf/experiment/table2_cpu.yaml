@@ -8,7 +8,6 @@
 #   gac-report outputs/multirun/<sweep> out=docs/results/table2_cpu.md
 # (override env=..., algo=..., seed=... to run a part of it).
 defaults:
-  - override /score: learned   # GAC's Q-gradients by score-learning (unused by the others)
   - override /rl: cpu
 
 protocol:                     # recorded with every run (and by gac-report as the protocol)

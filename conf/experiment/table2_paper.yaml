@@ -8,7 +8,6 @@
 # ball_in_cup_catch, walker_walk), else pass demos=<file> from your own expert
 # (gac-train env=<task> algo=sac rl=paper, then gac-demos run=<it> num_episodes=10).
 defaults:
-  - override /score: learned
   - override /rl: paper
 
 protocol:

@@ -6,7 +6,6 @@
 #   gac-train -m experiment=table3_sources_cpu hydra.sweep.dir=outputs/table3/sources
 # then stage 2, experiment=table3_cpu, re-optimises each run's reward.pt in the perturbed envs.
 defaults:
-  - override /score: learned
   - override /rl: cpu
 
 protocol:

@@ -24,14 +24,10 @@ q_gradient_check_rollouts: 0  # algo=gac: k > 0 checks the Eq. 7 direction again
 # cadence with rates that let the reward move and the Q-gradients converge within it. The paper
 # preset has the authors' values.
 gac:
-  q_gradient_batch_size: 128  # learner rows (the replay batch's first) + expert rows per Eq. 4 step: SAC's batch in halves
-  alpha_g: 0.2                # target mixing; 0.005 propagates only ~35 steps of horizon in 7000 updates
   reward_lr: 1.0e-4           # Adam on Eq. 7 ... (the authors' 1e-5 moves theta by <= 4e-3 in 8000 steps)
   reward_update_every_steps: 20   # ... every N_theta = 20 env steps (the authors')
   actor_update_every_steps: 1   # SAC actor step per env step under GAC (the authors'); 4 keeps g_L accurate (docs/imitation.md)
   init_temperature: ${rl.init_temperature}  # SAC's initial temperature under GAC (the authors': 0.01)
-  lr_q_gradient: 3.0e-4       # Adam step size of g_psi (the authors': 1e-4)
-  target_update_every: 1      # alpha_g mixing every k Eq. 4 steps (the authors': 2)
   initial_batch_size: 64      # learner x0~ ~ P_0, a0~ ~ pi per reward step (the authors': 1024)
   warmup_updates: 0           # g_psi-only updates before the first reward / SAC step (the authors': 100)
   reward_update_until: null   # freeze r_theta after this many env steps, or this fraction of num_steps if <= 1 (the authors': 2e6 of 8e6)

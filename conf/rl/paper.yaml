@@ -22,14 +22,10 @@ save_replay: true             # store the replay buffer inside latest.pt (exact 
 q_gradient_check_rollouts: 0  # algo=gac: k > 0 checks the Eq. 7 direction against Monte Carlo on k sampled episodes at each eval
 # GAC (algo=gac, conf/algo/gac.yaml) at the paper's budget: the authors' settings.
 gac:
-  q_gradient_batch_size: 512  # learner rows (the replay batch's first) + expert rows per Eq. 4 step: SAC's batch in halves
-  alpha_g: 0.005              # target mixing (the authors': 0.005)
   reward_lr: 1.0e-5           # Adam on Eq. 7 (the authors': 1e-5 ...
   reward_update_every_steps: 20   # ... every 20 env steps)
   actor_update_every_steps: 1   # SAC actor step every env step under GAC (the authors')
   init_temperature: ${rl.init_temperature}  # 0.01
-  lr_q_gradient: 1.0e-4       # irl_grad_lr
-  target_update_every: 2      # irl_grad_tau 0.005 every 2 g-steps
   initial_batch_size: 1024    # learner (x0, a ~ pi) samples per reward step
   warmup_updates: 100         # g from step 5001, reward and SAC from 5100
   reward_update_until: 2000000  # stop_reward_update: 2e6 (of 8e6 steps)

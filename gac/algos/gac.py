@@ -18,11 +18,12 @@ Where this differs from the paper's Algorithm 3:
   - the RL step comes first in each iteration (as in Algorithm 2), the reward step after the
     Q-gradient steps; Algorithm 3 leaves the order inside an iteration implicit;
   - the reward step uses Adam on the ascent direction (the authors' choice, lr 1e-5) rather
-    than the plain step theta + eta_r (...);
-  - the rates are tied to the budget through the `rl` preset (`rl.gac`): `rl=paper` has the
-    authors' (alpha_g 0.005, Adam lr 1e-5 every 20 env steps); `rl=cpu` alpha_g 0.2 and lr 1e-4
-    every 20 steps, since at ~1e4 steps the authors' rates neither converge the Q-gradients nor
-    move theta (docs/imitation.md measures the Eq. 7 direction against Monte Carlo);
+    than the plain step theta + eta_r (...; `reward_optimizer="sgd"` is that plain step);
+  - the rates are tied to the budget through the `rl` preset: `rl=paper` has the authors'
+    (`score=learned_paper`: alpha_g 0.005; `rl.gac`: Adam lr 1e-5 every 20 env steps);
+    `rl=cpu` (`score=learned_cpu`) alpha_g 0.2 and lr 1e-4 every 20 steps, since at ~1e4 steps
+    the authors' rates neither converge the Q-gradients nor move theta (docs/imitation.md
+    measures the Eq. 7 direction against Monte Carlo);
   - each Eq. 4 step takes `score.batch_size` learner rows (the replay batch's first) and as many
     demonstration rows: the SAC batch in halves, as the authors split it;
   - the learner's initial observations x0~ are kept by the agent itself, in a ring filled by
@@ -72,9 +73,8 @@ class GAC(LearnedRewardImitation):
     Args (besides `LearnedRewardImitation`'s):
         score: the `score` config group as a mapping; must be `name: learned` (ScoreLearner
             sizes, learning rates, alpha_g, num_indicators, num_q_updates, batch_size,
-            reward_grad, discount).
-        score_overrides: values that replace the `score` group's on DMC (None entries keep
-            the group's): the `rl` preset's Q-gradient width, batch split and alpha_g.
+            reward_grad, discount; on DMC `score=learned_<rl preset>`, the one place of GAC's
+            Q-gradient settings).
         initial_batch_size: learner initial state-actions per reward step.
         initial_capacity: learner initial observations kept (a ring).
         reward_states: "initial" (Algorithm 3: Eq. 7 at x0) or "demonstrations" (a variant, not
@@ -95,7 +95,6 @@ class GAC(LearnedRewardImitation):
         self,
         *args: Any,
         score: Mapping[str, Any],
-        score_overrides: Mapping[str, Any] | None = None,
         initial_batch_size: int = 64,
         initial_capacity: int = 1000,
         reward_states: str = "initial",
@@ -108,12 +107,6 @@ class GAC(LearnedRewardImitation):
                 f"algo=gac on a DMC env needs score=learned (score-learning, Algorithm 2); got "
                 f"score={score.get('name')!r}: exact Q-gradients need a known tabular model"
             )
-        unknown = set(score_overrides or {}) - set(score)
-        if unknown:
-            raise SettingError(
-                f"score_overrides names keys the score group lacks: {sorted(unknown)}"
-            )
-        score.update({k: v for k, v in (score_overrides or {}).items() if v is not None})
         if int(score.get("num_indicators", 0)) not in (0, 2):
             raise SettingError(
                 "score.num_indicators must be 0 (two Q-gradient networks) or 2 (one network with "

@@ -129,6 +129,7 @@ RL_PROTOCOL_KEYS = (
     "rl.seed_steps",
     "rl.batch_size",
     "rl.hidden_dim",
+    "score",  # GAC's Q-gradient settings on DMC (score=learned_<rl>)
 )
 NON_RL_FAMILIES = ("kw", "tabular")
 FAMILY_PROTOCOL_KEYS = {

@@ -135,15 +135,11 @@ def test_gac_errors_name_the_problem() -> None:
         GAC([2], 1, demos, sac=SAC_SMALL, score={"name": "exact", "method": "solve"})
     with pytest.raises(ValueError, match="num_indicators must be 0"):
         GAC([2], 1, demos, sac=SAC_SMALL, score={**SCORE, "num_indicators": 3})
-    with pytest.raises(ValueError, match="score_overrides names keys the score group lacks"):
-        GAC([2], 1, demos, sac=SAC_SMALL, score=SCORE, score_overrides={"widht": 8})
 
 
-def test_score_overrides_replace_the_score_groups_values_and_none_keeps_them() -> None:
-    overrides = {"hidden_dim": 16, "alpha_g": None, "num_indicators": 0}
-    agent = GAC(
-        [2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=SCORE, score_overrides=overrides
-    )
+def test_the_score_groups_values_build_the_q_gradient_networks() -> None:
+    score = {**SCORE, "hidden_dim": 16, "num_indicators": 0}
+    agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=score)
     assert agent.score_cfg["hidden_dim"] == 16 and agent.score_cfg["alpha_g"] == SCORE["alpha_g"]
     assert len(agent.learners) == 2  # num_indicators 0: two networks
     assert agent.learners[0].q_gradient_net.net[0].out_features == 16

@@ -147,7 +147,7 @@ def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
     assert cfg.demos is None  # the shipped demonstrations
     assert cfg.rl.name == "cpu" and cfg.rl.eval_every_steps == 8000  # 10 evaluation points
     assert (cfg.rl.num_eval_episodes, cfg.rl.num_final_eval_episodes) == (10, 20)
-    assert cfg.algo.dmc.score_overrides.alpha_g == cfg.rl.gac.alpha_g
+    assert cfg.score.alpha_g == 0.2 and cfg.score.hidden_dim == 256  # score=learned_cpu
     # GAC's per-task reward schedule (docs/imitation.md): ball_in_cup decays to 0 at 60% ...
     assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
     assert cfg.algo.dmc.reward_update_until_step == 48000
@@ -161,6 +161,22 @@ def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
     assert other.rl.gac.reward_update_until == 0.7 and other.rl.gac.reward_lr_decay == "constant"
     shorter = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "num_steps=5000"])
     assert shorter.rl.eval_every_steps == 500
+
+
+def test_gacs_q_gradient_settings_have_one_path_on_dmc(tmp_path) -> None:
+    """On DMC the env picks score=learned_<rl>; a score.<key> override reaches GAC's
+    ScoreLearner (there is no second path that would replace it)."""
+    base = ["env=cartpole_swingup", "algo=gac", "experiment=smoke", "rl.hidden_dim=256"]
+    cfg = compose_train(base)
+    assert cfg.score.name == "learned" and cfg.score.alpha_g == 0.2  # learned_cpu's
+    ws = make_workspace(compose_train([*base, "score.alpha_g=0.3", "score.hidden_dim=48"]),
+                        tmp_path / "a")  # fmt: skip
+    (learner,) = ws.agent.learners
+    first = next(m for m in learner.q_gradient_net.modules() if isinstance(m, torch.nn.Linear))
+    assert learner.alpha_g == 0.3 and first.out_features == 48
+    paper = compose_train(["env=cartpole_swingup", "algo=gac", "rl=paper"])
+    assert (paper.score.alpha_g, paper.score.hidden_dim) == (0.005, 1024)
+    assert compose_train(["env=cartpole_swingup", "score=exact"]).score.name == "exact"
 
 
 def test_table2_cpu_sweeps_the_whole_protocol() -> None:
@@ -191,9 +207,9 @@ def test_table2_paper_is_the_authors_protocol() -> None:
     dmc = cfg.algo.dmc  # every row of the authors' GAC config
     assert (dmc.sac.hidden_dim, dmc.sac.lr, dmc.sac.init_temperature) == (1024, 1e-4, 0.01)
     assert (cfg.rl.batch_size, cfg.rl.seed_steps) == (1024, 5000)
-    over = dmc.score_overrides
-    assert (over.hidden_dim, over.batch_size, over.lr_q_gradient) == (1024, 512, 1e-4)
-    assert (over.alpha_g, over.target_update_every) == (0.005, 2)
+    score = dmc.score  # score=learned_paper, picked by the DMC env for rl=paper
+    assert (score.hidden_dim, score.batch_size, score.lr_q_gradient) == (1024, 512, 1e-4)
+    assert (score.alpha_g, score.target_update_every, score.num_indicators) == (0.005, 2, 2)
     assert (dmc.reward_lr, dmc.reward_update_every_steps) == (1e-5, 20)
     assert (dmc.initial_batch_size, dmc.warmup_updates) == (1024, 100)
     assert dmc.reward_update_until_step == 2_000_000
