@@ -1,16 +1,8 @@
 # DeepMind Control cheetah run, from pixels (Figure 2 of the paper):
 # 84x84x3 frames, 3 stacked, action repeat 2 (the standard visual-control protocol).
 defaults:
-  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
+  - base/dmc_pixels@_here_
+  - _self_
 name: cheetah_run_pixels
-family: dmc
-workspace: gac.workspaces.rl.DMCWorkspace
 domain: cheetah
 task: run
-from_pixels: true         # obs[9, 84, 84] uint8 (3 stacked RGB frames, channels first)
-image_size: 84
-frame_stack: 3
-action_repeat: 2          # 500 agent steps per episode
-augment_pad: 4            # random shifts of up to 4 pixels for the critic, discriminators and rewards (DrQ)
-num_steps: 500000         # agent steps (= 1M env frames)
-replay_capacity: 100000   # caps rl.replay_capacity: ~21 KB per transition (each frame stored once), 2.1 GB

@@ -1,11 +1,7 @@
 # DeepMind Control finger spin, from states (Table 2 of the paper).
 defaults:
-  - override /score@_global_.score: learned_${rl}   # score-learning at the rl preset (conf/score/learned_<rl>.yaml): a DMC task has no tabular model (score=exact: an error)
+  - base/dmc@_here_
+  - _self_
 name: finger_spin
-family: dmc
-workspace: gac.workspaces.rl.DMCWorkspace
 domain: finger          # dm_control suite domain
 task: spin              # dm_control suite task
-from_pixels: false        # states: obs[D] float32, the observation dict flattened
-action_repeat: 1          # agent steps per 1000-step episode = 1000 / action_repeat
-num_steps: 1000000        # agent steps to train for (pytorch_sac's budget)
