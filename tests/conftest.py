@@ -203,7 +203,8 @@ def cli(monkeypatch, capsys):
     `cli("gac-train", [args], cwd=None, env=None) -> CliResult`. sys.argv, the working directory
     and the environment are set for the call; an exit becomes its code, an uncaught exception
     code 1 with its traceback on stderr, as the interpreter would. Hydra's logging set-up
-    (gac-train, gac-counterfactual) is undone after each call."""
+    (gac-train, gac-counterfactual) is undone after each call (and `_keep_log_streams_open`
+    keeps it from closing other handlers' streams)."""
     scripts = {ep.name: ep for ep in entry_points(group="console_scripts")}
 
     def run(
@@ -217,9 +218,6 @@ def cli(monkeypatch, capsys):
                 patch.chdir(cwd)
             for key, value in (env or {}).items():
                 patch.setenv(key, value)
-            # Hydra's dictConfig "shuts down" every live handler; in the test process one of
-            # them (absl's, from dm_control) would close the stream pytest writes to.
-            patch.setattr(logging, "shutdown", flush_log_handlers)
             root = logging.getLogger()
             handlers, level = root.handlers[:], root.level
             code = 0
