@@ -10,8 +10,7 @@ import torch
 from torch.nn.utils import parameters_to_vector
 
 from gac.algos.gac import GAC
-from tests.algos.test_gac import SCORE
-from tests.algos.test_imitation import SAC_SMALL, random_replay
+from tests.conftest import SAC_SMALL, SCORE, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
 
 
