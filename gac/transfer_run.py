@@ -12,8 +12,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
-
+from gac.envs.configs import load_env_config
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env
 from gac.run_dir import run_config_dict
@@ -64,11 +63,7 @@ def transfer_overrides(
             raise UserError(f"run={args['run']} is a shipped expert: name its target env=...")
         args["env"] = str(src["env"]["name"])
     env = args["env"]
-    target = Path(conf_dir) / "env" / f"{env}.yaml"
-    if not target.is_file():
-        options = sorted(p.stem for p in (Path(conf_dir) / "env").glob("*.yaml"))
-        raise UserError(f"unknown env {env!r}; options: {', '.join(options)}")
-    if OmegaConf.load(target).get("family") != "dmc":
+    if load_env_config(conf_dir, env).get("family") != "dmc":
         raise UserError(f"transfer target {env!r} is not a DMC env")
     overrides = [
         f"env={env}",

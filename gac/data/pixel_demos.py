@@ -23,10 +23,10 @@ from typing import Any, NamedTuple
 import dm_env
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 
 from gac.data.demos import Demonstrations
 from gac.envs import wrappers
+from gac.envs.configs import load_env_config
 from gac.envs.dmc import make_env, unwrapped
 from gac.errors import UserError
 
@@ -71,7 +71,7 @@ def pixel_protocol(state_env: str, conf_dir: str | Path) -> PixelProtocol:
             f"no pixel config for {state_env!r} ({path} does not exist); pixel configs: "
             f"{', '.join(have)}"
         )
-    cfg = OmegaConf.load(path)
+    cfg = load_env_config(conf_dir, f"{state_env}_pixels")  # with its base's keys
     if cfg.get("family") != "dmc" or not cfg.get("from_pixels", False):
         raise UserError(f"{path} is not a DMC pixel config (family: dmc, from_pixels: true)")
     return PixelProtocol(

@@ -41,3 +41,12 @@ def test_a_dmc_env_composes_its_base(env: str) -> None:
     if cfg.env.from_pixels:
         assert (cfg.env.frame_stack, cfg.env.action_repeat, cfg.env.augment_pad) == (3, 2, 4)
     assert compose_train([f"env={env}", "rl=paper"]).score.alpha_g == 0.005
+
+
+def test_load_env_config_merges_the_bases_as_hydra_composes_them() -> None:
+    from gac.envs.configs import load_env_config
+
+    for env in (*DMC_ENVS, "gridworld", "kw_edu"):
+        loaded = OmegaConf.to_container(load_env_config(CONF_DIR, env))
+        composed = OmegaConf.to_container(compose_train([f"env={env}"]).env)
+        assert loaded == composed, env
