@@ -141,6 +141,12 @@ def _check_rules(cfg: DictConfig) -> None:
             f"algo=gac on a DMC env needs score=learned (score-learning, Algorithm 2); got "
             f"score={score!r}: exact Q-gradients need a known tabular model"
         )
+    if algo == "gac" and family == "dmc" and score == "learned" and not _get(cfg, "score.preset"):
+        raise UserError(
+            "score=learned is the generic score-learning config (tabular, Keane-Wolpin); on DMC "
+            "the env picks score=learned_<rl> (learned_cpu, learned_paper) with the preset's "
+            "Q-gradient settings: drop score=learned, or name one of those"
+        )
 
 
 def takes_demonstrations(cfg: DictConfig) -> bool:

@@ -63,6 +63,7 @@ def _written(run: Path) -> list[str]:
         ([*REACH, "rl.batch_size=abc"], "rl.batch_size must be a positive integer; got 'abc'"),
         ([*REACH, "rl.discount=1.5"], "rl.discount must be a number in (0.0, 1.0]"),
         ([*REACH, "rl.lr=-1"], "rl.lr must be a number in (0.0, inf]"),
+        (["env=mock_reach", "algo=gac", "score=learned"], "score=learned is the generic"),
     ],
 )
 def test_a_bad_setting_is_one_line_naming_the_key_before_anything_is_written(

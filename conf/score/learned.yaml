@@ -2,6 +2,7 @@
 # against a softly mixed target, optionally the score network s_omega by Eq. 5.
 # Read by gac.score.ScoreLearner(obs_dim, action_dim, dim_theta, discount, **these fields).
 name: learned
+preset: null              # the generic values; on DMC the env picks learned_cpu / learned_paper (preset: cpu | paper)
 hidden_dim: 1024          # width of g_psi and s_omega (the paper's 1024 x 2 MLPs)
 hidden_depth: 2           # hidden layers of g_psi and s_omega
 lr_q_gradient: 3.0e-4     # eta_psi, Adam step size of g_psi (Eq. 4)

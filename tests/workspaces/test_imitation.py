@@ -22,7 +22,7 @@ from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 ALGOS = ["bc", "dac", "airl", "gcl", "gac"]
-GAC_SCORE = ["score=learned"]
+GAC_SCORE = ["score=learned_cpu"]  # what the DMC env picks at rl=cpu, named
 
 
 @pytest.fixture(scope="module")
