@@ -124,14 +124,19 @@ from gac.report.runs import (
 EXPERT_LABEL = "expert (demos)"
 
 
-def format_stats(values: list[float], notes: str = "") -> str:
-    """`mean ± std (n=N)` (sample std; 0 for one value), `- (n=0)` without values; `notes`
-    are appended after `; `."""
-    n = f"n={len(values)}" + (f"; {notes}" if notes else "")
+def mean_std(values: list[float]) -> str:
+    """`mean ± std` (sample std; 0 for one value), `-` without values."""
     if not values:
-        return f"- ({n})"
+        return "-"
     std = np.std(values, ddof=1) if len(values) > 1 else 0.0
-    return f"{np.mean(values):.4g} ± {std:.2g} ({n})"
+    return f"{np.mean(values):.4g} ± {std:.2g}"
+
+
+def format_stats(values: list[float], notes: str = "") -> str:
+    """`mean ± std (n=N)` (see `mean_std`), `- (n=0)` without values; `notes` are appended
+    after `; `."""
+    n = f"n={len(values)}" + (f"; {notes}" if notes else "")
+    return f"{mean_std(values)} ({n})"
 
 
 def format_cell(cell: Cell | None) -> str:
@@ -238,10 +243,8 @@ def sources_markdown(summary: Summary) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _mean_std(values: list[Any]) -> str:
-    """`mean ± std` of the non-None `values` (`-` without any)."""
-    counted = [float(v) for v in values if v is not None]
-    return format_stats(counted).rsplit(" (", 1)[0] if counted else "-"
+# reward_quality entries' fields, in the table's column order
+QUALITY_COLUMNS = ("source_return", "return", "return_over_source", "corr_demos", "corr_replay")
 
 
 def reward_quality_markdown(summary: Summary) -> str:
@@ -265,10 +268,9 @@ def reward_quality_markdown(summary: Summary) -> str:
             str(len(entries)),
             str(len({e["source"] for e in entries})),
             *(
-                _mean_std([e[k] for e in entries])
-                for k in ("source_return", "return", "return_over_source", "corr_demos")
+                mean_std([float(e[k]) for e in entries if e[k] is not None])
+                for k in QUALITY_COLUMNS
             ),
-            _mean_std([e["corr_replay"] for e in entries]),
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
