@@ -14,6 +14,7 @@ import logging
 import os
 import subprocess
 import sys
+import time
 import traceback
 from collections import defaultdict
 from importlib.metadata import entry_points
@@ -333,3 +334,20 @@ def pytest_terminal_summary(terminalreporter, config):
             totals[t] += tiers.get(t, 0.0)
     cells = " ".join(f"{totals[t]:8.1f}" for t in _TIERS)
     write(f"{sum(totals.values()):8.1f} {cells}  (all files)")
+
+
+def signal_real_run(
+    command: list[str], run: Path, sig: int, past_step: int = 0, timeout: float = 180.0
+) -> tuple[subprocess.Popen, float]:
+    """Start `command` (a console script writing into `run`), wait until its metrics.jsonl
+    logs a step above `past_step` (or it exits, or `timeout` s pass) and send it `sig`;
+    returns the process and the monotonic time the signal was sent."""
+    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        if any(r["step"] > past_step for r in read_metrics(run / "metrics.jsonl")):
+            break
+        time.sleep(0.2)
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    return proc, sent

@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 import signal
 import subprocess
-import time
 
 import pytest
 
@@ -15,7 +14,7 @@ from gac.checkpoint import load_checkpoint
 from gac.logging import read_metrics
 from gac.preemption import PREEMPTED_EXIT, Preempted, PreemptionGuard
 from gac.workspace import make_workspace
-from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train, records
+from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train, records, signal_real_run
 
 
 def test_the_guard_records_the_signal_and_restores_handlers() -> None:
@@ -59,11 +58,7 @@ def test_a_signal_to_a_real_run_checkpoints_and_the_rerun_resumes(tmp_path, cons
         "progress=false",
         f"hydra.run.dir={run}",
     ]
-    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 120
-    while not read_metrics(run / "metrics.jsonl") and time.monotonic() < deadline:
-        time.sleep(0.2)
-    proc.send_signal(sig)
+    proc, _ = signal_real_run(command, run, sig, past_step=0, timeout=120)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == PREEMPTED_EXIT, err.decode()
     assert "checkpoint saved at step" in err.decode() and "Traceback" not in err.decode()

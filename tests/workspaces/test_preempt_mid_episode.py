@@ -21,10 +21,9 @@ import torch
 
 from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.envs.dmc import make_env
-from gac.logging import read_metrics
 from gac.preemption import PREEMPTED_EXIT, Preempted
 from gac.workspace import make_workspace
-from tests.conftest import REPO, SMOKE, compose_train, records
+from tests.conftest import REPO, SMOKE, compose_train, records, signal_real_run
 
 # cartpole_swingup from states: 1000-step episodes, so a 300-step run never reaches an episode end
 CARTPOLE = [
@@ -200,14 +199,7 @@ def test_sigterm_mid_episode_exits_within_seconds_and_the_rerun_resumes(
         "rl.num_final_eval_episodes=1",
         f"hydra.run.dir={run}",
     ]
-    proc = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and proc.poll() is None:
-        if any(r["step"] > 120 for r in read_metrics(run / "metrics.jsonl")):
-            break  # updating: the slowest steps
-        time.sleep(0.2)
-    sent = time.monotonic()
-    proc.send_signal(signal.SIGTERM)
+    proc, sent = signal_real_run(command, run, signal.SIGTERM, past_step=120)  # updating
     _, err = proc.communicate(timeout=120)
     seconds = time.monotonic() - sent
     print(f"SIGTERM to exit: {seconds:.2f} s")
