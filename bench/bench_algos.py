@@ -10,8 +10,9 @@ cpu preset runs it (one indicator Q-gradient network, the SAC batch split into 1
 `--score-hidden` width (the cpu preset's 256x2 and the paper's 1024x2); then with 256 rows a
 side, with a reward step every env step, and with the `rl.gac` option of an actor step every 4
 env steps. Hot spots, profiled apart: the per-sample reward Jacobian (closed
-form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513) and
-quadruped_run's (D=78, A=12: 5889).
+form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513), walker_walk's
+(D=24, A=6: 2049) and quadruped_run's (D=78, A=12: 5889), g_psi in float32 and in bf16
+(`score.precision`); and SAC against GAC in both precisions with walker_walk's shapes.
 Results: bench/results/algos.json and bench/results/algos.md.
 """
 
@@ -33,6 +34,8 @@ SAC_CPU = {"hidden_dim": 256, "hidden_depth": 2, "lr": 3e-4}
 SAC_WIDE = {**SAC_CPU, "hidden_dim": 1024}  # the paper's 1024x2 actor and critic
 WIDE = "(SAC 1024x2)"  # suffix of the agents whose baseline is the wide SAC
 BATCH = 256
+BF16 = "bfloat16"  # score.precision
+WALKER = (24, 6)  # walker_walk's (D, A): dim theta 2049, four times cartpole's
 
 
 def synthetic_demos(obs_dim: int, action_dim: int, length: int = 1000, seed: int = 0):
@@ -72,9 +75,12 @@ def random_replay(obs_dim: int, action_dim: int, num: int = 5000, seed: int = 0)
     return replay
 
 
-def score_cfg(hidden_dim: int, rows: int = BATCH // 2) -> dict[str, Any]:
+def score_cfg(
+    hidden_dim: int, rows: int = BATCH // 2, precision: str = "float32"
+) -> dict[str, Any]:
     """GAC's score group: one indicator network, `rows` learner + `rows` expert rows per step."""
     return {
+        "precision": precision,
         "name": "learned",
         "hidden_dim": hidden_dim,
         "hidden_depth": 2,
@@ -118,12 +124,31 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
             shape, action_dim, demos, sac={**SAC_CPU, "actor_update_every_steps": actor_every},
             score=score_cfg(width, rows), reward_lr=1e-4, reward_update_every_steps=every,
         )  # fmt: skip
+    agents[f"gac (g {score_hidden[0]}x2, 128+128 rows, reward every 20, {BF16})"] = GAC(
+        shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(score_hidden[0], precision=BF16),
+        reward_lr=1e-4, reward_update_every_steps=20,
+    )  # fmt: skip
     # the paper's widths: SAC and g_psi both 1024x2, same batch
     agents[f"sac {WIDE}"] = SAC(shape, action_dim, **SAC_WIDE)
     agents[f"gac (g 1024x2, 128+128 rows, reward every 20) {WIDE}"] = GAC(
         shape, action_dim, demos, sac=SAC_WIDE, score=score_cfg(1024), reward_lr=1e-4,
         reward_update_every_steps=20,
     )  # fmt: skip
+    return agents
+
+
+def make_walker_agents(obs_dim: int, action_dim: int) -> dict[str, Any]:
+    """SAC and GAC at the cpu preset with walker_walk's shapes, g_psi in float32 and in bf16."""
+    from gac.algos.gac import GAC
+    from gac.algos.sac import SAC
+
+    demos, shape = synthetic_demos(obs_dim, action_dim), [obs_dim]
+    agents: dict[str, Any] = {"sac": SAC(shape, action_dim, **SAC_CPU)}
+    for precision in ("float32", BF16):
+        agents[f"gac (g 256x2, 128+128 rows, reward every 20, {precision})"] = GAC(
+            shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(256, precision=precision),
+            reward_lr=1e-4, reward_update_every_steps=20,
+        )  # fmt: skip
     return agents
 
 
@@ -168,6 +193,7 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
     rows = []
     for task, (obs_dim, action_dim) in {
         "cartpole_swingup": (5, 1),
+        "walker_walk": WALKER,
         "quadruped_run": (78, 12),
     }.items():
         net = RewardMLP(obs_dim, action_dim)
@@ -190,43 +216,49 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
 
         batch = TransitionBatch(obs, action, torch.zeros(BATCH, 1), obs, torch.ones(BATCH, 1))
         for width in (256, 1024):
-            learner = ScoreLearner(
-                obs_dim, action_dim, row["dim_theta"], 0.99, hidden_dim=width,
-                use_score_net=False, num_indicators=2,
-            )  # fmt: skip
-            ids = torch.arange(BATCH) % 2
-            row[f"eq4_step_{width}_ms"] = 1e3 * best_of(
-                partial(learner.update_q_gradient, batch, action, grad, indicator=ids)
-            )
+            for precision in ("float32", BF16):
+                learner = ScoreLearner(
+                    obs_dim, action_dim, row["dim_theta"], 0.99, hidden_dim=width,
+                    use_score_net=False, num_indicators=2, precision=precision,
+                )  # fmt: skip
+                ids = torch.arange(BATCH) % 2
+                key = f"eq4_step_{width}_ms" + ("" if precision == "float32" else "_bf16")
+                row[key] = 1e3 * best_of(
+                    partial(learner.update_q_gradient, batch, action, grad, indicator=ids)
+                )
         rows.append(row)
     return rows
 
 
-def markdown(per_step: dict[str, float], spots: list[dict[str, Any]]) -> str:
-    lines = [
-        "### Imitation algorithms: cost per env step (act + update), cpu preset, batch 256, "
-        "1 thread, cartpole_swingup shapes",
-        "",
-        "| algorithm | ms / step | x SAC (same widths) |",
-        "|---|---|---|",
-    ]
-    lines += [
+def step_table(title: str, per_step: dict[str, float]) -> list[str]:
+    """Markdown rows of ms per env step and the ratio to the same-width SAC."""
+    lines = [f"### {title}", "", "| algorithm | ms / step | x SAC (same widths) |", "|---|---|---|"]
+    return lines + [
         f"| {k} | {1e3 * v:.2f} | {v / per_step[baseline_of(k)]:.2f} |" for k, v in per_step.items()
     ]
+
+
+def markdown(
+    per_step: dict[str, float], walker: dict[str, float], spots: list[dict[str, Any]]
+) -> str:
+    head = "Imitation algorithms: cost per env step (act + update), cpu preset, batch 256, 1 thread"
+    lines = step_table(f"{head}, cartpole_swingup shapes", per_step) + [""]
+    lines += step_table(f"{head}, walker_walk shapes (dim theta 2049)", walker)
     lines += [
         "",
         f"Hot spots ({BATCH // 2} learner + {BATCH // 2} expert rows): per-sample reward "
         "Jacobian and one Eq. 4 step of the indicator Q-gradient network",
         "",
         "| task | dim theta | Jacobian closed form ms | Jacobian torch.func ms "
-        "| Eq. 4 step 256x2 ms | Eq. 4 step 1024x2 ms |",
-        "|---|---|---|---|---|---|",
+        "| Eq. 4 step 256x2 ms | bf16 | Eq. 4 step 1024x2 ms | bf16 |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in spots:
         lines.append(
             f"| {r['task']} | {r['dim_theta']} | {r['jacobian_closed_ms']:.2f} | "
             f"{r['jacobian_func_ms']:.2f} | {r['eq4_step_256_ms']:.2f} | "
-            f"{r['eq4_step_1024_ms']:.2f} |"
+            f"{r['eq4_step_256_ms_bf16']:.2f} | {r['eq4_step_1024_ms']:.2f} | "
+            f"{r['eq4_step_1024_ms_bf16']:.2f} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -243,6 +275,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     replay = random_replay(obs_dim, action_dim)
     agents = make_agents(obs_dim, action_dim, args.score_hidden)
     per_step = time_agents(agents, replay, args.updates, obs_dim)
+    walker = time_agents(make_walker_agents(*WALKER), random_replay(*WALKER), args.updates, 24)
     spots = hot_spots()
     result = {
         "machine": platform.processor() or platform.machine(),
@@ -250,12 +283,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "updates": args.updates,
         "seconds_per_step": per_step,
         "ratio_to_sac": {k: v / per_step[baseline_of(k)] for k, v in per_step.items()},
+        "walker_walk_seconds_per_step": walker,
+        "walker_walk_ratio_to_sac": {k: v / walker["sac"] for k, v in walker.items()},
         "hot_spots": spots,
     }
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "algos.json").write_text(json.dumps(result, indent=2))
-    (args.out / "algos.md").write_text(markdown(per_step, spots))
-    print(markdown(per_step, spots))
+    (args.out / "algos.md").write_text(markdown(per_step, walker, spots))
+    print(markdown(per_step, walker, spots))
     return result
 
 

@@ -1,11 +1,23 @@
 """Network builders shared by every algorithm: MLPs, a twin-Q head, SAC's Gaussian actor (the
-policy of SAC, BC, DIRECT and the shipped experts) and a pixel encoder."""
+policy of SAC, BC, DIRECT and the shipped experts), a pixel encoder, and their Adam."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 import torch
-from torch import nn
+from torch import Tensor, nn
+
+
+def adam(
+    params: Iterable[Tensor], lr: float, device: torch.device | str = "cpu"
+) -> torch.optim.Adam:
+    """Adam over `params`, fused (one kernel over all tensors) on CPU and CUDA: the same update
+    as the default loop, several times cheaper for many or large tensors
+    (bench/results/score.md)."""
+    fused = torch.device(device).type in ("cpu", "cuda")
+    return torch.optim.Adam(params, lr=lr, fused=fused)
 
 
 def weight_init(module: nn.Module) -> None:

@@ -59,6 +59,7 @@ _LEARNER_KEYS = (
     "alpha_g",
     "num_indicators",
     "target_update_every",
+    "precision",
 )
 
 

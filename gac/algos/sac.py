@@ -29,7 +29,7 @@ from gac.algos.agent import Agent
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.errors import SettingError
-from gac.nets import Actor, DoubleQ, PixelEncoder
+from gac.nets import Actor, DoubleQ, PixelEncoder, adam
 
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 
@@ -135,11 +135,11 @@ class SAC(Agent):
             math.log(init_temperature), device=self.device, requires_grad=True
         )
 
-        self.actor_opt = torch.optim.Adam(self.actor.parameters(), lr=lr)
-        self.critic_opt = torch.optim.Adam(
-            [*self.encoder.parameters(), *self.critic.parameters()], lr=lr
+        self.actor_opt = adam(self.actor.parameters(), lr, self.device)
+        self.critic_opt = adam(
+            [*self.encoder.parameters(), *self.critic.parameters()], lr, self.device
         )
-        self.alpha_opt = torch.optim.Adam([self.log_alpha], lr=lr)
+        self.alpha_opt = adam([self.log_alpha], lr, self.device)
         self.generator = torch.Generator(device=self.device)
         self.generator.manual_seed(seed)
 

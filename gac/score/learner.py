@@ -11,14 +11,16 @@ Next actions a' (Eq. 4) and contrast actions (Eq. 5) come from a `policy`: a cal
 
 from __future__ import annotations
 
+import contextlib
 import copy
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import torch
 from torch import Tensor, nn
 
 from gac.errors import SettingError
+from gac.nets import adam
 from gac.score.batch import DiscreteActionDist, TransitionBatch, check_batch
 from gac.score.losses import (
     expected_over_actions,
@@ -32,11 +34,30 @@ from gac.score.networks import QGradientNet, ScoreNet
 from gac.score.reward_grad import GradMethod, per_sample_reward_grad
 
 ActionFn = Callable[[Tensor], "Tensor | DiscreteActionDist"]
+PRECISIONS = ("float32", "bfloat16")
+
+
+@contextlib.contextmanager
+def matmul_precision(device: torch.device, precision: str) -> Iterator[None]:
+    """Run the network passes inside in `precision`: "float32" as they are, "bfloat16" under
+    torch.autocast (bf16 matmuls with float32 accumulation and float32 master weights)."""
+    if precision == "float32":
+        yield
+        return
+    with torch.autocast(device_type=device.type, dtype=torch.bfloat16):
+        yield
 
 
 class ScoreLearner:
     """g_psi (with target bar g_psi, mixing rate alpha_g every `target_update_every` Eq. 4
-    steps: the authors' GAC mixes 0.005 every 2) and the optional score network s_omega."""
+    steps: the authors' GAC mixes 0.005 every 2) and the optional score network s_omega.
+
+    `precision`: "float32" (default) or "bfloat16": the networks' matmuls (forward, target and
+    backward passes) in bf16 under autocast, weights, optimizer state, losses and the returned
+    Q-gradients in float32. The dim-theta output layer is GAC's main cost, and bf16 makes it
+    several times cheaper on CPUs with AVX512-BF16/AMX and on GPUs (bench/bench_algos.py);
+    tests/score/test_ground_truth.py checks it converges to the exact Q-gradient as float32 does.
+    """
 
     def __init__(
         self,
@@ -54,7 +75,10 @@ class ScoreLearner:
         target_update_every: int = 1,
         device: str | torch.device = "cpu",
         seed: int = 0,
+        precision: str = "float32",
     ) -> None:
+        if precision not in PRECISIONS:
+            raise SettingError(f"precision must be one of {PRECISIONS}; got {precision!r}")
         if target_update_every < 1:
             raise SettingError(f"target_update_every must be >= 1; got {target_update_every}")
         if not 0.0 <= gamma < 1.0:
@@ -64,6 +88,7 @@ class ScoreLearner:
         if lr_q_gradient <= 0 or lr_score <= 0:
             raise SettingError(f"learning rates must be positive; got {lr_q_gradient}, {lr_score}")
         self.device = torch.device(device)
+        self.precision = precision
         self.param_dim = param_dim
         self.alpha_g = alpha_g
         self.target_update_every = int(target_update_every)
@@ -79,15 +104,12 @@ class ScoreLearner:
                     obs_dim, action_dim, param_dim, hidden_dim, hidden_depth
                 ).to(self.device)
         self.q_gradient_target = copy.deepcopy(self.q_gradient_net).requires_grad_(False)
-        # fused Adam: one kernel over all tensors; on CPU 7x faster than the default for the
-        # 6M-parameter g_psi of quadruped (bench/bench_score.py)
-        fused = self.device.type in ("cpu", "cuda")
-        self.q_gradient_opt = torch.optim.Adam(
-            self.q_gradient_net.parameters(), lr=lr_q_gradient, fused=fused
-        )
+        # fused Adam (gac.nets.adam): on CPU 7x faster than the default for the 6M-parameter
+        # g_psi of quadruped (bench/bench_score.py)
+        self.q_gradient_opt = adam(self.q_gradient_net.parameters(), lr_q_gradient, self.device)
         self.score_opt: torch.optim.Optimizer | None = None
         if self.score_net is not None:
-            self.score_opt = torch.optim.Adam(self.score_net.parameters(), lr=lr_score, fused=fused)
+            self.score_opt = adam(self.score_net.parameters(), lr_score, self.device)
         self.num_q_updates = 0
         self.num_score_updates = 0
 
@@ -107,7 +129,7 @@ class ScoreLearner:
         if self.score_net is None:
             raise ValueError("this ScoreLearner has no score network (use_score_net=False)")
         with torch.no_grad():
-            return self.score_net(obs, action)
+            return self._forward(self.score_net, obs, action)
 
     def _evaluate(
         self,
@@ -118,7 +140,7 @@ class ScoreLearner:
     ) -> Tensor:
         kwargs = {} if indicator is None else {"indicator": indicator}
         if isinstance(action, Tensor):
-            return net(obs, action, **kwargs)
+            return self._forward(net, obs, action, **kwargs)
         batch, num_actions = action.probs.shape
         if action.actions.shape[0] != num_actions or obs.shape[0] != batch:
             raise ValueError(
@@ -127,10 +149,15 @@ class ScoreLearner:
             )
         if isinstance(indicator, Tensor) and indicator.ndim == 1:
             kwargs["indicator"] = indicator.repeat_interleave(num_actions)
-        values = net(
-            obs.repeat_interleave(num_actions, dim=0), action.actions.repeat(batch, 1), **kwargs
+        values = self._forward(
+            net, obs.repeat_interleave(num_actions, dim=0), action.actions.repeat(batch, 1), **kwargs
         )
         return expected_over_actions(values.view(batch, num_actions, -1), action.probs)
+
+    def _forward(self, net: nn.Module, obs: Tensor, action: Tensor, **kwargs: Any) -> Tensor:
+        """`net(obs, action, ...)` in this learner's precision, returned as float32."""
+        with matmul_precision(self.device, self.precision):
+            return net(obs, action, **kwargs).float()
 
     # ----- updates ----------------------------------------------------------------------------
     def update_q_gradient(
@@ -158,7 +185,7 @@ class ScoreLearner:
             next_g = self._evaluate(self.q_gradient_target, batch.next_obs, next_action, indicator)
             target = q_gradient_target(reward_grad, next_g, self.gamma * batch.discount)
         kwargs = {} if indicator is None else {"indicator": indicator}
-        g = self.q_gradient_net(batch.obs, batch.action, **kwargs)
+        g = self._forward(self.q_gradient_net, batch.obs, batch.action, **kwargs)
         loss = q_gradient_loss(g, target)
         self.q_gradient_opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -189,7 +216,7 @@ class ScoreLearner:
                 self._evaluate(self.q_gradient_net, obs, action, indicator),
                 self._evaluate(self.q_gradient_net, obs, contrast_action, indicator),
             )
-        loss = score_loss(self.score_net(obs, action), target)
+        loss = score_loss(self._forward(self.score_net, obs, action), target)
         self.score_opt.zero_grad(set_to_none=True)
         loss.backward()
         self.score_opt.step()

@@ -43,7 +43,7 @@ def q_gradient_loss(g: Tensor, target: Tensor) -> Tensor:
     """
     if g.shape != target.shape:
         raise ValueError(f"g {tuple(g.shape)} != target {tuple(target.shape)}")
-    return (g - target.detach()).pow(2).mean()
+    return torch.nn.functional.mse_loss(g, target.detach())
 
 
 def score_target(g_xa: Tensor, g_xa_contrast: Tensor) -> Tensor:

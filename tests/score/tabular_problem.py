@@ -194,7 +194,12 @@ class Run(NamedTuple):
 
 
 def make_run(
-    problem: TabularProblem, buffer: Buffer, mode: str, seed: int = 0, use_score_net: bool = False
+    problem: TabularProblem,
+    buffer: Buffer,
+    mode: str,
+    seed: int = 0,
+    use_score_net: bool = False,
+    precision: str = "float32",
 ) -> Run:
     """offline: a' from the buffer -> behaviour Q-gradient. online_expected / online_sampled:
     a' ~ pi* in exact expectation / one sample -> soft-optimal Q-gradient. online_rl_step: pi
@@ -215,6 +220,7 @@ def make_run(
         lr_score=1e-3,
         alpha_g=0.05,
         seed=seed,
+        precision=precision,
     )
     sampler = make_sampler(problem, buffer, 256, seed + 2)
     if mode == "offline":

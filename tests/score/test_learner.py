@@ -223,3 +223,24 @@ def test_bad_arguments_raise() -> None:
         learner.update_q_gradient(
             batch._replace(discount=torch.ones(3)), batch.next_action, torch.zeros(16, 5)
         )
+
+
+def test_bfloat16_precision_keeps_float32_weights_and_outputs() -> None:
+    """precision="bfloat16": the passes run in bf16 matmuls, but weights, optimizer state and
+    the Q-gradients returned stay float32, within bf16 rounding of the float32 learner's."""
+    exact, half = make_learner(5), make_learner(5, precision="bfloat16")
+    for learner in (exact, half):
+        randomize_output(learner)
+    batch = make_batch()
+    g32 = exact.q_gradient(batch.obs, batch.action)
+    g16 = half.q_gradient(batch.obs, batch.action)
+    assert g16.dtype == torch.float32
+    assert not torch.equal(g16, g32)  # bf16 really ran
+    assert torch.allclose(g16, g32, rtol=0.05, atol=0.05 * g32.abs().mean().item())
+    metrics = half.update_q_gradient(batch, batch.next_action, torch.randn(16, 5))
+    assert np.isfinite(metrics["train/q_gradient_loss"])
+    assert all(p.dtype == torch.float32 for p in half.q_gradient_net.parameters())
+    state = half.q_gradient_opt.state_dict()["state"]
+    assert all(v["exp_avg"].dtype == torch.float32 for v in state.values())
+    with pytest.raises(ValueError, match="precision"):
+        make_learner(5, precision="float16")

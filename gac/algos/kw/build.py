@@ -118,6 +118,7 @@ def learned_objective(problem: KWProblem, learned: Mapping[str, Any], context: E
         "lr_q_gradient": float(s["lr_q_gradient"]),
         "alpha_g": float(s["alpha_g"] if alpha_g is None else alpha_g),
         "num_indicators": int(s.get("num_indicators", 0)),
+        "precision": str(s.get("precision", "float32")),
         "device": context.device,
     }
     return LearnedGACObjective(
