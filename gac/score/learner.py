@@ -150,7 +150,10 @@ class ScoreLearner:
         if isinstance(indicator, Tensor) and indicator.ndim == 1:
             kwargs["indicator"] = indicator.repeat_interleave(num_actions)
         values = self._forward(
-            net, obs.repeat_interleave(num_actions, dim=0), action.actions.repeat(batch, 1), **kwargs
+            net,
+            obs.repeat_interleave(num_actions, dim=0),
+            action.actions.repeat(batch, 1),
+            **kwargs,
         )
         return expected_over_actions(values.view(batch, num_actions, -1), action.probs)
 

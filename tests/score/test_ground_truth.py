@@ -56,9 +56,7 @@ def test_reference_agrees_with_gac_tabular(problem) -> None:
     assert relative_error(exact_q_gradient(problem, problem.soft_optimal), soft) < 1e-6
 
 
-def run_mode(
-    problem, buffer, mode: str, use_score_net: bool = False, precision: str = "float32"
-):
+def run_mode(problem, buffer, mode: str, use_score_net: bool = False, precision: str = "float32"):
     run = make_run(problem, buffer, mode, seed=0, use_score_net=use_score_net, precision=precision)
     metrics = score_learning(
         problem.reward, run.learner, run.sampler, NUM_STEPS, policy=run.policy, rl_step=run.rl_step
