@@ -1,12 +1,11 @@
 # Behavioural cloning (Pomerleau, 1991): maximum likelihood of the demonstrations' actions.
+defaults:
+  - base/dmc_agent@dmc      # obs_shape, action_dim, device, seed
+  - _self_
 name: bc
 dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
   _target_: gac.algos.bc.BC
-  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
-  action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
-  device: ${device}
-  seed: ${seed}
   hidden_dim: ${rl.hidden_dim}   # the actor: SAC's, sized by the rl preset
   hidden_depth: ${rl.hidden_depth}
   log_std_bounds: ${rl.log_std_bounds}

@@ -1,0 +1,64 @@
+"""The DMC algorithm configs say only what is theirs: the agent header (obs_shape, action_dim,
+device, seed) and the shared SAC learner come once, from conf/algo/base/, so an `rl.*` setting
+reaches every algorithm's SAC by one path."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from tests.conftest import CONF_DIR, compose_train
+
+ALGO_DIR = Path(CONF_DIR) / "algo"
+ON_SAC = ("dac", "airl", "gcl", "gac", "transfer", "transfer_finetune")  # dmc.sac
+SOURCE = ["algo.source=/nonexistent"]  # the transfers' required source, unread by compose
+
+
+def raw(path: Path) -> dict:
+    """A YAML file as written (interpolations unresolved)."""
+    return OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+
+
+def composed(algo: str, *overrides: str, env: str = "cartpole_swingup"):
+    """(the whole config, the algorithm's SAC section) through the real configs."""
+    extra = SOURCE if algo.startswith("transfer") else []
+    cfg = compose_train([f"algo={algo}", f"env={env}", *extra, *overrides])
+    return cfg, cfg.algo.dmc if algo == "sac" else cfg.algo.dmc.sac
+
+
+def test_no_algo_file_repeats_the_bases() -> None:
+    bases = {n: raw(ALGO_DIR / "base" / f"{n}.yaml") for n in ("dmc_agent", "sac_learner")}
+    for path in sorted(ALGO_DIR.glob("*.yaml")):
+        dmc = raw(path).get("dmc") or {}
+        sac = dmc if path.stem == "sac" else dmc.get("sac") or {}
+        for name, base, section in (("dmc_agent", bases["dmc_agent"], dmc),
+                                    ("sac_learner", bases["sac_learner"], sac)):  # fmt: skip
+            repeated = [k for k in section if k in base and section[k] == base[k]]
+            assert not repeated, f"{path.name} repeats base/{name}'s {repeated}"
+
+
+@pytest.mark.parametrize("algo", ["sac", *ON_SAC])
+def test_an_rl_setting_reaches_every_algorithms_sac(algo: str) -> None:
+    base = raw(ALGO_DIR / "base" / "sac_learner.yaml")
+    cfg, sac = composed(algo, "rl.lr=0.0123", "rl.hidden_dim=77", "rl.tau=0.03")
+    assert (sac.lr, sac.hidden_dim, sac.tau) == (0.0123, 77, 0.03)
+    assert set(base) <= set(sac)  # every shared key, once
+    own = {"gac": {"init_temperature", "actor_update_every_steps"}}
+    own |= dict.fromkeys(("transfer", "transfer_finetune"), {"init_temperature"})
+    for key in set(base) - own.get(algo, set()) - {"augment_pad"}:
+        assert sac[key] == cfg.rl[key], key
+    if algo == "gac":  # GAC's own temperature and actor cadence (rl.gac)
+        _, gac = composed(
+            "gac", "rl.gac.init_temperature=0.02", "rl.gac.actor_update_every_steps=4"
+        )
+        assert (gac.init_temperature, gac.actor_update_every_steps) == (0.02, 4)
+    if algo.startswith("transfer"):
+        assert sac.init_temperature is None  # the source run's
+
+
+def test_pixel_envs_set_the_shared_learners_augmentation() -> None:
+    for algo in ("sac", *ON_SAC):
+        assert composed(algo, env="cartpole_swingup_pixels")[1].augment_pad == 4, algo
+        assert composed(algo)[1].augment_pad == 0, algo
