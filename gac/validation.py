@@ -27,7 +27,7 @@ INTEGERS: dict[str, int] = {
     "num_threads": 1,
     "env.log_every_steps": 1,
     "env.checkpoint_every_steps": 1,
-    "env.eval_every": 1,
+    "env.eval_every_steps": 1,
     "env.num_demos": 1,
     "rl.batch_size": 1,
     "rl.seed_steps": 0,
@@ -143,9 +143,20 @@ def _check_rules(cfg: DictConfig) -> None:
         )
     if algo == "gac" and family == "dmc" and score == "learned" and not _get(cfg, "score.preset"):
         raise UserError(
-            "score=learned is the generic score-learning config (tabular, Keane-Wolpin); on DMC "
+            "score=learned is the generic score-learning config the presets build on; on DMC "
             "the env picks score=learned_<rl> (learned_cpu, learned_paper) with the preset's "
             "Q-gradient settings: drop score=learned, or name one of those"
+        )
+    if (
+        algo == "gac"
+        and family == "kw"
+        and score == "learned"
+        and _get(cfg, "score.preset") != "kw"
+    ):
+        raise UserError(
+            "score=learned is the generic score-learning config; on Keane-Wolpin name "
+            "score=learned_kw (Table 1's g_psi width and target rate), and set score.<key>=... "
+            "to change one of its values"
         )
 
 

@@ -1,5 +1,9 @@
 # Gradient Actor-Critic (Algorithm 3): MaxEnt IRL along the Q-gradient difference of Theorem 2.
 # Each environment family reads its own section; `score=` picks exact or learned Q-gradients.
+defaults:
+  - base/dmc_agent@dmc      # obs_shape, action_dim, device, seed
+  - base/sac_learner@dmc.sac  # the shared SAC learner, sized by the rl preset
+  - _self_
 name: gac
 tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   lr: 0.1                 # step size of gradient ascent on the discounted log-likelihood
@@ -15,36 +19,21 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators): Theorem 2, e
   l2: 0.0                 # ridge on u (a prior toward theta_init)
   std_errors: true        # score=exact: sandwich standard errors of the discounted-likelihood
                           # estimate in theta.json (Hessian by 2 x 63 gradient passes; l2 = 0)
-  learned:                # score=learned (gac.algos.kw.learned): g_E, g_L learned by Eq. 4;
-                          # network sizes, lr, alpha_g, batch_size come from the score group
+  learned:                # score=learned_kw (gac.algos.kw.learned): g_E, g_L learned by Eq. 4;
+                          # network sizes, lr, alpha_g, batch_size: the score group's, only there
     num_score_steps: 60   # N_theta: Eq. 4 steps (one on g_E, one on g_L) per reward step (Table 1:
                           # 60 beats 20 on both envs, docs/kw.md)
     warmup_steps: 1000    # extra Eq. 4 steps before the first reward step
     num_rollouts: 1000    # learner agents simulated from the soft-optimal pi_theta (the RL step)
     resample_every: 1     # reward steps between fresh learner rollouts
-    hidden_dim: 256       # overrides score.hidden_dim on kw (null: the score group's 1024)
-    alpha_g: 0.02         # overrides score.alpha_g on kw (null: the score group's 0.005); the
-                          # 10-period bootstrap converges in ~1000 steps at 0.02, ~3000 at 0.005
     use_target: false     # true: Eq. 7 from the target networks bar g_psi (less noise)
     compare_exact: false  # diagnostic: also log the cosine / relative error against exact Eq. 7
 dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 3, needs score=learned
   _target_: gac.algos.gac.GAC
-  obs_shape: ???              # filled at runtime from the env: (D,) states, (C, H, W) pixels
-  action_dim: ???             # filled at runtime from the env
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
-  device: ${device}
-  seed: ${seed}
-  sac:                        # the shared SAC learner (gac.algos.sac.SAC), from the rl preset
-    hidden_dim: ${rl.hidden_dim}
-    hidden_depth: ${rl.hidden_depth}
-    lr: ${rl.lr}
-    init_temperature: ${rl.gac.init_temperature}  # GAC's own (rl.gac): the sigmoid reward's spread is small
-    tau: ${rl.tau}
-    target_update_every_steps: ${rl.target_update_every_steps}
+  sac:                        # the shared SAC learner (conf/algo/base/sac_learner.yaml), bar GAC's own:
+    init_temperature: ${rl.gac.init_temperature}  # rl.gac's: the sigmoid reward's spread is small
     actor_update_every_steps: ${rl.gac.actor_update_every_steps}  # GAC's own policy cadence (rl.gac)
-    discount: ${rl.discount}
-    log_std_bounds: ${rl.log_std_bounds}
-    augment_pad: ${oc.select:env.augment_pad,0}  # random-shift pixels by up to N (pixel envs: 4, DrQ); 0 from states
   score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators; DMC: score=learned_${rl})
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1

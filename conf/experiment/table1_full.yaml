@@ -3,7 +3,7 @@
 # estimators (gac with score=exact by the occupancy route, mle, gcl, msm) over three seeds:
 #   gac-train -m experiment=table1_full hydra.sweep.dir=outputs/table1_full
 # GAC with learned Q-gradients (a separate sweep: the score group differs), at T = 30, by Adam:
-#   gac-train -m experiment=table1_full algo=gac score=learned protocol.horizons.gac=30 \
+#   gac-train -m experiment=table1_full algo=gac score=learned_kw protocol.horizons.gac=30 \
 #     protocol.optimizers.gac=adam hydra.sweep.dir=outputs/table1_full/learned
 # GCL's importance weights against the horizon (train/effective_sample_size), T = 10 and 30:
 #   gac-train -m experiment=table1_full algo=gcl protocol.horizons.gcl=10,30 \

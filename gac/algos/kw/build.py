@@ -93,12 +93,12 @@ def gac(
     problem: KWProblem, settings: Mapping[str, Any], context: EstimatorContext
 ) -> GradientEstimator:
     """GAC: Theorem 2's exact gradient (score=exact; `form` occupancy | q_gradient) or Eq. 7
-    with learned Q-gradients (score=learned, `settings["learned"]`)."""
+    with learned Q-gradients (score=learned_kw, `settings["learned"]`)."""
     score = str(context.score.get("name"))
     if score == "exact":
         objective = gac_exact_objective(problem, form=str(settings.get("form", "occupancy")))
     elif score == "learned":
-        _require_adam(settings, "gac with score=learned")
+        _require_adam(settings, "gac with score=learned_kw")
         objective = learned_objective(problem, settings.get("learned") or {}, context)
     else:
         raise SettingError(f"unknown score {score!r} for kw (exact | learned)")
@@ -106,17 +106,16 @@ def gac(
 
 
 def learned_objective(problem: KWProblem, learned: Mapping[str, Any], context: EstimatorContext):
-    """Eq. 7 with Q-gradients learned by Eq. 4: networks from the score group, the schedule
-    from `algo.kw.learned` (whose `hidden_dim` / `alpha_g`, when set, override the group's)."""
+    """Eq. 7 with Q-gradients learned by Eq. 4: networks from the score group (on kw
+    `score=learned_kw`), the schedule from `algo.kw.learned`."""
     from gac.algos.kw.learned import LearnedGACObjective
 
     s = context.score
-    hidden, alpha_g = learned.get("hidden_dim"), learned.get("alpha_g")
     score_kwargs = {
-        "hidden_dim": int(s["hidden_dim"] if hidden is None else hidden),
+        "hidden_dim": int(s["hidden_dim"]),
         "hidden_depth": int(s["hidden_depth"]),
         "lr_q_gradient": float(s["lr_q_gradient"]),
-        "alpha_g": float(s["alpha_g"] if alpha_g is None else alpha_g),
+        "alpha_g": float(s["alpha_g"]),
         "num_indicators": int(s.get("num_indicators", 0)),
         "precision": str(s.get("precision", "float32")),
         "device": context.device,

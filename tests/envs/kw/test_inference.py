@@ -204,7 +204,7 @@ def test_gac_std_errors_are_sandwich_only_and_cover_the_truth(tiny):
         (["algo=mle"], "bhhh+sandwich"),
         (["algo=gac", "score=exact"], "sandwich"),
         (["algo=gac", "score=exact", "algo.kw.l2=0.01"], "reason"),
-        (["algo=gac", "score=learned"], "none"),
+        (["algo=gac", "score=learned_kw"], "none"),
         (["algo=gcl"], "none"),
     ],
 )

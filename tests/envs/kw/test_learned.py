@@ -88,20 +88,15 @@ def _cfg(algo: str, *overrides: str):
 
 
 def _learned(**changes: object) -> list[str]:
-    """score=learned overrides for T = 4 (small net, short warmup), with `changes` to
-    `algo.kw.learned`."""
-    learned = {
-        "hidden_dim": 64,
-        "alpha_g": 0.1,
-        "warmup_steps": 400,
-        "num_score_steps": 10,
-        "num_rollouts": 2000,
-        **changes,
-    }
+    """score=learned_kw overrides for T = 4 (a small net, a short warmup; the networks' settings
+    under score.*, the schedule under algo.kw.learned), with `changes` to `algo.kw.learned`."""
+    learned = {"warmup_steps": 400, "num_score_steps": 10, "num_rollouts": 2000, **changes}
     return [
-        "score=learned",
+        "score=learned_kw",
         "algo.kw.lr=0.2",
         "score.lr_q_gradient=1e-3",
+        "score.hidden_dim=64",
+        "score.alpha_g=0.1",
         *(f"algo.kw.learned.{k}={v}" for k, v in learned.items()),
     ]
 
@@ -134,8 +129,8 @@ def test_learned_gac_through_the_real_configs_reduces_the_reward_mse(tmp_path):
 def test_resumed_run_equals_an_uninterrupted_one(tmp_path, algo, overrides):
     # The checkpoint at step 10 falls inside a sampling window (GCL: every 4 steps; learned:
     # rollouts every 3), so a resume must restore the samples, the RNG and the networks.
-    short = _cfg(algo, "num_steps=10", "env.eval_every=5", *overrides)
-    longer = _cfg(algo, "num_steps=16", "env.eval_every=5", *overrides)
+    short = _cfg(algo, "num_steps=10", "env.eval_every_steps=5", *overrides)
+    longer = _cfg(algo, "num_steps=16", "env.eval_every_steps=5", *overrides)
     KWWorkspace(short, tmp_path / "a").train()
     resumed = KWWorkspace(longer, tmp_path / "a").train()
     fresh = KWWorkspace(longer, tmp_path / "b").train()
@@ -160,3 +155,22 @@ def test_use_target_reads_the_target_networks(model3):
         out[alpha, use_target] = torch.cat(obj.initial_q_gradients(sol))
     torch.testing.assert_close(out[1.0, True], out[1.0, False])
     assert not torch.allclose(out[0.1, True], out[1.0, True])
+
+
+def test_learned_q_gradient_settings_have_one_path_on_kw(tmp_path):
+    """On kw the networks' settings are score.* only (score=learned_kw, Table 1's): a
+    score.<key> override reaches both ScoreLearners, and the generic score=learned is refused
+    with a line naming score=learned_kw."""
+    from gac.errors import UserError
+    from gac.validation import validate_config
+
+    cfg = _cfg("gac", "score=learned_kw")
+    assert (cfg.score.hidden_dim, cfg.score.alpha_g, cfg.score.preset) == (256, 0.02, "kw")
+    assert "hidden_dim" not in cfg.algo.kw.learned and "alpha_g" not in cfg.algo.kw.learned
+    ws = KWWorkspace(_cfg("gac", *_learned(), "score.alpha_g=0.3", "score.hidden_dim=48"), tmp_path)
+    objective = ws.estimator.objective
+    for learner in (objective.expert_g, objective.learner_g):
+        first = next(m for m in learner.q_gradient_net.modules() if isinstance(m, torch.nn.Linear))
+        assert learner.alpha_g == 0.3 and first.out_features == 48
+    with pytest.raises(UserError, match="score=learned_kw"):
+        validate_config(_cfg("gac", "score=learned"))

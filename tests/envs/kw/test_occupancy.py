@@ -144,7 +144,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
         gac = compose("train", ["experiment=table1_full", "env=kw_edu", "algo=gac"])
         learned = compose(
             "train",
-            ["experiment=table1_full", "env=kw_edu", "algo=gac", "score=learned",
+            ["experiment=table1_full", "env=kw_edu", "algo=gac", "score=learned_kw",
              "protocol.optimizers.gac=adam"],
         )  # fmt: skip
     optimizers = {c.algo.name: c.algo.kw.optimizer for c in (cfg, msm, gcl10, gac)}
@@ -153,7 +153,7 @@ def test_table1_full_composes_the_full_horizon() -> None:
     assert {c.algo.kw.l2 for c in (cfg, msm, gcl10, gac, learned)} == {0.0025}  # one prior
 
 
-@pytest.mark.parametrize("overrides", [["algo=gcl"], ["algo=gac", "score=learned"]])
+@pytest.mark.parametrize("overrides", [["algo=gcl"], ["algo=gac", "score=learned_kw"]])
 def test_stochastic_gradients_refuse_lbfgs(tmp_path, overrides) -> None:
     from gac.workspace import make_workspace
     from tests.conftest import compose_train

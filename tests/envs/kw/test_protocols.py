@@ -9,6 +9,9 @@ from omegaconf import OmegaConf
 
 from tests.conftest import REPO, compose_train
 
+# algo.kw.learned keys the committed tables recorded that now live in score=learned_kw only
+MOVED_TO_SCORE = ("hidden_dim", "alpha_g")
+
 
 @pytest.mark.parametrize(
     ("results", "overrides"),
@@ -24,6 +27,9 @@ def test_table1_t10_composes_the_committed_protocol(results: str, overrides: lis
             cfg = compose_train(["experiment=table1_t10", f"env={env}", f"algo={algo}", *overrides])
             assert cfg.env.horizon == 10 and cfg.num_steps == protocol["num_steps"][env]
             assert cfg.score.name == "exact"
-            assert OmegaConf.to_container(cfg.algo.kw, resolve=True) == protocol[algo][env], algo
+            committed = json.loads(json.dumps(protocol[algo][env]))
+            for key in MOVED_TO_SCORE:  # unread by these score=exact runs; now score=learned_kw's
+                committed.get("learned", {}).pop(key, None)
+            assert OmegaConf.to_container(cfg.algo.kw, resolve=True) == committed, algo
             for key in ("env.table", "env.sigma", "env.num_demos", "env.init_noise"):
                 assert OmegaConf.select(cfg, key) == protocol[key], key
