@@ -40,7 +40,7 @@ BIN = REPO / ".venv" / "bin"
 # smoke-sized SAC run on the mock task: 50-step episodes, checkpoints at steps 100, 200, ...
 SMOKE = ["env=mock_reach", "algo=sac", "experiment=smoke", "num_steps=300", "progress=false"]
 # a tiny Keane-Wolpin problem (3 periods, 30 agents) for the resume and preemption tests
-KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every=2", "progress=false"]
+KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every_steps=2", "progress=false"]
 # The KW estimators whose optimizer is scipy's (L-BFGS, least squares, Powell), paused by
 # gac.optim.stepwise.
 KW_SCIPY = {

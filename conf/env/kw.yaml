@@ -15,4 +15,4 @@ theta_edits: {}           # true theta = theta* + these additive edits ("categor
 num_demos: 100            # demonstration trajectories simulated from the true theta (seeded)
 free: all                 # all (63) | nonpec (26; wage equations held at theta_init)
 init_noise: 0.0           # theta_init = theta* + init_noise * scale * N(0, 1) (seeded)
-eval_every: 10            # steps between eval metrics and checkpoints
+eval_every_steps: 10      # estimator steps between eval metrics and checkpoints (the DMC loop: rl.eval_every_steps)

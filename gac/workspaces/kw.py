@@ -4,7 +4,7 @@
 demonstrations from the env's true theta, runs the estimator from theta_init for `num_steps`
 steps (gradient steps, L-BFGS iterations, or MSM steps of `evals_per_step` evaluations) and writes
 `eval/reward_mse`, `eval/param_mse`, `eval/log_likelihood` to metrics.json and the estimate to
-theta.json. `algo=gac score=learned` learns the Q-gradients by score-learning
+theta.json. `algo=gac score=learned_kw` learns the Q-gradients by score-learning
 (gac.algos.kw.learned; settings from `cfg.score` and `algo.kw.learned`). A run that finds
 checkpoints/latest.pt resumes from its theta, Adam state and the estimator's own state (GCL's
 samples and RNG, the learned Q-gradient networks), so it continues as an uninterrupted run would;
@@ -200,7 +200,7 @@ class KWWorkspace(Workspace):
     # ----- the loop -------------------------------------------------------------------------
     def train_loop(self) -> dict[str, Any]:
         num_steps = int(self.cfg.num_steps)
-        eval_every = int(self.cfg.env.get("eval_every", 10))
+        eval_every = int(self.cfg.env.eval_every_steps)
         start = self.step
         save_demos(self.run_dir / KW_DEMOS_FILE, self.demos)
         init_metrics = {

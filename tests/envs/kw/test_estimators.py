@@ -236,11 +236,11 @@ def test_each_estimator_identifies_the_reward_on_a_small_problem(tmp_path, algo,
 
 @pytest.mark.integration  # the identification problem's size
 def test_same_seed_same_metrics_and_resume(tmp_path):
-    cfg = _cfg("gac", "num_steps=20", "env.eval_every=10")
+    cfg = _cfg("gac", "num_steps=20", "env.eval_every_steps=10")
     a = KWWorkspace(cfg, tmp_path / "a").train()
     b = KWWorkspace(cfg, tmp_path / "b").train()
     assert a == b
-    longer = _cfg("gac", "num_steps=30", "env.eval_every=10")
+    longer = _cfg("gac", "num_steps=30", "env.eval_every_steps=10")
     resumed = KWWorkspace(longer, tmp_path / "a").train()
     fresh = KWWorkspace(longer, tmp_path / "c").train()
     assert resumed["train/steps"] == 30
@@ -250,7 +250,7 @@ def test_same_seed_same_metrics_and_resume(tmp_path):
 def test_gac_train_console_script_on_kw(tmp_path, cli):
     proc = cli(
         "gac-train",
-        ["env=kw_mil", "algo=gac", "env.horizon=4", "num_steps=3", "env.eval_every=1",
+        ["env=kw_mil", "algo=gac", "env.horizon=4", "num_steps=3", "env.eval_every_steps=1",
          "progress=false", f"hydra.run.dir={tmp_path}"],
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
