@@ -62,3 +62,18 @@ def test_pixel_envs_set_the_shared_learners_augmentation() -> None:
     for algo in ("sac", *ON_SAC):
         assert composed(algo, env="cartpole_swingup_pixels")[1].augment_pad == 4, algo
         assert composed(algo)[1].augment_pad == 0, algo
+
+
+def test_the_rl_presets_share_one_base_and_repeat_none_of_it() -> None:
+    """conf/rl/{cpu,paper}.yaml compose conf/rl/base/common.yaml and set only their own values."""
+    common = raw(Path(CONF_DIR) / "rl" / "base" / "common.yaml")
+    for preset in ("cpu", "paper"):
+        own = raw(Path(CONF_DIR) / "rl" / f"{preset}.yaml")
+        assert "base/common@_here_" in own["defaults"]
+        repeated = [k for k in own if k in common and own[k] == common[k] and k != "gac"]
+        shared = common["gac"]
+        repeated += [f"gac.{k}" for k, v in own["gac"].items() if k in shared and shared[k] == v]
+        assert not repeated, f"rl/{preset}.yaml repeats {repeated}"
+        rl = compose_train([f"rl={preset}", "env=cartpole_swingup"]).rl
+        assert rl.name == preset and rl.discount == common["discount"]
+        assert rl.gac.reward_update_every_steps == common["gac"]["reward_update_every_steps"]

@@ -31,7 +31,10 @@ def expected_discount(env: str) -> float:
         return float(env_cfg.gamma)
     defaults = OmegaConf.to_container(OmegaConf.load(CONF / "train.yaml").defaults)
     (rl,) = [d["rl"] for d in defaults if isinstance(d, dict) and "rl" in d]
-    return float(OmegaConf.load(CONF / "rl" / f"{rl}.yaml").discount)
+    preset = OmegaConf.load(CONF / "rl" / f"{rl}.yaml")
+    if "discount" not in preset:  # the shared value, from the base the presets compose
+        preset = OmegaConf.load(CONF / "rl" / "base" / "common.yaml")
+    return float(preset.discount)
 
 
 @pytest.mark.parametrize(
