@@ -78,10 +78,18 @@ def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
     return {prefix: tree}
 
 
+# The per-family sections of an algorithm's config (conf/algo/*.yaml): a run reads only its own
+# env family's, so the others may change between a checkpoint and its resume.
+FAMILY_SECTIONS = ("tabular", "kw", "dmc")
+
+
 def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
-    """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` aside."""
+    """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` and the
+    algorithm's sections for other env families than the requested run's aside."""
     a, b = _flatten(saved), _flatten(requested)
-    allowed = tuple(RESUMABLE_KEYS)
+    family = (requested.get("env") or {}).get("family")
+    unread = tuple(f"algo.{section}" for section in FAMILY_SECTIONS if family and section != family)
+    allowed = (*RESUMABLE_KEYS, *unread)
     return sorted(
         key
         for key in set(a) | set(b)

@@ -45,6 +45,17 @@ def test_config_differences_ignores_only_the_resumable_keys() -> None:
     assert config_differences(saved, other) == ["a.b", "a.c", "seed"]
 
 
+def test_config_differences_ignore_the_algorithms_sections_for_other_families() -> None:
+    """A DMC run reads algo.dmc, not algo.kw or algo.tabular: those may change on resume."""
+    saved = {"env": {"family": "dmc"}, "algo": {"dmc": {"lr": 1}, "kw": {"hidden_dim": 256}}}
+    later = {"env": {"family": "dmc"}, "algo": {"dmc": {"lr": 1}, "kw": {"hidden_dim": 64}}}
+    assert config_differences(saved, later) == []
+    changed = {**later, "algo": {**later["algo"], "dmc": {"lr": 2}}}
+    assert config_differences(saved, changed) == ["algo.dmc.lr"]
+    as_kw = {"env": {"family": "kw"}, "algo": later["algo"]}
+    assert config_differences({**saved, "env": {"family": "kw"}}, as_kw) == ["algo.kw.hidden_dim"]
+
+
 def test_resume_with_another_config_is_refused_and_nothing_is_written(tmp_path, capsys) -> None:
     run = tmp_path / "run"
     make_workspace(compose_train(GRID), run).train()
