@@ -86,6 +86,28 @@ def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> 
     assert column_label(OmegaConf.create({"algo": {"name": "dac"}})) == "dac"
 
 
+def test_columns_name_gacs_variants_and_a_transfer_its_sources(tmp_path) -> None:
+    """Each non-default GAC option (gac.variants) is in the column name, and a re-optimised
+    reward is labelled by its source's options: from source.json, else the source's config."""
+    from gac.experts import describe_source
+
+    dmc = {"reward_optimizer": "sgd", "sac_reset_every_steps": 60000, "learner_starts": "episodes"}
+    gac = OmegaConf.create({"algo": {"name": "gac", "dmc": dmc}, "score": {"name": "learned"}})
+    assert column_label(gac) == "gac (learned, sgd reward steps, SAC reset every 60k)"
+    source = tmp_path / "source"
+    source.mkdir()
+    (source / "config.yaml").write_text(
+        OmegaConf.to_yaml({**OmegaConf.to_container(gac), "env": {"name": "cartpole_swingup"}})
+    )
+    transfer = OmegaConf.create({"algo": {"name": "transfer", "source": str(source)}})
+    assert column_label(transfer) == "gac reward (sgd reward steps, SAC reset every 60k)"
+    recorded = describe_source(str(source))
+    assert recorded["variant"] == "sgd reward steps, SAC reset every 60k"
+    moved = OmegaConf.create({"algo": {"name": "transfer", "source": str(tmp_path / "gone")}})
+    assert column_label(moved, "gac", recorded["variant"]) == column_label(transfer)
+    assert column_label(moved, "gac") == "gac reward"  # no record, no readable source
+
+
 def curve(*values: float) -> list[dict]:
     return [{"step": 10 * (i + 1), "eval/reward_mse": v} for i, v in enumerate(values)]
 

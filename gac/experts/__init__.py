@@ -30,6 +30,7 @@ from gac.checkpoint import atomic_write_text, load_checkpoint, read_json_object,
 from gac.errors import UserError
 from gac.nets import Actor, mean_action
 from gac.run_dir import METRICS_FINAL, RESOLVED_CONFIG, run_config_dict
+from gac.variants import gac_variant
 
 EXPERTS_DIR = Path(__file__).resolve().parent
 ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
@@ -74,10 +75,17 @@ def expert_source_env(source: str | Path) -> str | None:
 
 def describe_source(source: str) -> dict[str, Any]:
     """What a transfer or DIRECT run is built from (its `source.json`): `{"run", "env", "algo",
-    "num_demos", "return"}` of a source run directory (its own final `eval/episode_reward`; null
-    fields when unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped
-    expert)` and return."""
-    entry: dict[str, Any] = {"run": source, "env": None, "algo": None, "num_demos": None}
+    "variant", "num_demos", "return"}` of a source run directory (`variant`: its GAC options,
+    `gac.variants`; `return`: its own final `eval/episode_reward`; null fields when
+    unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and
+    return."""
+    entry: dict[str, Any] = {
+        "run": source,
+        "env": None,
+        "algo": None,
+        "variant": "",
+        "num_demos": None,
+    }
     if (expert_env := expert_source_env(source)) is not None:
         info = expert_info(expert_env)
         entry.update(env=info["env"], algo=f"{info['algo']} (shipped expert)")
@@ -87,7 +95,7 @@ def describe_source(source: str) -> dict[str, Any]:
     if (path / RESOLVED_CONFIG).is_file():
         cfg = run_config_dict(path)
         env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
-        entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"))
+        entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"), variant=gac_variant(cfg))
     entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
     return entry
 

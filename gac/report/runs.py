@@ -27,6 +27,7 @@ from gac.run_dir import (
     WANDB_DIR,
     read_run_config,
 )
+from gac.variants import gac_variant
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -63,7 +64,8 @@ class Run:
 
     @property
     def label(self) -> str:
-        return column_label(self.cfg, (self.source or {}).get("algo"))
+        source = self.source or {}
+        return column_label(self.cfg, source.get("algo"), source.get("variant"))
 
 
 @dataclass
@@ -300,6 +302,17 @@ def transfer_source_algo(cfg) -> str | None:
         return None
 
 
+def transfer_source_variant(cfg) -> str:
+    """The GAC options of a transfer run's source run ('' if none or unreadable)."""
+    source = OmegaConf.select(cfg, "algo.source", default=None)
+    if not source:
+        return ""
+    try:
+        return gac_variant(read_run_config(Path(str(source))))
+    except UserError:
+        return ""
+
+
 def _read_source(run_dir: Path) -> dict[str, Any] | None:
     """The run's `source.json` (what a transfer or DIRECT run was built from), None without."""
     return read_json_object(run_dir / SOURCE_FILE)
@@ -328,22 +341,26 @@ def ordered_columns(labels) -> list[str]:
     return sorted(labels, key=lambda label: (rank(label), label))
 
 
-def column_label(cfg, source_algo: str | None = None) -> str:
-    """Column name: the algo, GAC with its score learner (and its non-default reward states);
-    a transfer run (Table 3) by the algorithm whose reward it re-optimised, `<algo> reward`
-    (`source_algo`, from the run's source.json, else read from the source run); DIRECT from a
-    shipped expert (`algo.source=expert:<env>`) `direct (expert)`."""
+def column_label(cfg, source_algo: str | None = None, source_variant: str | None = None) -> str:
+    """Column name: the algo, GAC with its score learner and its non-default options
+    (`gac.variants`); a transfer run (Table 3) by the algorithm whose reward it re-optimised,
+    `<algo> reward`, with that source's GAC options (`source_algo`, `source_variant`: from the
+    run's source.json, else read from the source run); DIRECT from a shipped expert
+    (`algo.source=expert:<env>`) `direct (expert)`."""
+    if source_variant is None and cfg.algo.name == "transfer":
+        source_variant = transfer_source_variant(cfg)
     algo = cfg.algo.name
     if algo == "transfer":
         start = OmegaConf.select(cfg, "algo.dmc.start", default="scratch")
-        suffix = " (from its policy)" if start == "source" else ""
+        notes = [source_variant] if source_variant else []
+        notes += ["from its policy"] if start == "source" else []
+        suffix = f" ({', '.join(notes)})" if notes else ""
         return f"{source_algo or transfer_source_algo(cfg) or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
         return "direct (expert)"
     if algo == "gac" and cfg.get("score") is not None:
-        states = OmegaConf.select(cfg, "algo.dmc.reward_states", default="initial")
-        extra = "" if states in (None, "initial") else f", Eq. 7 at {states}"
-        return f"gac ({cfg.score.name}{extra})"
+        variant = gac_variant(cfg)
+        return f"gac ({cfg.score.name}{', ' + variant if variant else ''})"
     return algo
 
 
