@@ -291,26 +291,16 @@ def load_run(run_dir: Path) -> Run:
     )
 
 
-def transfer_source_algo(cfg) -> str | None:
-    """The algorithm of a transfer run's source run (None if unreadable or not a transfer)."""
+def transfer_source_config(cfg):
+    """The resolved config of a transfer run's source run (None if unreadable or not a
+    transfer)."""
     source = OmegaConf.select(cfg, "algo.source", default=None)
     if not source:
         return None
     try:
-        return str(read_run_config(Path(str(source))).algo.name)
+        return read_run_config(Path(str(source)))
     except UserError:
         return None
-
-
-def transfer_source_variant(cfg) -> str:
-    """The GAC options of a transfer run's source run ('' if none or unreadable)."""
-    source = OmegaConf.select(cfg, "algo.source", default=None)
-    if not source:
-        return ""
-    try:
-        return gac_variant(read_run_config(Path(str(source))))
-    except UserError:
-        return ""
 
 
 def _read_source(run_dir: Path) -> dict[str, Any] | None:
@@ -347,15 +337,20 @@ def column_label(cfg, source_algo: str | None = None, source_variant: str | None
     `<algo> reward`, with that source's GAC options (`source_algo`, `source_variant`: from the
     run's source.json, else read from the source run); DIRECT from a shipped expert
     (`algo.source=expert:<env>`) `direct (expert)`."""
-    if source_variant is None and cfg.algo.name == "transfer":
-        source_variant = transfer_source_variant(cfg)
     algo = cfg.algo.name
     if algo == "transfer":
+        if source_algo is None or source_variant is None:  # no source.json: read the source
+            source_cfg = transfer_source_config(cfg)
+            if source_cfg is not None:
+                source_algo = source_algo or str(source_cfg.algo.name)
+                source_variant = (
+                    gac_variant(source_cfg) if source_variant is None else source_variant
+                )
         start = OmegaConf.select(cfg, "algo.dmc.start", default="scratch")
         notes = [source_variant] if source_variant else []
         notes += ["from its policy"] if start == "source" else []
         suffix = f" ({', '.join(notes)})" if notes else ""
-        return f"{source_algo or transfer_source_algo(cfg) or 'transfer'} reward{suffix}"
+        return f"{source_algo or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
         return "direct (expert)"
     if algo == "gac" and cfg.get("score") is not None:
