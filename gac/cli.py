@@ -375,7 +375,7 @@ def check_overrides(overrides: list[str]) -> None:
 
 def transfer() -> None:
     """`gac-transfer run=<source run> [env=<target env>] [num_steps=N] [seed=k]
-    [mode=reward|finetune|direct] [gac-train overrides]`: a new run in
+    [mode=reward|finetune|direct] [reward=<step>|<file>] [gac-train overrides]`: a new run in
     `outputs/transfer/<target>/<source algo>/<time>_<id>` that trains SAC from scratch on the
     source run's frozen learned reward in the target env (`algo=transfer`; num_steps defaults to
     the source's, or an `experiment=` override's budget; without `env` the target is the
@@ -383,8 +383,10 @@ def transfer() -> None:
     `experiment=reward_reopt_cpu`), with `mode=finetune` the same from the source's own SAC
     (`algo=transfer_finetune`), or with `mode=direct` evaluates the
     source's policy there without training (`algo=direct`; `run=expert:<env>`: the env's
-    shipped expert). Its `eval/episode_reward` is the target env's true return; resume,
-    gac-evaluate and gac-report treat it as any run."""
+    shipped expert). `reward=<step>` re-optimises the source's reward as saved at that step
+    (`rewards/reward_<step>.pt`, `rl.reward_snapshot_every_steps`), `reward=<file>` any saved
+    reward file, instead of its final `reward.pt`. Its `eval/episode_reward` is the target
+    env's true return; resume, gac-evaluate and gac-report treat it as any run."""
     from gac.transfer_run import TRANSFER_ARGS, split_argv, transfer_overrides
 
     print_usage_on_help(transfer)

@@ -11,6 +11,8 @@ or stopped run is read from, and its resolved config.
       metrics.json         the final metrics and the run's status
       checkpoints/         latest.pt (overwritten, resumed from) and final.pt (at the end)
       reward.pt            a DMC imitation run's learned reward (for gac-transfer)
+      rewards/reward_<step>.pt   its reward along the run (rl.reward_snapshot_every_steps;
+                           gac-transfer reward=<step>)
       reward.npz           a tabular run's estimated reward weights
       theta.json           a Keane-Wolpin or tabular run's estimate (gac.inference)
       demos.npz            a Keane-Wolpin run's demonstrations
@@ -45,6 +47,7 @@ CHECKPOINT_DIR = "checkpoints"
 LATEST = "latest.pt"
 FINAL = "final.pt"
 REWARD_FILE = "reward.pt"
+REWARD_SNAPSHOT_DIR = "rewards"
 REWARD_ARRAYS = "reward.npz"
 THETA_FILE = "theta.json"  # a run's estimate by name beside the truth, with its standard errors
 KW_DEMOS_FILE = "demos.npz"
@@ -69,6 +72,21 @@ def checkpoint_path(run_dir: str | Path) -> Path | None:
         if path.is_file():
             return path
     return None
+
+
+def reward_snapshot_path(run_dir: str | Path, step: int) -> Path:
+    """`<run dir>/rewards/reward_<step>.pt`: the learned reward as it was at env step `step`."""
+    return Path(run_dir) / REWARD_SNAPSHOT_DIR / f"reward_{int(step)}.pt"
+
+
+def reward_snapshot_steps(run_dir: str | Path) -> list[int]:
+    """The env steps at which a run saved its reward (`reward_snapshot_path`), ascending."""
+    steps = []
+    for path in (Path(run_dir) / REWARD_SNAPSHOT_DIR).glob("reward_*.pt"):
+        suffix = path.stem.removeprefix("reward_")
+        if suffix.isdigit():
+            steps.append(int(suffix))
+    return sorted(steps)
 
 
 def read_run_config(run_dir: str | Path, role: str = "") -> DictConfig:

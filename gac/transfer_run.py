@@ -15,7 +15,7 @@ from typing import Any
 from gac.envs.configs import load_env_config
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env
-from gac.run_dir import run_config_dict
+from gac.run_dir import reward_snapshot_path, reward_snapshot_steps, run_config_dict
 
 # gac-transfer's modes and the algo config each runs: the reward re-optimised from scratch, the
 # same from the source's own SAC, or DIRECT (the source's policy, no training).
@@ -27,6 +27,7 @@ TRANSFER_ARGS: dict[str, Any] = {
     "num_steps": None,
     "seed": None,
     "mode": "reward",
+    "reward": None,
 }
 
 
@@ -34,6 +35,25 @@ def split_argv(argv: list[str]) -> tuple[list[str], list[str]]:
     """(gac-transfer's own `key=value` arguments, the rest: gac-train overrides), in order."""
     own = [a for a in argv if a.split("=", 1)[0] in TRANSFER_ARGS]
     return own, [a for a in argv if a not in own]
+
+
+def source_reward_file(source: Path, reward: Any) -> Path:
+    """The reward file `reward=` names: a step of the source's snapshots
+    (`rewards/reward_<step>.pt`, `rl.reward_snapshot_every_steps`) or a file's path."""
+    text = str(reward).strip()
+    if text.isdigit():
+        path = reward_snapshot_path(source, int(text))
+        if not path.is_file():
+            steps = reward_snapshot_steps(source)
+            have = ", ".join(map(str, steps)) if steps else "none (rl.reward_snapshot_every_steps)"
+            raise UserError(
+                f"reward={text}: {source} saved no reward at step {text}; it has {have}"
+            )
+        return path
+    path = Path(text).resolve()
+    if not path.is_file():
+        raise UserError(f"reward={text}: no such reward file")
+    return path
 
 
 def transfer_overrides(
@@ -58,6 +78,13 @@ def transfer_overrides(
         src = run_config_dict(source, role="transfer source")
         if src["env"].get("family") != "dmc":
             raise UserError(f"transfer source {source} is not a DMC run")
+    reward_file = None
+    if args.get("reward") not in (None, ""):
+        if args["mode"] == "direct" or expert_env is not None:
+            raise UserError(
+                "reward=... names a learned reward to re-optimise; mode=direct has none"
+            )
+        reward_file = source_reward_file(Path(source), args["reward"])
     if args["env"] in (None, ""):  # re-optimisation in the source's own env: the reward's test
         if expert_env is not None:
             raise UserError(f"run={args['run']} is a shipped expert: name its target env=...")
@@ -71,6 +98,8 @@ def transfer_overrides(
         f"algo.source={source}",
         f"rl={src['rl']['name']}",
     ]
+    if reward_file is not None:
+        overrides.append(f"algo.reward_file={reward_file}")
     overrides.append(f"seed={args['seed'] if args['seed'] is not None else src['seed']}")
     protocol = any(o.startswith(("experiment=", "+experiment=")) for o in extra)
     if args["mode"] == "direct":  # one episode of acting, then the final evaluation

@@ -42,6 +42,7 @@ INTEGERS: dict[str, int] = {
     "rl.target_update_every_steps": 1,
     "rl.actor_update_every_steps": 1,
     "rl.q_gradient_check_rollouts": 0,
+    "rl.reward_snapshot_every_steps": 1,
     "score.batch_size": 1,
     "rl.gac.reward_update_every_steps": 1,
     "rl.gac.actor_update_every_steps": 1,

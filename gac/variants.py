@@ -17,7 +17,7 @@ GAC_VARIANTS: tuple[tuple[str, Any, str], ...] = (
 )
 
 
-def _steps(value: Any) -> str:
+def step_label(value: Any) -> str:
     """12000 -> '12k'; other values as they are."""
     if isinstance(value, int) and not isinstance(value, bool) and value and value % 1000 == 0:
         return f"{value // 1000}k"
@@ -35,5 +35,5 @@ def gac_variant(cfg: Mapping[str, Any]) -> str:
     for key, paper, label in GAC_VARIANTS:
         value = section.get(key, paper)
         if value != paper:
-            labels.append(label.format(_steps(value)))
+            labels.append(label.format(step_label(value)))
     return ", ".join(labels)

@@ -62,6 +62,7 @@ RESUMABLE_KEYS = (
     "logger",
     "env.checkpoint_every_steps",
     "rl.checkpoint_every_steps",
+    "rl.reward_snapshot_every_steps",
 )
 
 
@@ -85,7 +86,9 @@ FAMILY_SECTIONS = ("tabular", "kw", "dmc")
 
 def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
     """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` and the
-    algorithm's sections for other env families than the requested run's aside."""
+    algorithm's sections for other env families than the requested run's aside. A key one
+    config lacks and the other holds as null is no difference: options added since a run began
+    default to null (off), which is what the run ran with."""
     a, b = _flatten(saved), _flatten(requested)
     family = (requested.get("env") or {}).get("family")
     unread = tuple(f"algo.{section}" for section in FAMILY_SECTIONS if family and section != family)
@@ -93,7 +96,7 @@ def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -
     return sorted(
         key
         for key in set(a) | set(b)
-        if a.get(key, "<absent>") != b.get(key, "<absent>")
+        if a.get(key) != b.get(key)  # absent == null: an option added later, at its default
         and not any(key == k or key.startswith(k + ".") for k in allowed)
     )
 

@@ -7,8 +7,10 @@ defaults:
   - _self_
 name: transfer
 source: ???                   # the source run directory (its reward.pt and config.yaml)
+reward_file: null             # null: the source's reward.pt; else another of its rewards (gac-transfer reward=<step>: rewards/reward_<step>.pt)
 dmc:
   _target_: gac.algos.transfer.FrozenRewardSAC
   source: ${algo.source}
+  reward_file: ${algo.reward_file}
   sac:                        # the shared SAC learner (conf/algo/base/sac_learner.yaml), as algo=sac's, bar:
     init_temperature: null    # null: the source run's (each reward re-optimised at the temperature it was learned with)

@@ -75,8 +75,12 @@ def load_source_demonstrations(source: str | Path) -> Demonstrations | None:
     )
 
 
-def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.Module:
-    """The source run's learned reward network, frozen; checks the algorithm and the shapes."""
+def load_source_reward(
+    source: str | Path, obs_dim: int, action_dim: int, reward_file: str | Path | None = None
+) -> nn.Module:
+    """The source run's learned reward network (its `reward.pt`, or `reward_file`: another
+    reward it saved, e.g. a `rewards/reward_<step>.pt` snapshot), frozen; checks the
+    algorithm and the shapes."""
     cfg = source_config(source)
     algo = cfg["algo"]["name"]
     if algo not in TRANSFERABLE:
@@ -84,7 +88,9 @@ def load_source_reward(source: str | Path, obs_dim: int, action_dim: int) -> nn.
             f"transfer source {source} is a {algo} run, which learns no transferable reward "
             f"(use a {', '.join(TRANSFERABLE)} run, or algo=direct for its policy)"
         )
-    path = Path(source) / REWARD_FILE
+    path = Path(source) / REWARD_FILE if reward_file is None else Path(reward_file)
+    if reward_file is not None and not path.is_file():
+        raise UserError(f"reward file {path} of transfer source {source} not found")
     if not path.is_file():
         raise UserError(f"transfer source {source} has no {REWARD_FILE} (train it to the end)")
     net = load_reward_file(path)
@@ -155,6 +161,8 @@ class FrozenRewardSAC(Agent):
 
     Args:
         obs_shape: `(D,)`; action_dim: A; source: the source run directory;
+        reward_file: the reward to re-optimise (None: the source's `reward.pt`; else another
+            it saved, e.g. `rewards/reward_<step>.pt`);
         sac: SAC's keyword arguments (from the rl preset); `init_temperature: None` takes the
             source run's, so each reward is re-optimised at the temperature it was learned
             with (GAC's sigmoid reward spreads little: experiment=table2_cpu learns it at 0.01);
@@ -172,6 +180,7 @@ class FrozenRewardSAC(Agent):
         action_dim: int,
         source: str,
         sac: Mapping[str, Any],
+        reward_file: str | None = None,
         start: str = "scratch",
         device: str | torch.device = "cpu",
         seed: int = 0,
@@ -181,7 +190,8 @@ class FrozenRewardSAC(Agent):
         obs_dim = check_state_observations(obs_shape, self.name)
         self.source = str(source)
         self.device = torch.device(device)
-        self.reward_net = load_source_reward(source, obs_dim, int(action_dim)).to(self.device)
+        self.reward_net = load_source_reward(source, obs_dim, int(action_dim), reward_file)
+        self.reward_net = self.reward_net.to(self.device)
         sac = dict(sac)
         if sac.get("init_temperature") is None:
             sac["init_temperature"] = source_sac_config(source_config(source))["init_temperature"]

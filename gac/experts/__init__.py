@@ -28,8 +28,16 @@ import torch
 
 from gac.checkpoint import atomic_write_text, load_checkpoint, read_json_object, save_checkpoint
 from gac.errors import UserError
+from gac.logging import read_metrics
 from gac.nets import Actor, mean_action
-from gac.run_dir import METRICS_FINAL, RESOLVED_CONFIG, run_config_dict
+from gac.run_dir import (
+    METRICS_FINAL,
+    METRICS_JSONL,
+    RESOLVED_CONFIG,
+    reward_snapshot_path,
+    reward_snapshot_steps,
+    run_config_dict,
+)
 from gac.variants import gac_variant
 
 EXPERTS_DIR = Path(__file__).resolve().parent
@@ -73,12 +81,34 @@ def expert_source_env(source: str | Path) -> str | None:
     return text[len(EXPERT_SOURCE_PREFIX) :] if text.startswith(EXPERT_SOURCE_PREFIX) else None
 
 
-def describe_source(source: str) -> dict[str, Any]:
+def snapshot_step(source: str | Path, reward_file: str | Path | None) -> int | None:
+    """The env step of `reward_file` when it is one of `source`'s reward snapshots
+    (`<source>/rewards/reward_<step>.pt`), else None."""
+    if reward_file is None:
+        return None
+    path = Path(reward_file).resolve()
+    for step in reward_snapshot_steps(source):
+        if reward_snapshot_path(source, step).resolve() == path:
+            return step
+    return None
+
+
+def eval_return_at(run_dir: str | Path, step: int) -> float | None:
+    """A run's `eval/episode_reward` logged at env step `step` (None when it logged none)."""
+    for record in read_metrics(Path(run_dir) / METRICS_JSONL):
+        if record.get("step") == step and "eval/episode_reward" in record:
+            return float(record["eval/episode_reward"])
+    return None
+
+
+def describe_source(source: str, reward_file: str | None = None) -> dict[str, Any]:
     """What a transfer or DIRECT run is built from (its `source.json`): `{"run", "env", "algo",
     "variant", "num_demos", "return"}` of a source run directory (`variant`: its GAC options,
     `gac.variants`; `return`: its own final `eval/episode_reward`; null fields when
     unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and
-    return."""
+    return. With `reward_file` (a reward other than the run's `reward.pt`) also `reward_file`,
+    and for one of the run's snapshots `reward_step`, with `return` the run's evaluation at
+    that step."""
     entry: dict[str, Any] = {
         "run": source,
         "env": None,
@@ -97,6 +127,11 @@ def describe_source(source: str) -> dict[str, Any]:
         env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
         entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"), variant=gac_variant(cfg))
     entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
+    if reward_file is not None:
+        entry["reward_file"] = str(reward_file)
+        entry["reward_step"] = step = snapshot_step(path, reward_file)
+        if step is not None:
+            entry["return"] = eval_return_at(path, step)
     return entry
 
 

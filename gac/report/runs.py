@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
-from gac.experts import describe_source, expert_source_env
+from gac.experts import describe_source, expert_source_env, snapshot_step
 from gac.logging import read_metrics
 from gac.report.estimates import estimates_doc
 from gac.report.plots import Curve
@@ -27,7 +27,7 @@ from gac.run_dir import (
     WANDB_DIR,
     read_run_config,
 )
-from gac.variants import gac_variant
+from gac.variants import gac_variant, step_label
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -65,7 +65,9 @@ class Run:
     @property
     def label(self) -> str:
         source = self.source or {}
-        return column_label(self.cfg, source.get("algo"), source.get("variant"))
+        return column_label(
+            self.cfg, source.get("algo"), source.get("variant"), source.get("reward_step")
+        )
 
 
 @dataclass
@@ -331,11 +333,17 @@ def ordered_columns(labels) -> list[str]:
     return sorted(labels, key=lambda label: (rank(label), label))
 
 
-def column_label(cfg, source_algo: str | None = None, source_variant: str | None = None) -> str:
+def column_label(
+    cfg,
+    source_algo: str | None = None,
+    source_variant: str | None = None,
+    reward_step: int | None = None,
+) -> str:
     """Column name: the algo, GAC with its score learner and its non-default options
     (`gac.variants`); a transfer run (Table 3) by the algorithm whose reward it re-optimised,
     `<algo> reward`, with that source's GAC options (`source_algo`, `source_variant`: from the
-    run's source.json, else read from the source run); DIRECT from a shipped expert
+    run's source.json, else read from the source run) and, for a reward snapshot of the
+    source (`gac-transfer reward=<step>`), `at step <step>`; DIRECT from a shipped expert
     (`algo.source=expert:<env>`) `direct (expert)`."""
     algo = cfg.algo.name
     if algo == "transfer":
@@ -347,7 +355,14 @@ def column_label(cfg, source_algo: str | None = None, source_variant: str | None
                     gac_variant(source_cfg) if source_variant is None else source_variant
                 )
         start = OmegaConf.select(cfg, "algo.dmc.start", default="scratch")
+        reward_file = OmegaConf.select(cfg, "algo.reward_file", default=None)
+        if reward_step is None and reward_file is not None:
+            reward_step = snapshot_step(str(cfg.algo.source), reward_file)
         notes = [source_variant] if source_variant else []
+        if reward_step is not None:
+            notes.append(f"at step {step_label(int(reward_step))}")
+        elif reward_file is not None:
+            notes.append(f"reward {Path(str(reward_file)).name}")
         notes += ["from its policy"] if start == "source" else []
         suffix = f" ({', '.join(notes)})" if notes else ""
         return f"{source_algo or 'transfer'} reward{suffix}"

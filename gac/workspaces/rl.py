@@ -10,7 +10,9 @@ Loop (per agent step): uniform random actions for `rl.seed_steps` steps, then po
 and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval_every_steps`
 (deterministic actions, a fresh seed per evaluation), `train/*` every `rl.log_every_steps`,
 `checkpoints/latest.pt` at the first episode end after every `rl.checkpoint_every_steps`, and
-`checkpoints/final.pt` at the end. A run that finds `latest.pt` resumes from it: step counters,
+`checkpoints/final.pt` at the end; with `rl.reward_snapshot_every_steps: k` an agent with a
+learned reward also writes it every k steps as `rewards/reward_<step>.pt`, so the reward's
+quality can be measured along the run (`gac-transfer reward=<step>`). A run that finds `latest.pt` resumes from it: step counters,
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
 
@@ -56,7 +58,13 @@ from gac.experts import (
     shipped_demonstrations,
 )
 from gac.guard import check_metrics
-from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, read_run_config
+from gac.run_dir import (
+    REWARD_FILE,
+    SOURCE_FILE,
+    checkpoint_path,
+    read_run_config,
+    reward_snapshot_path,
+)
 from gac.workspace import NotAvailableError, Workspace, make_workspace
 
 # Seed offsets keep training, evaluation and demonstration episodes apart.
@@ -118,7 +126,8 @@ class DMCWorkspace(Workspace):
         source = self.cfg.algo.get("source")
         path = self.run_dir / SOURCE_FILE
         if source is not None and not path.exists():
-            atomic_write_json(path, describe_source(str(source)))
+            reward_file = self.cfg.algo.get("reward_file")
+            atomic_write_json(path, describe_source(str(source), reward_file))
 
     def make_agent(self) -> Any:
         """Instantiate `cfg.algo.dmc` with runtime shapes (and demonstrations if it asks)."""
@@ -203,6 +212,7 @@ class DMCWorkspace(Workspace):
     def train_loop(self) -> dict[str, Any]:
         """Run to `cfg.num_steps` agent steps (from `self.step`); returns final metrics."""
         rl, num_steps = self.cfg.rl, int(self.cfg.num_steps)
+        snapshot_every = int(rl.get("reward_snapshot_every_steps") or 0)
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
         update_metrics: dict[str, float] = {}
         bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
@@ -248,6 +258,8 @@ class DMCWorkspace(Workspace):
             if self.step % int(rl.eval_every_steps) == 0:
                 self.last_eval = self.run_eval(self.num_eval_episodes(self.step), self.step)
                 self.log(self.last_eval, self.step)
+            if snapshot_every and self.step % snapshot_every == 0:
+                self.agent.save_reward(reward_snapshot_path(self.run_dir, self.step))
             if time_step.last():
                 self.episode += 1
                 self.log(

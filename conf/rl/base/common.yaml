@@ -15,6 +15,7 @@ num_final_eval_episodes: 20  # the final evaluation (the reported return): the p
 log_every_steps: 1000         # train/* losses and steps/s
 checkpoint_every_steps: 10000 # checkpoints/latest.pt at the next episode end
 save_replay: true             # store the replay buffer inside latest.pt (exact resume)
+reward_snapshot_every_steps: null  # k: an imitation run also saves its reward every k steps as rewards/reward_<step>.pt (gac-transfer reward=<step>)
 q_gradient_check_rollouts: 0  # algo=gac: k > 0 checks the Eq. 7 direction against Monte Carlo on k sampled episodes at each eval
 # GAC (algo=gac, conf/algo/gac.yaml): the options both presets share (the authors' values)
 gac:
