@@ -14,6 +14,7 @@ GAC_VARIANTS: tuple[tuple[str, Any, str], ...] = (
     ("reward_optimizer", "adam", "{} reward steps"),
     ("learner_starts", "episodes", "g_L at the {}' x0"),
     ("sac_reset_every_steps", None, "SAC reset every {}"),
+    ("sac_reset_clears_replay", False, "an empty replay at each reset"),
 )
 
 

@@ -84,11 +84,20 @@ def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
 FAMILY_SECTIONS = ("tabular", "kw", "dmc")
 
 
+def _differs(saved: Mapping[str, Any], requested: Mapping[str, Any], key: str) -> bool:
+    """Whether two flattened configs differ at `key`. A key only one of them holds differs
+    unless it is off there (null or false): an option added after a run began defaults to
+    off, which is how the run ran."""
+    if key in saved and key in requested:
+        return saved[key] != requested[key]
+    value = saved[key] if key in saved else requested[key]
+    return not (value is None or value is False)
+
+
 def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
     """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` and the
     algorithm's sections for other env families than the requested run's aside. A key one
-    config lacks and the other holds as null is no difference: options added since a run began
-    default to null (off), which is what the run ran with."""
+    config lacks and the other holds as null or false is no difference (`_differs`)."""
     a, b = _flatten(saved), _flatten(requested)
     family = (requested.get("env") or {}).get("family")
     unread = tuple(f"algo.{section}" for section in FAMILY_SECTIONS if family and section != family)
@@ -96,8 +105,7 @@ def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -
     return sorted(
         key
         for key in set(a) | set(b)
-        if a.get(key) != b.get(key)  # absent == null: an option added later, at its default
-        and not any(key == k or key.startswith(k + ".") for k in allowed)
+        if _differs(a, b, key) and not any(key == k or key.startswith(k + ".") for k in allowed)
     )
 
 

@@ -9,6 +9,10 @@ probed with `hasattr`:
                                            never for an agent with `learns = False`)
     state_dict() / load_state_dict(state)  required
     observe_reset(obs)                     every episode start, seed steps included (default: no-op)
+    restart_point(step) -> bool            every env step of a learning agent, before it acts: True
+                                           when it restarted its learner from scratch there, so the
+                                           Workspace empties the replay and takes seed steps again
+                                           (default: False)
     learned_reward() -> nn.Module | None   the learned r_theta(x, a), if any (default: None)
     reference_demonstrations() -> Demonstrations | None
                                            the demonstrations that reward was learned from
@@ -59,6 +63,13 @@ class Agent(ABC):
     def observe_reset(self, obs: np.ndarray) -> None:
         """Called with the first observation of every training episode (a draw of P_0)."""
         return None
+
+    def restart_point(self, step: int) -> bool:
+        """Called at every env step `step` of a learning agent, before it acts: an agent that
+        restarts its learner from scratch here does so and returns True, and the Workspace
+        then empties the replay and takes `rl.seed_steps` random steps again, as a fresh run
+        would. Default: never."""
+        return False
 
     def learned_reward(self) -> nn.Module | None:
         """The learned reward network `(obs, action) -> [B]`, or None for fixed-reward agents."""

@@ -272,7 +272,12 @@ class LearnedRewardImitation(Agent):
             reward still learns (before `reward_update_until_step`), SAC's actor, critic,
             temperature and optimizers restart from fresh weights (a new seed) while the reward
             and the other learned networks persist, so the reward keeps meeting a learner that
-            explores afresh (None: never). The replay is kept; states only.
+            explores afresh (None: never). States only.
+        sac_reset_clears_replay: with `sac_reset_every_steps`, also empty the replay at each
+            restart and take the seed steps again (`restart_point`), so each restarted SAC
+            learns from scratch exactly as a re-optimisation of the reward would, and the
+            reward meets the states such a learner explores (False: the replay is kept, and the
+            fresh SAC learns from the old policy's transitions too).
         device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
     """
 
@@ -297,6 +302,7 @@ class LearnedRewardImitation(Agent):
         expert_batch_size: int | None = None,
         reward_optimizer: str = "adam",
         sac_reset_every_steps: int | None = None,
+        sac_reset_clears_replay: bool = False,
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
@@ -335,6 +341,8 @@ class LearnedRewardImitation(Agent):
                 "sac_reset_every_steps works on state observations: from pixels the reward reads "
                 "SAC's encoder, which a reset would replace"
             )
+        if sac_reset_clears_replay and sac_reset_every_steps is None:
+            raise SettingError("sac_reset_clears_replay needs sac_reset_every_steps (a restart)")
         if reward_normalization not in NORMALIZATIONS:
             raise SettingError(
                 f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
@@ -365,6 +373,7 @@ class LearnedRewardImitation(Agent):
         self.sac_reset_every_steps = (
             None if sac_reset_every_steps is None else int(sac_reset_every_steps)
         )
+        self.sac_reset_clears_replay = bool(sac_reset_clears_replay)
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         # what the learned networks read: the state, or the pixel encoder's features
         self.feature_dim = self.sac.encoder.feature_dim if self.from_pixels else self.obs_shape[0]
@@ -486,6 +495,14 @@ class LearnedRewardImitation(Agent):
             return False
         return until is None or step < until
 
+    def restart_point(self, step: int) -> bool:
+        """With `sac_reset_clears_replay`: restart SAC at a reset step before it acts, and ask
+        the Workspace for an empty replay and fresh seed steps (True)."""
+        if not (self.sac_reset_clears_replay and self.resets_sac_at(step)):
+            return False
+        self.reset_sac(step)
+        return True
+
     def reset_sac(self, step: int) -> None:
         """A fresh SAC (new weights, temperature, optimizers and noise, seeded by `step`) on the
         same reward; the replay, the reward and the other learned networks are kept."""
@@ -498,8 +515,8 @@ class LearnedRewardImitation(Agent):
         """update_models, then update_reward every N_theta steps (while its lr is > 0), then one
         SAC step; during the first `warmup_updates` calls only update_models. At a
         `sac_reset_every_steps` step SAC first restarts from fresh weights."""
-        if self.resets_sac_at(step):
-            self.reset_sac(step)
+        if self.resets_sac_at(step) and not self.sac_reset_clears_replay:
+            self.reset_sac(step)  # (with an empty replay `restart_point` restarted it)
         self.num_updates += 1
         metrics = self.update_models(batch, step)
         if self.num_updates <= self.warmup_updates:

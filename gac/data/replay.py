@@ -46,6 +46,10 @@ class RowRing:
         self.size = min(self.size + 1, self.capacity)
         return slot
 
+    def clear(self) -> None:
+        """Forget every row (the storage stays allocated)."""
+        self.size = self.next = 0
+
     def sample_indices(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
         """`batch_size` slots drawn uniformly with replacement (ValueError when empty)."""
         if self.size == 0:
@@ -134,6 +138,10 @@ class ReplayBuffer:
     ) -> TransitionBatch:
         """Draw `batch_size` transitions uniformly with replacement; `next_action` is None."""
         return to_batch(self._rows.take(self._rows.sample_indices(batch_size, rng)), device)
+
+    def clear(self) -> None:
+        """Forget every transition (a learner restarted from scratch, `Agent.restart_point`)."""
+        self._rows.clear()
 
     def state_dict(self) -> dict[str, Any]:
         """The filled part of the storage plus the write position (for checkpoints)."""

@@ -12,7 +12,9 @@ and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval
 `checkpoints/latest.pt` at the first episode end after every `rl.checkpoint_every_steps`, and
 `checkpoints/final.pt` at the end; with `rl.reward_snapshot_every_steps: k` an agent with a
 learned reward also writes it every k steps as `rewards/reward_<step>.pt`, so the reward's
-quality can be measured along the run (`gac-transfer reward=<step>`). A run that finds `latest.pt` resumes from it: step counters,
+quality can be measured along the run (`gac-transfer reward=<step>`). An agent whose
+`restart_point(step)` says it restarted its learner there gets an empty replay and
+`rl.seed_steps` random steps again (GAC's `rl.gac.sac_reset_clears_replay`). A run that finds `latest.pt` resumes from it: step counters,
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
 
@@ -180,6 +182,7 @@ class DMCWorkspace(Workspace):
             "agent": self.agent.state_dict(),
             "rng": self.rng.bit_generator.state,
             "env_random": random_state(self.env).get_state(),
+            "update_start_step": self.update_start_step,
         }
         if self.cfg.rl.get("save_replay", True):
             state["replay"] = self.replay.state_dict()
@@ -194,6 +197,7 @@ class DMCWorkspace(Workspace):
         self.rng.bit_generator.state = state["rng"]
         random_state(self.env).set_state(state["env_random"])
         self.episode_in_progress = state.get("episode_in_progress")  # absent: an episode start
+        self.update_start_step = int(state.get("update_start_step", self.cfg.rl.seed_steps))
         if "replay" in state:
             self.replay.load_state_dict(state["replay"])
         else:  # replay not saved: refill it with fresh random steps before updating again
@@ -229,6 +233,9 @@ class DMCWorkspace(Workspace):
                 self.agent.observe_reset(time_step.observation)
                 episode_reward, episode_length = 0.0, 0
             obs = time_step.observation
+            if self.agent.learns and self.agent.restart_point(self.step):
+                self.replay.clear()  # the fresh learner's data are its own, as in a new run
+                self.update_start_step = self.step + int(rl.seed_steps)
             if self.agent.learns and self.step < self.update_start_step:
                 action = self.rng.uniform(-1.0, 1.0, size=self.action_dim).astype(np.float32)
             else:

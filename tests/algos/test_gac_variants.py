@@ -96,10 +96,26 @@ def test_a_restarted_agent_round_trips_through_its_state() -> None:
     np.testing.assert_array_equal(agent.act(obs, True), clone.act(obs, True))
 
 
+def test_with_an_empty_replay_the_restart_comes_before_acting_not_in_update() -> None:
+    agent = make_gac(sac_reset_every_steps=5, sac_reset_clears_replay=True)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    assert [s for s in range(1, 12) if agent.restart_point(s) is True] == [5, 10]
+    sac = agent.sac
+    agent.update(batch, 15)  # a reset step: update leaves SAC alone (restart_point restarts it)
+    assert agent.sac is sac
+    assert agent.restart_point(15) and agent.sac is not sac
+    kept = make_gac(sac_reset_every_steps=5)  # the replay kept: update restarts, no restart point
+    assert not kept.restart_point(5)
+    sac = kept.sac
+    kept.update(batch, 5)
+    assert kept.sac is not sac
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
         ({"reward_optimizer": "rmsprop"}, "reward_optimizer"),
+        ({"sac_reset_clears_replay": True}, "needs sac_reset_every_steps"),
         ({"sac_reset_every_steps": 0}, "sac_reset_every_steps"),
         ({"learner_starts": "replay"}, "learner_starts"),
     ],

@@ -70,9 +70,14 @@ def test_the_snapshot_cadence_may_change_on_resume_and_a_new_null_key_is_no_diff
         config_differences(older, {**older, "algo": {"name": "transfer", "reward_file": None}})
         == []
     )
-    # ... but not at another value of it
+    # ... or false (a switch added later, off) ...
+    assert config_differences(older, {**older, "algo": {"name": "transfer", "x": False}}) == []
+    # ... but not at another value of it, nor where both configs hold the key
     changed = {**older, "algo": {"name": "transfer", "reward_file": "/a/reward.pt"}}
     assert config_differences(older, changed) == ["algo.reward_file"]
+    assert config_differences({**older, "algo": {"name": "transfer", "x": 0}}, older) == ["algo.x"]
+    both = {"algo": {"x": False}}, {"algo": {"x": None}}
+    assert config_differences(*both) == ["algo.x"]
 
 
 def _args(run: Path, **given) -> OmegaConf:
@@ -136,3 +141,30 @@ def test_a_snapshot_is_re_optimised_and_labelled_by_its_step(source, tmp_path) -
             ),
             tmp_path / "bad",
         ).train()
+
+
+RESTARTS = ["rl.gac.sac_reset_every_steps=150", "rl.gac.sac_reset_clears_replay=true"]
+
+
+def test_a_restart_with_an_empty_replay_learns_from_scratch_and_resumes_exactly(tmp_path) -> None:
+    """`rl.gac.sac_reset_clears_replay`: at each restart (150, 300) the replay is emptied and
+    the seed steps (100) come again; a run stopped in those seed steps resumes in them."""
+    demos = save_reach_demonstrations(tmp_path / "demos.pt", 2)
+    base = [*SMOKE, "algo=gac", f"demos={demos}", "num_demos=2", *RESTARTS]
+    whole = make_workspace(compose_train([*base, "num_steps=400"]), tmp_path / "whole")
+    whole.train()
+    assert len(whole.replay) == 400 - 300  # emptied at the last restart
+    assert whole.update_start_step == 300 + 100
+    stopped = make_workspace(compose_train([*base, "num_steps=200"]), tmp_path / "split")
+    stopped.train()  # stops at 200, inside the seed steps after the restart at 150
+    assert stopped.update_start_step == 250 and len(stopped.replay) == 50
+    resumed = make_workspace(compose_train([*base, "num_steps=400"]), tmp_path / "split")
+    resumed.train()
+    assert _equal(
+        _state(tmp_path / "split" / "reward.pt"), _state(tmp_path / "whole" / "reward.pt")
+    )
+    cfg = compose_train(base)
+    assert cfg.algo.dmc.sac_reset_clears_replay is True
+    from gac.report.runs import column_label
+
+    assert column_label(cfg) == "gac (learned, SAC reset every 150, an empty replay at each reset)"

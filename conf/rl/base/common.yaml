@@ -27,3 +27,4 @@ gac:
   learner_starts: episodes    # g_L's x0~: the learner's episode starts (Algorithm 3) | demonstrations: the demos' x0 (a variant)
   reward_optimizer: adam      # adam (the authors') | sgd: the step scales with the Eq. 7 direction (Algorithm 3's)
   sac_reset_every_steps: null # a variant: SAC restarts from fresh weights every k env steps while the reward learns
+  sac_reset_clears_replay: false  # with it: each restart also empties the replay (a from-scratch learner, as a re-optimisation)
