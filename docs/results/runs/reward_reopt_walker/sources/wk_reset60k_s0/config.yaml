@@ -75,7 +75,7 @@ algo:
     reward_states: initial
     learner_starts: episodes
     reward_optimizer: adam
-    sac_reset_every_steps: null
+    sac_reset_every_steps: 60000
   name: gac
   tabular:
     lr: 0.1
@@ -122,7 +122,7 @@ rl:
     reward_normalization: none
     learner_starts: episodes
     reward_optimizer: adam
-    sac_reset_every_steps: null
+    sac_reset_every_steps: 60000
     reward_lr: 0.0001
     initial_batch_size: 1024
     warmup_updates: 0
