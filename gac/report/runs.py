@@ -513,7 +513,7 @@ def _add_run(
         summary.curves[(run.env, label)].append(curve)
     source = OmegaConf.select(run.cfg, "algo.source", default=None)
     if source and str(source) not in summary.sources[(run.env, label)]:
-        summary.sources[(run.env, label)][str(source)] = run.source or describe_source(str(source))
+        summary.sources[(run.env, label)][str(source)] = run.source or described_source(run)
 
 
 # The final metrics that describe a re-optimised reward (gac.workspaces.rl.DMCWorkspace)
@@ -524,6 +524,13 @@ REWARD_CORRELATION_KEYS = {
 REOPT_ALGOS = ("transfer", "transfer_finetune")
 
 
+def described_source(run: Run) -> dict[str, Any]:
+    """`describe_source` of a run without a source.json, from its config (`algo.source` and
+    `algo.reward_file`)."""
+    source = str(OmegaConf.select(run.cfg, "algo.source"))
+    return describe_source(source, OmegaConf.select(run.cfg, "algo.reward_file", default=None))
+
+
 def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
     """A transfer run's `{"run", "source", "source_env", "source_return", "return",
     "return_over_source", "corr_demos", "corr_replay"}`: its true return `value` beside the
@@ -532,7 +539,7 @@ def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
     if str(OmegaConf.select(run.cfg, "algo.name", default="")) not in REOPT_ALGOS:
         return None
     source = str(OmegaConf.select(run.cfg, "algo.source"))
-    described = run.source or describe_source(source)
+    described = run.source or described_source(run)
     source_return = described.get("return")
     entry: dict[str, Any] = {
         "run": run.path.name,

@@ -129,6 +129,12 @@ def test_a_snapshot_is_re_optimised_and_labelled_by_its_step(source, tmp_path) -
     write_report(tmp_path / "sweep")
     doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
     assert list(doc["results"]["mock_reach"]) == ["gac reward (at step 200)"]
+    quality = doc["reward_quality"]["mock_reach"]["gac reward (at step 200)"][0]
+    assert quality["source_return"] == source_eval
+    (run / "source.json").unlink()  # without it the report reads the same from the config
+    write_report(tmp_path / "sweep")
+    again = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert again["reward_quality"]["mock_reach"]["gac reward (at step 200)"][0] == quality
     with pytest.raises(UserError, match="not found"):
         make_workspace(
             compose_train(
