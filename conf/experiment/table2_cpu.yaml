@@ -29,6 +29,7 @@ rl:
   num_eval_episodes: 10
   num_final_eval_episodes: 20
   q_gradient_check_rollouts: 8   # algo=gac: the Eq. 7 direction against Monte Carlo at each eval
+  reward_snapshot_every_steps: ${rl.eval_every_steps}  # the learned reward at each eval (rewards/reward_<step>.pt, gac-transfer reward=<step>)
   gac:                           # algo=gac (unused by the others), docs/imitation.md "Results"
     init_temperature: 0.01       # the authors' (rl=paper): the sigmoid reward's spread is small
     initial_batch_size: 1024     # the authors' learner x0 samples per reward step

@@ -19,6 +19,7 @@ rl:
   eval_every_steps: ${steps_of:${num_steps},0.1}
   num_final_eval_episodes: 20
   q_gradient_check_rollouts: 8   # algo=gac: the Eq. 7 direction against Monte Carlo at each eval
+  reward_snapshot_every_steps: ${rl.eval_every_steps}  # the learned reward at each eval (rewards/reward_<step>.pt, gac-transfer reward=<step>)
   gac:                           # algo=gac: experiment=table2_cpu's settings (docs/imitation.md)
     init_temperature: 0.01       # the authors': the sigmoid reward's spread is small
     initial_batch_size: 1024     # the authors' learner x0 samples per reward step

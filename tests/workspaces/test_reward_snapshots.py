@@ -174,3 +174,12 @@ def test_a_restart_with_an_empty_replay_learns_from_scratch_and_resumes_exactly(
     from gac.report.runs import column_label
 
     assert column_label(cfg) == "gac (learned, SAC reset every 150, an empty replay at each reset)"
+
+
+@pytest.mark.parametrize(
+    ("experiment", "env"),
+    [("table2_cpu", "cartpole_swingup"), ("table3_sources_cpu", "walker_walk")],
+)
+def test_the_source_protocols_save_the_reward_at_every_evaluation(experiment, env) -> None:
+    cfg = compose_train([f"experiment={experiment}", f"env={env}", "algo=gac"])
+    assert cfg.rl.reward_snapshot_every_steps == cfg.rl.eval_every_steps == cfg.num_steps // 10
