@@ -505,7 +505,8 @@ class LearnedRewardImitation(Agent):
 
     def reset_sac(self, step: int) -> None:
         """A fresh SAC (new weights, temperature, optimizers and noise, seeded by `step`) on the
-        same reward; the replay, the reward and the other learned networks are kept."""
+        same reward; the reward and the other learned networks are kept, and the replay too
+        unless `sac_reset_clears_replay` (then the Workspace empties it, `restart_point`)."""
         obs_shape, action_dim, sac, seed = self.sac_args
         reward_fn = self.sac.reward_fn
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed + 1_000_003 * step)
