@@ -13,6 +13,7 @@ in it is built, and one whose learned state holds a NaN or infinity is refused t
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -108,6 +109,17 @@ def read_json_object(path: str | Path) -> dict[str, Any] | None:
     except (FileNotFoundError, json.JSONDecodeError, UnicodeDecodeError):
         return None
     return value if isinstance(value, dict) else None
+
+
+def tensors_digest(tensors: dict[str, torch.Tensor]) -> str:
+    """A sha256 hex digest of named tensors (names, dtypes, shapes and values): equal for equal
+    networks whatever file or write produced them."""
+    digest = hashlib.sha256()
+    for name in sorted(tensors):
+        tensor = tensors[name].detach().cpu().contiguous()
+        digest.update(f"{name}:{tensor.dtype}:{tuple(tensor.shape)};".encode())
+        digest.update(tensor.numpy().tobytes() if tensor.numel() else b"")
+    return digest.hexdigest()
 
 
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> None:

@@ -26,7 +26,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from gac.checkpoint import atomic_write_text, load_checkpoint, read_json_object, save_checkpoint
+from gac.checkpoint import (
+    CheckpointError,
+    atomic_write_text,
+    load_checkpoint,
+    read_json_object,
+    save_checkpoint,
+    tensors_digest,
+)
 from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.nets import Actor, mean_action
@@ -34,6 +41,7 @@ from gac.run_dir import (
     METRICS_FINAL,
     METRICS_JSONL,
     RESOLVED_CONFIG,
+    REWARD_FILE,
     reward_snapshot_path,
     reward_snapshot_steps,
     run_config_dict,
@@ -101,12 +109,23 @@ def eval_return_at(run_dir: str | Path, step: int) -> float | None:
     return None
 
 
+def reward_digest(path: str | Path) -> str | None:
+    """`tensors_digest` of a saved reward's network (None when the file is missing or
+    unreadable): one reward, whatever directory or copy it was re-optimised from."""
+    try:
+        state = load_checkpoint(path).get("state_dict")
+    except CheckpointError:
+        return None
+    return tensors_digest(state) if isinstance(state, dict) else None
+
+
 def describe_source(source: str, reward_file: str | None = None) -> dict[str, Any]:
     """What a transfer or DIRECT run is built from (its `source.json`): `{"run", "env", "algo",
     "variant", "num_demos", "return"}` of a source run directory (`variant`: its GAC options,
     `gac.variants`; `return`: its own final `eval/episode_reward`; null fields when
     unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and
-    return. With `reward_file` (a reward other than the run's `reward.pt`) also `reward_file`,
+    return; `reward_sha256`: `reward_digest` of the reward it hands on (its `reward.pt`, or
+    `reward_file`). With `reward_file` (a reward other than the run's `reward.pt`) also `reward_file`,
     and for one of the run's snapshots `reward_step`, with `return` the run's evaluation at
     that step."""
     entry: dict[str, Any] = {
@@ -127,6 +146,9 @@ def describe_source(source: str, reward_file: str | None = None) -> dict[str, An
         env, algo = str(cfg["env"]["name"]), str(cfg["algo"]["name"])
         entry.update(env=env, algo=algo, num_demos=cfg.get("num_demos"), variant=gac_variant(cfg))
     entry["return"] = (read_json_object(path / METRICS_FINAL) or {}).get("eval/episode_reward")
+    entry["reward_sha256"] = reward_digest(
+        path / REWARD_FILE if reward_file is None else reward_file
+    )
     if reward_file is not None:
         entry["reward_file"] = str(reward_file)
         entry["reward_step"] = step = snapshot_step(path, reward_file)

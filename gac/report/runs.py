@@ -14,7 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
-from gac.experts import describe_source, expert_source_env, snapshot_step
+from gac.experts import describe_source, expert_source_env, reward_digest, snapshot_step
 from gac.logging import read_metrics
 from gac.report.estimates import estimates_doc
 from gac.report.plots import Curve
@@ -23,6 +23,7 @@ from gac.run_dir import (
     METRICS_FINAL,
     METRICS_JSONL,
     RESOLVED_CONFIG,
+    REWARD_FILE,
     SOURCE_FILE,
     WANDB_DIR,
     read_run_config,
@@ -532,18 +533,25 @@ def described_source(run: Run) -> dict[str, Any]:
 
 
 def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
-    """A transfer run's `{"run", "source", "source_env", "source_return", "return",
-    "return_over_source", "corr_demos", "corr_replay"}`: its true return `value` beside the
-    source run's own and the frozen reward's correlation with the true one on the source's
-    demonstrations and on this run's replay (None for other runs)."""
+    """A transfer run's `{"run", "source", "reward_sha256", "source_env", "source_return",
+    "return", "return_over_source", "corr_demos", "corr_replay"}`: its true return `value`
+    beside the source run's own and the frozen reward's correlation with the true one on the
+    source's demonstrations and on this run's replay (None for other runs); `reward_sha256`
+    names the reward itself (`gac.experts.reward_digest`; None when it cannot be read), so
+    copies of one reward count as one source."""
     if str(OmegaConf.select(run.cfg, "algo.name", default="")) not in REOPT_ALGOS:
         return None
     source = str(OmegaConf.select(run.cfg, "algo.source"))
     described = run.source or described_source(run)
     source_return = described.get("return")
+    digest = described.get("reward_sha256")
+    if digest is None:  # a source.json of before the digest: read the reward, if it is here
+        reward_file = OmegaConf.select(run.cfg, "algo.reward_file", default=None)
+        digest = reward_digest(reward_file or Path(source) / REWARD_FILE)
     entry: dict[str, Any] = {
         "run": run.path.name,
         "source": source,
+        "reward_sha256": digest,
         "source_env": described.get("env"),
         "source_return": source_return,
         "return": value,

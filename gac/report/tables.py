@@ -266,7 +266,7 @@ def reward_quality_markdown(summary: Summary) -> str:
             env,
             algo,
             str(len(entries)),
-            str(len({e["source"] for e in entries})),
+            str(len({e.get("reward_sha256") or e["source"] for e in entries})),
             *(
                 mean_std([float(e[k]) for e in entries if e[k] is not None])
                 for k in QUALITY_COLUMNS

@@ -183,3 +183,31 @@ def test_a_restart_with_an_empty_replay_learns_from_scratch_and_resumes_exactly(
 def test_the_source_protocols_save_the_reward_at_every_evaluation(experiment, env) -> None:
     cfg = compose_train([f"experiment={experiment}", f"env={env}", "algo=gac"])
     assert cfg.rl.reward_snapshot_every_steps == cfg.rl.eval_every_steps == cfg.num_steps // 10
+
+
+def test_copies_of_one_reward_count_as_one_source(source, tmp_path) -> None:
+    """Two re-optimisations of one reward, from its run and from a copy of that run, are one
+    source in the report's Reward quality table; a snapshot is another reward."""
+    import shutil
+
+    from gac.experts import reward_digest
+    from gac.report import write_report
+
+    copy = tmp_path / "copy"
+    shutil.copytree(source, copy)
+    for name, src, extra in (
+        ("from_run", source, []),
+        ("from_copy", copy, []),
+        ("at100", source, [f"algo.reward_file={reward_snapshot_path(source, 100)}"]),
+    ):
+        cfg = compose_train(
+            [*SMOKE, "algo=transfer", f"algo.source={src}", "num_steps=100", *extra]
+        )
+        make_workspace(cfg, tmp_path / "sweep" / name).train()
+    described = json.loads((tmp_path / "sweep" / "from_copy" / "source.json").read_text())
+    assert described["reward_sha256"] == reward_digest(source / "reward.pt") is not None
+    assert reward_digest(reward_snapshot_path(source, 100)) != described["reward_sha256"]
+    write_report(tmp_path / "sweep")
+    table = (tmp_path / "sweep" / "report.md").read_text()
+    assert "| mock_reach | gac reward | 2 | 1 |" in table  # two runs, one reward
+    assert "| mock_reach | gac reward (at step 100) | 1 | 1 |" in table
