@@ -129,6 +129,38 @@ def plot_demos(
     return paths
 
 
+def plot_reward_along_runs(
+    along: dict[tuple[str, str], dict[int, list[dict[str, Any]]]], out_dir: Path, prefix: str = ""
+) -> list[Path]:
+    """One PNG per env: per source run (`gac.report.tables.reward_along_runs`), against the
+    snapshot's step, the re-optimised return (mean +- std over its runs) and the source's own
+    evaluation at that step (dashed)."""
+    plt = _pyplot()
+    paths = []
+    for env in sorted({e for e, _ in along}):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for index, ((e, source), steps) in enumerate(sorted(along.items())):
+            if e != env:
+                continue
+            name = Path(source).name
+            xs = sorted(steps)
+            returns = [[float(x["return"]) for x in steps[s]] for s in xs]
+            means, stds = [float(np.mean(r)) for r in returns], [float(np.std(r)) for r in returns]
+            color = f"C{index % 10}"
+            ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3, color=color,
+                        label=f"{name}: re-optimised")  # fmt: skip
+            then = [(s, steps[s][0]["source_return"]) for s in xs]
+            then = [(s, float(v)) for s, v in then if v is not None]
+            if then:
+                ax.plot(*zip(*then, strict=True), ls="--", marker=".", color=color,
+                        label=f"{name}: source then")  # fmt: skip
+        ax.set_xlabel("source step of the reward snapshot")
+        ax.set_ylabel("true return")
+        path = out_dir / f"{prefix}reward_along_run_{env}.png"
+        paths.append(_save(fig, ax, f"{env}: each snapshot re-optimised (mean +- std)", path))
+    return paths
+
+
 def plot_profiles(profiles: dict[str, Any], out_dir: Path, prefix: str = "") -> Path | None:
     """`profiles.png`: one line per algo, the fraction of its runs with a normalised score
     above tau, with its stratified-bootstrap band (None without profiles)."""

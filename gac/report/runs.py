@@ -533,7 +533,7 @@ def described_source(run: Run) -> dict[str, Any]:
 
 
 def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
-    """A transfer run's `{"run", "source", "reward_sha256", "source_env", "source_return",
+    """A transfer run's `{"run", "source", "reward_sha256", "reward_step", "source_env", "source_return",
     "return", "return_over_source", "corr_demos", "corr_replay"}`: its true return `value`
     beside the source run's own and the frozen reward's correlation with the true one on the
     source's demonstrations and on this run's replay (None for other runs); `reward_sha256`
@@ -552,6 +552,7 @@ def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
         "run": run.path.name,
         "source": source,
         "reward_sha256": digest,
+        "reward_step": described.get("reward_step"),
         "source_env": described.get("env"),
         "source_return": source_return,
         "return": value,

@@ -31,10 +31,12 @@ only when there is an expert, `probability_of_improvement` only with a `gac...` 
 another, `source` only with transfer or DIRECT runs: `{env: {algo: [{"run", "env", "algo",
 "num_demos", "return"}]}}`, the source runs each such cell re-used and their own final return,
 also a Markdown table), `reward_quality` (only with transfer runs: `{env: {algo: [{"run",
-"source", "source_env", "source_return", "return", "return_over_source", "corr_demos",
-"corr_replay"}]}}` per counted run, what the frozen reward taught a fresh SAC beside the
-source's own return, and the reward's correlation with the true one on the demonstrations and
-the re-optimised replay; a Markdown table), `expert_returns` (`{env: [true return per demonstration]}`, beside
+"source", "reward_sha256", "reward_step", "source_env", "source_return", "return",
+"return_over_source", "corr_demos", "corr_replay"}]}}` per counted run, what the frozen reward
+taught a fresh SAC beside the source's own return, and the reward's correlation with the true
+one on the demonstrations and the re-optimised replay; a Markdown table, and for a source whose
+snapshots were re-optimised at several steps a "Reward along its run" table and PNG),
+`expert_returns` (`{env: [true return per demonstration]}`, beside
 `expert`), `included` (only with `include=`: the earlier report JSONs whose cells were merged
 in, `gac.report.include`) and `estimates` (only when counted runs' theta.json carry standard
 errors: coverage of the truth, calibration against the seeds, reward contrasts;
@@ -104,7 +106,13 @@ from gac.report.aggregate import (
     report_statistics,
 )
 from gac.report.estimates import estimates_markdown
-from gac.report.plots import plot_curves, plot_demos, plot_diagnostics, plot_profiles
+from gac.report.plots import (
+    plot_curves,
+    plot_demos,
+    plot_diagnostics,
+    plot_profiles,
+    plot_reward_along_runs,
+)
 from gac.report.runs import (
     COUNT_KEYS,
     DIVERGED,
@@ -120,6 +128,7 @@ from gac.report.runs import (
     ordered_columns,
     start_key,
 )
+from gac.variants import step_label
 
 EXPERT_LABEL = "expert (demos)"
 
@@ -276,6 +285,40 @@ def reward_quality_markdown(summary: Summary) -> str:
     return "\n".join(lines) + "\n"
 
 
+def reward_along_runs(summary: Summary) -> dict[tuple[str, str], dict[int, list[dict[str, Any]]]]:
+    """The reward-quality entries of reward snapshots (`gac-transfer reward=<step>`), by (env,
+    source run) and then by snapshot step; only sources with snapshots at two steps or more."""
+    along: dict[tuple[str, str], dict[int, list[dict[str, Any]]]] = defaultdict(dict)
+    for (env, _), entries in summary.reward_quality.items():
+        for e in entries:
+            if e.get("reward_step") is not None:
+                along[(env, e["source"])].setdefault(int(e["reward_step"]), []).append(e)
+    return {key: dict(sorted(steps.items())) for key, steps in along.items() if len(steps) > 1}
+
+
+def reward_along_runs_markdown(summary: Summary) -> str:
+    """Per source run with re-optimised snapshots at several steps, a row per step: the
+    source's evaluation then, the re-optimised return and the reward's correlation on the
+    demonstrations ("" without such sources)."""
+    along = reward_along_runs(summary)
+    if not along:
+        return ""
+    lines = [
+        "Reward along its run (each snapshot re-optimised from scratch; mean ± std over runs):",
+        "",
+        "| env | source run | step | n | source return then | re-optimised return | "
+        "corr. on demos |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (env, source), steps in sorted(along.items()):
+        for step, entries in steps.items():
+            cells = [env, source, step_label(step), str(len(entries))]
+            for key in ("source_return", "return", "corr_demos"):
+                cells.append(mean_std([float(e[key]) for e in entries if e[key] is not None]))
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def exclusions_markdown(summary: Summary) -> str:
     """The note under the table and the list of runs left out of the statistics."""
     text = (
@@ -415,6 +458,8 @@ def write_report(
         text += "\n" + sources
     if quality := reward_quality_markdown(summary):
         text += "\n" + quality
+    if along := reward_along_runs_markdown(summary):
+        text += "\n" + along
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
     if estimates := estimates_markdown(summary.estimates):
@@ -435,6 +480,8 @@ def write_report(
         )
     if summary.diagnostic_curves:
         pngs += plot_diagnostics(summary.diagnostic_curves, out.parent, prefix)
+    if along_runs := reward_along_runs(summary):
+        pngs += plot_reward_along_runs(along_runs, out.parent, prefix)
     if "aggregate" in stats:
         profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent, prefix)
         pngs += [profiles] if profiles else []

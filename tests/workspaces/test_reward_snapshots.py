@@ -211,3 +211,30 @@ def test_copies_of_one_reward_count_as_one_source(source, tmp_path) -> None:
     table = (tmp_path / "sweep" / "report.md").read_text()
     assert "| mock_reach | gac reward | 2 | 1 |" in table  # two runs, one reward
     assert "| mock_reach | gac reward (at step 100) | 1 | 1 |" in table
+
+
+def test_the_report_follows_a_reward_along_its_run(source, tmp_path) -> None:
+    from gac.report import write_report
+
+    for step, seed in ((100, 0), (200, 0), (200, 1)):
+        file = reward_snapshot_path(source, step)
+        cfg = compose_train(
+            [
+                *SMOKE,
+                "algo=transfer",
+                f"algo.source={source}",
+                f"algo.reward_file={file}",
+                "num_steps=100",
+                f"seed={seed}",
+            ]  # fmt: skip
+        )
+        make_workspace(cfg, tmp_path / "sweep" / f"at{step}_s{seed}").train()
+    write_report(tmp_path / "sweep")
+    text = (tmp_path / "sweep" / "report.md").read_text()
+    assert "Reward along its run" in text
+    rows = [line for line in text.splitlines() if line.startswith(f"| mock_reach | {source} |")]
+    assert [row.split(" | ")[2:4] for row in rows] == [["100", "1"], ["200", "2"]]
+    evals = {r["step"]: r["eval/episode_reward"] for r in read_metrics(source / "metrics.jsonl")
+             if "eval/episode_reward" in r}  # fmt: skip
+    assert f"{evals[200]:.1f}" in rows[1].split(" | ")[4]  # the source's evaluation at 200
+    assert (tmp_path / "sweep" / "reward_along_run_mock_reach.png").is_file()
