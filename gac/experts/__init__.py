@@ -43,7 +43,6 @@ from gac.run_dir import (
     RESOLVED_CONFIG,
     REWARD_FILE,
     reward_snapshot_path,
-    reward_snapshot_steps,
     run_config_dict,
 )
 from gac.variants import gac_variant
@@ -94,11 +93,11 @@ def snapshot_step(source: str | Path, reward_file: str | Path | None) -> int | N
     (`<source>/rewards/reward_<step>.pt`), else None."""
     if reward_file is None:
         return None
-    path = Path(reward_file).resolve()
-    for step in reward_snapshot_steps(source):
-        if reward_snapshot_path(source, step).resolve() == path:
-            return step
-    return None
+    step = Path(reward_file).stem.removeprefix("reward_")
+    if not step.isdigit():
+        return None
+    same = reward_snapshot_path(source, int(step)).resolve() == Path(reward_file).resolve()
+    return int(step) if same else None
 
 
 def eval_return_at(run_dir: str | Path, step: int) -> float | None:

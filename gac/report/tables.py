@@ -296,11 +296,12 @@ def reward_along_runs(summary: Summary) -> dict[tuple[str, str], dict[int, list[
     return {key: dict(sorted(steps.items())) for key, steps in along.items() if len(steps) > 1}
 
 
-def reward_along_runs_markdown(summary: Summary) -> str:
-    """Per source run with re-optimised snapshots at several steps, a row per step: the
-    source's evaluation then, the re-optimised return and the reward's correlation on the
-    demonstrations ("" without such sources)."""
-    along = reward_along_runs(summary)
+def reward_along_runs_markdown(
+    along: dict[tuple[str, str], dict[int, list[dict[str, Any]]]],
+) -> str:
+    """Per source run with re-optimised snapshots at several steps (`reward_along_runs`), a
+    row per step: the source's evaluation then, the re-optimised return and the reward's
+    correlation on the demonstrations ("" without such sources)."""
     if not along:
         return ""
     lines = [
@@ -458,7 +459,8 @@ def write_report(
         text += "\n" + sources
     if quality := reward_quality_markdown(summary):
         text += "\n" + quality
-    if along := reward_along_runs_markdown(summary):
+    along_runs = reward_along_runs(summary)
+    if along := reward_along_runs_markdown(along_runs):
         text += "\n" + along
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
@@ -480,7 +482,7 @@ def write_report(
         )
     if summary.diagnostic_curves:
         pngs += plot_diagnostics(summary.diagnostic_curves, out.parent, prefix)
-    if along_runs := reward_along_runs(summary):
+    if along_runs:
         pngs += plot_reward_along_runs(along_runs, out.parent, prefix)
     if "aggregate" in stats:
         profiles = plot_profiles(stats["aggregate"]["profiles"], out.parent, prefix)
