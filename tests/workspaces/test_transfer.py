@@ -222,7 +222,7 @@ def test_the_report_labels_transfer_columns_by_their_source(tmp_path, sources) -
     "experiment, algo, steps",
     [
         ("table3_sources_cpu", "gac", 300000),
-        ("table3_cpu", "transfer", 60000),
+        ("table3_cpu", "transfer", 150000),
         ("table3_paper", "transfer", 1000000),
     ],
 )
