@@ -4,15 +4,22 @@ shipped expert where there is one), and the replay buffers of runs that optimise
 
     python -m gac.reward_probe --source <run with reward.pt> [--replay <run dir> ...] --out <json>
 
+    python -m gac.reward_probe --source <run> --reward 60000 210000 --replay <re-optimisations ...> \
+        --replay-last 0 --out <json>     # two of the run's snapshots, on whole replays, pooled
+
 A reward that gives a run's replay (what SAC found by maximising it) as much as the demonstrations
 while the true reward there is low has been exploited: re-optimising it from scratch (Table 3's
-transfer) finds behaviour it mis-rates. Each entry: the mean learned and true reward per step and
-their correlation over the steps.
+transfer) finds behaviour it mis-rates. Each entry: the mean learned and true reward per step,
+their Pearson and Spearman (rank) correlations over the steps, and the mean learned reward in
+bands of the true one (`TRUE_BANDS`): on the whole replay of a from-scratch re-optimisation
+(`--replay-last 0`), what a fresh learner is paid at each stage on its way to the expert. With
+two replays or more, `pooled replays` is the same over all of them.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -28,23 +35,55 @@ from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
 from gac.experts import load_expert_policy
 from gac.run_dir import checkpoint_dir, checkpoint_path
+from gac.transfer_run import source_reward_file
 
 Policy = Callable[[np.ndarray], np.ndarray]
+# Bands of the true per-step reward in which the learned one is averaged (DMC rewards are in [0, 1]).
+TRUE_BANDS = (0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.0)
+
+
+def average_ranks(values: np.ndarray) -> np.ndarray:
+    """Ranks 0..N-1 of `values`, ties sharing their mean rank (Spearman's convention)."""
+    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    upper = np.cumsum(counts) - 1.0
+    return (upper - (counts - 1) / 2.0)[inverse.reshape(-1)]
+
+
+def correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson correlation of two equal-length arrays; NaN when either is constant."""
+    return float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 < b.std() else float("nan")
+
+
+def learned_by_true_band(
+    learned: np.ndarray, true: np.ndarray, bands: tuple[float, ...] = TRUE_BANDS
+) -> list[dict[str, Any]]:
+    """The mean learned reward of the steps whose true reward lies in each band `[lo, hi)` (the
+    last band closed), with their count (`learned` None for an empty band)."""
+    out = []
+    for i, (lo, hi) in enumerate(itertools.pairwise(bands)):
+        last = i == len(bands) - 2
+        mask = (true >= lo) & ((true <= hi) if last else (true < hi))
+        out.append({
+            "true": [lo, hi],
+            "learned": float(learned[mask].mean()) if mask.any() else None,
+            "num_steps": int(mask.sum()),
+        })  # fmt: skip
+    return out
 
 
 def summary(learned: np.ndarray, true: np.ndarray, obs: np.ndarray | None = None) -> dict[str, Any]:
-    """Mean learned and true reward per step, their Pearson correlation (NaN if constant) and,
-    given `obs` `[N, D]`, the mean observation (where the behaviour is: e.g. the walker's torso
-    height is its observation 14)."""
+    """Mean learned and true reward per step, their Pearson and Spearman correlations (NaN if
+    either is constant), the learned reward by band of the true one (`learned_by_true_band`)
+    and, given `obs` `[N, D]`, the mean observation (where the behaviour is: e.g. the walker's
+    torso height is its observation 14)."""
     learned, true = np.asarray(learned, np.float64), np.asarray(true, np.float64)
-    corr = (
-        float(np.corrcoef(learned, true)[0, 1]) if learned.std() > 0 < true.std() else float("nan")
-    )
     out: dict[str, Any] = {
         "learned": float(learned.mean()),
         "true": float(true.mean()),
-        "corr": corr,
+        "corr": correlation(learned, true),
+        "spearman": correlation(average_ranks(learned), average_ranks(true)),
         "num_steps": int(learned.size),
+        "learned_by_true": learned_by_true_band(learned, true),
     }
     if obs is not None:
         out["obs_mean"] = np.asarray(obs, np.float64).mean(axis=0).round(4).tolist()
@@ -91,30 +130,39 @@ def probe_policies(env_name: str, num_actions: int, seed: int) -> dict[str, Poli
 
 
 def replay_transitions(run_dir: Path, last: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The last `last` transitions of a run's replay buffer (its final or latest checkpoint):
-    obs, action and the true reward the env gave."""
+    """The last `last` transitions of a run's replay buffer (its final or latest checkpoint;
+    `last=0`: all it holds), oldest first: obs, action and the true reward the env gave."""
     ckpt = checkpoint_path(run_dir)
     if ckpt is None:
         raise CheckpointError(f"no checkpoint in {checkpoint_dir(run_dir)}")
     replay = load_checkpoint(ckpt)["replay"]
     size, nxt, capacity = int(replay["size"]), int(replay["next"]), int(replay["capacity"])
-    index = (nxt - 1 - np.arange(min(last, size))[::-1]) % capacity  # oldest first
+    count = size if last <= 0 else min(last, size)
+    index = (nxt - 1 - np.arange(count)[::-1]) % capacity  # oldest first
     pick = [np.asarray(replay[k])[index] for k in ("obs", "action", "reward")]
     return pick[0], pick[1], pick[2].reshape(-1)
 
 
 def probe(
-    source: Path, replays: list[Path], num_steps: int = 1000, last: int = 5000, seed: int = 0
+    source: Path,
+    replays: list[Path],
+    num_steps: int = 1000,
+    last: int = 5000,
+    seed: int = 0,
+    reward: str | None = None,
 ) -> dict[str, Any]:
-    """The probe of `source`'s reward (see the module docstring) as a JSON-ready dict."""
+    """The probe of `source`'s reward (see the module docstring) as a JSON-ready dict; `reward`:
+    one of its snapshots by step, or a reward file (`gac-transfer reward=`'s forms; None: its
+    `reward.pt`)."""
     cfg = source_config(source)
     env_cfg = cfg["env"]
     env = make_env(env_cfg["domain"], env_cfg["task"], seed)
-    reward = load_source_reward(source, obs_shape(env)[0], action_dim(env))
+    reward_file = None if reward is None else source_reward_file(Path(source), reward)
+    net = load_source_reward(source, obs_shape(env)[0], action_dim(env), reward_file)
     demos = load_demonstrations(cfg["demos"])
     results = {
         "demonstrations": summary(
-            learned_reward(reward, demos.obs.numpy(), demos.action.numpy()),
+            learned_reward(net, demos.obs.numpy(), demos.action.numpy()),
             demos.reward.numpy(),
             demos.obs.numpy(),
         )
@@ -122,15 +170,21 @@ def probe(
     for name, policy in probe_policies(env_cfg["name"], action_dim(env), seed).items():
         obs, action, true = rollout(env_cfg, policy, num_steps, seed)
         results[f"{name} policy ({env_cfg['name']})"] = summary(
-            learned_reward(reward, obs, action), true, obs
+            learned_reward(net, obs, action), true, obs
         )
+    pooled: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for run in replays:
         obs, action, true = replay_transitions(run, last)
-        results[f"replay of {run}"] = summary(learned_reward(reward, obs, action), true, obs)
+        pooled.append((learned_reward(net, obs, action), true, obs))
+        results[f"replay of {run}"] = summary(*pooled[-1])
+    if len(pooled) > 1:
+        learned, true, obs = (np.concatenate(parts) for parts in zip(*pooled, strict=True))
+        results["pooled replays"] = summary(learned, true, obs)
     return {
         "source": str(source),
         "source_algo": cfg["algo"]["name"],
         "env": env_cfg["name"],
+        "reward_file": None if reward_file is None else str(reward_file),
         "protocol": {"rollout_steps": num_steps, "replay_last": last, "seed": seed},
         "results": results,
     }
@@ -142,15 +196,24 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--replay", type=Path, nargs="*", default=[], help="runs to read replay of")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--rollout-steps", type=int, default=1000)
-    parser.add_argument("--replay-last", type=int, default=5000)
+    parser.add_argument("--replay-last", type=int, default=5000, help="0: the whole replay")
+    parser.add_argument(
+        "--reward", nargs="*", default=[None], help="each source's snapshots (steps) or files"
+    )
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
-    doc = [probe(s, args.replay, args.rollout_steps, args.replay_last) for s in args.source]
+    doc = [
+        probe(s, args.replay, args.rollout_steps, args.replay_last, reward=r)
+        for s in args.source
+        for r in args.reward
+    ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(args.out, doc)
     for entry in doc:
         print(
-            entry["source_algo"], {k: round(v["learned"], 3) for k, v in entry["results"].items()}
+            entry["source_algo"],
+            entry["reward_file"] or "reward.pt",
+            {k: round(v["learned"], 3) for k, v in entry["results"].items()},
         )
 
 

@@ -15,6 +15,7 @@ GAC_VARIANTS: tuple[tuple[str, Any, str], ...] = (
     ("learner_starts", "episodes", "g_L at the {}' x0"),
     ("sac_reset_every_steps", None, "SAC reset every {}"),
     ("sac_reset_clears_replay", False, "an empty replay at each reset"),
+    ("reward_state_only", False, "a state-only reward"),
 )
 
 

@@ -106,6 +106,8 @@ def test_columns_name_gacs_variants_and_a_transfer_its_sources(tmp_path) -> None
     moved = OmegaConf.create({"algo": {"name": "transfer", "source": str(tmp_path / "gone")}})
     assert column_label(moved, "gac", recorded["variant"]) == column_label(transfer)
     assert column_label(moved, "gac") == "gac reward"  # no record, no readable source
+    state_only = {"algo": {"name": "gac", "dmc": {"reward_state_only": True}}, "score": gac.score}
+    assert column_label(OmegaConf.create(state_only)) == "gac (learned, a state-only reward)"
 
 
 def curve(*values: float) -> list[dict]:

@@ -38,6 +38,7 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1
   reward_sigmoid: true
+  reward_state_only: ${rl.gac.reward_state_only}  # false: r_theta(x, a) (the authors') | true: r_theta(x) (a variant: a reward of where the demos go)
   reward_lr: ${rl.gac.reward_lr}  # eta_r: Adam on the Eq. 7 direction (paper preset: the authors' 1e-5)
   reward_update_every_steps: ${rl.gac.reward_update_every_steps}  # N_theta (paper preset: the authors' 20)
   reward_update_until_step: ${steps_of:${num_steps},${rl.gac.reward_update_until}}  # freeze r_theta after this env step (null: never)

@@ -157,7 +157,7 @@ def _reward_mlp_kwargs(kwargs: Any, where: str) -> dict[str, Any]:
     if not isinstance(kwargs, dict):
         raise UserError(f"{where}: kwargs must be a dict; got {type(kwargs).__name__}")
     sizes = {"obs_dim": 1, "action_dim": 1, "hidden_dim": 1, "hidden_depth": 0}
-    unknown = sorted(set(kwargs) - set(sizes) - {"sigmoid"})
+    unknown = sorted(set(kwargs) - set(sizes) - {"sigmoid", "state_only"})
     missing = sorted({"obs_dim", "action_dim"} - set(kwargs))
     if unknown or missing:
         raise UserError(
@@ -173,10 +173,11 @@ def _reward_mlp_kwargs(kwargs: Any, where: str) -> dict[str, Any]:
                     f"{where}: kwargs.{key} must be an integer >= {least}; got {value!r}"
                 )
             out[key] = value
-    if "sigmoid" in kwargs:
-        if not isinstance(kwargs["sigmoid"], bool):
-            raise UserError(f"{where}: kwargs.sigmoid must be true or false")
-        out["sigmoid"] = kwargs["sigmoid"]
+    for flag in ("sigmoid", "state_only"):
+        if flag in kwargs:
+            if not isinstance(kwargs[flag], bool):
+                raise UserError(f"{where}: kwargs.{flag} must be true or false")
+            out[flag] = kwargs[flag]
     return out
 
 
@@ -253,7 +254,8 @@ class LearnedRewardImitation(Agent):
         demonstrations: the expert's transitions (`Demonstrations`, from `demos=<file>`).
         sac: SAC's keyword arguments (hidden sizes, lr, temperature, ...).
         reward_hidden_dim, reward_hidden_depth, reward_sigmoid: the reward MLP
-            ([x, a] -> hidden -> 1, sigmoid output as the paper's authors).
+            ([x, a] -> hidden -> 1, sigmoid output as the paper's authors);
+        reward_state_only: the MLP reads x alone (`RewardMLP(state_only=True)`: r_theta(x)).
         reward_lr: Adam step size of the reward; reward_update_every_steps: N_theta.
         reward_update_until_step: env step after which the reward is frozen (None: never; the
             authors' GAC stops at 2e6 of 8e6 steps).
@@ -292,6 +294,7 @@ class LearnedRewardImitation(Agent):
         reward_hidden_dim: int = 64,
         reward_hidden_depth: int = 1,
         reward_sigmoid: bool = True,
+        reward_state_only: bool = False,
         reward_lr: float = 3e-4,
         reward_update_every_steps: int = 1,
         reward_update_until_step: int | None = None,
@@ -393,6 +396,8 @@ class LearnedRewardImitation(Agent):
             "hidden_depth": int(reward_hidden_depth),
             "sigmoid": bool(reward_sigmoid),
         }
+        if reward_state_only:  # (absent when false: the reward files of before read the same)
+            self.reward_kwargs["state_only"] = True
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed + 2)
             self.reward_net = RewardMLP(**self.reward_kwargs).to(self.device)

@@ -27,7 +27,10 @@ class RewardMLP(nn.Module):
 
     Implements gac.score.reward_grad.SequentialReward, so its per-sample gradient has a closed
     form. forward: obs `[B, obs_dim]`, action `[B, action_dim]` -> reward `[B]`.
-    `sigmoid=False` leaves the output linear.
+    `sigmoid=False` leaves the output linear. `state_only=True` reads the state alone,
+    r_theta(x) = sigmoid(MLP(x)) (the action is checked and ignored): a reward that can explain
+    the demonstrations only by where they go, not by which actions they take (AIRL's
+    state-only reward for transfer across dynamics).
     """
 
     def __init__(
@@ -38,11 +41,13 @@ class RewardMLP(nn.Module):
         hidden_depth: int = 1,
         activation: type[nn.Module] = nn.ReLU,
         sigmoid: bool = True,
+        state_only: bool = False,
     ) -> None:
         super().__init__()
         self.obs_dim, self.action_dim = obs_dim, action_dim
+        self.state_only = bool(state_only)
         self.net = mlp(
-            obs_dim + action_dim,
+            obs_dim + (0 if self.state_only else action_dim),
             hidden_dim,
             1,
             hidden_depth,
@@ -51,9 +56,9 @@ class RewardMLP(nn.Module):
         )
 
     def inputs(self, obs: Tensor, action: Tensor) -> Tensor:
-        """The MLP input `[B, obs_dim + action_dim]`."""
+        """The MLP input `[B, obs_dim + action_dim]` (state-only: `[B, obs_dim]`)."""
         _check_inputs(obs, action, self.obs_dim, self.action_dim)
-        return torch.cat([obs, action], dim=-1)
+        return obs if self.state_only else torch.cat([obs, action], dim=-1)
 
     def forward(self, obs: Tensor, action: Tensor) -> Tensor:
         return self.net(self.inputs(obs, action)).squeeze(-1)

@@ -123,3 +123,28 @@ def test_with_an_empty_replay_the_restart_comes_before_acting_not_in_update() ->
 def test_bad_variant_settings_are_refused(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         make_gac(**kwargs)
+
+
+def test_a_state_only_reward_learns_and_saves_as_one(tmp_path) -> None:
+    """`reward_state_only`: r_theta(x) with dim theta of the state's MLP, stepped by Eq. 7 like
+    r_theta(x, a), written to reward.pt with its flag and re-read as the same function."""
+    from gac.algos.imitation import load_reward_file
+
+    agent = make_gac(reward_state_only=True, initial_batch_size=8)
+    full = make_gac(initial_batch_size=8)
+    assert agent.reward_net.state_only and not full.reward_net.state_only
+    hidden = agent.reward_kwargs["hidden_dim"]
+    assert reward_vector(full).numel() - reward_vector(agent).numel() == hidden  # 1 action input
+    assert agent.learners[0].param_dim == reward_vector(agent).numel()
+    before = reward_vector(agent)
+    for step in range(1, 4):
+        agent.update(
+            random_replay(64, seed=step).sample(32, np.random.default_rng(step)), 20 * step
+        )
+    assert not torch.equal(before, reward_vector(agent))
+    loaded = load_reward_file(agent.save_reward(tmp_path / "reward.pt"))
+    assert loaded.state_only
+    obs, action = torch.randn(5, 2), torch.rand(5, 1)
+    torch.testing.assert_close(loaded(obs, action), agent.reward_net(obs, action))
+    torch.testing.assert_close(loaded(obs, action), loaded(obs, -action))
+    assert "state_only" not in full.reward_kwargs  # the authors' files are unchanged

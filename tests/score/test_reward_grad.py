@@ -70,6 +70,23 @@ def test_closed_form_matches_func(activation, hidden_depth, sigmoid) -> None:
     torch.testing.assert_close(closed, func, atol=1e-12, rtol=1e-10)
 
 
+@pytest.mark.parametrize("hidden_depth", [0, 1])
+def test_state_only_reward_ignores_the_action_and_its_closed_form_matches_func(
+    hidden_depth,
+) -> None:
+    torch.manual_seed(5)
+    reward = RewardMLP(4, 2, 6, hidden_depth, state_only=True).double()
+    obs, action = data()
+    assert reward.net[0].in_features == 4  # the state alone
+    torch.testing.assert_close(reward(obs, action), reward(obs, torch.zeros_like(action)))
+    closed = per_sample_reward_grad(reward, obs, action, method="closed_form")
+    func = per_sample_reward_grad(reward, obs, action, method="func")
+    assert closed.shape == (7, num_params(reward))
+    torch.testing.assert_close(closed, func, atol=1e-12, rtol=1e-10)
+    with pytest.raises(ValueError, match="action must be"):
+        reward(obs, action[:, :1])  # the action is still checked against the env's
+
+
 def test_parameter_order_is_parameters_to_vector() -> None:
     """Summing per-sample rows gives the batch gradient laid out by parameters_to_vector."""
     torch.manual_seed(3)

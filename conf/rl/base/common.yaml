@@ -28,3 +28,4 @@ gac:
   reward_optimizer: adam      # adam (the authors') | sgd: the step scales with the Eq. 7 direction (Algorithm 3's)
   sac_reset_every_steps: null # a variant: SAC restarts from fresh weights every k env steps while the reward learns
   sac_reset_clears_replay: false  # with it: each restart also empties the replay (a from-scratch learner, as a re-optimisation)
+  reward_state_only: false    # false: r_theta(x, a) (the authors') | true: r_theta(x), a reward of the state alone (a variant)
