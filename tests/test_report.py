@@ -106,6 +106,11 @@ def test_columns_name_gacs_variants_and_a_transfer_its_sources(tmp_path) -> None
     moved = OmegaConf.create({"algo": {"name": "transfer", "source": str(tmp_path / "gone")}})
     assert column_label(moved, "gac", recorded["variant"]) == column_label(transfer)
     assert column_label(moved, "gac") == "gac reward"  # no record, no readable source
+    hot = OmegaConf.merge(transfer, {"algo": {"dmc": {"sac": {"init_temperature": 0.1}}}})
+    assert (
+        column_label(hot)
+        == "gac reward (sgd reward steps, SAC reset every 60k, re-optimised at temperature 0.1)"
+    )
     state_only = {"algo": {"name": "gac", "dmc": {"reward_state_only": True}}, "score": gac.score}
     assert column_label(OmegaConf.create(state_only)) == "gac (learned, a state-only reward)"
 

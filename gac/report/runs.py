@@ -344,7 +344,8 @@ def column_label(
     (`gac.variants`); a transfer run (Table 3) by the algorithm whose reward it re-optimised,
     `<algo> reward`, with that source's GAC options (`source_algo`, `source_variant`: from the
     run's source.json, else read from the source run) and, for a reward snapshot of the
-    source (`gac-transfer reward=<step>`), `at step <step>`; DIRECT from a shipped expert
+    source (`gac-transfer reward=<step>`), `at step <step>`, and a re-optimiser's own initial
+    SAC temperature when it overrides the source's; DIRECT from a shipped expert
     (`algo.source=expert:<env>`) `direct (expert)`."""
     algo = cfg.algo.name
     if algo == "transfer":
@@ -365,6 +366,9 @@ def column_label(
         elif reward_file is not None:
             notes.append(f"reward {Path(str(reward_file)).name}")
         notes += ["from its policy"] if start == "source" else []
+        temperature = OmegaConf.select(cfg, "algo.dmc.sac.init_temperature", default=None)
+        if temperature is not None:  # null: the source's (each reward at its own temperature)
+            notes.append(f"re-optimised at temperature {temperature}")
         suffix = f" ({', '.join(notes)})" if notes else ""
         return f"{source_algo or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
