@@ -34,7 +34,7 @@ from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
 from gac.experts import load_expert_policy
-from gac.run_dir import checkpoint_dir, checkpoint_path
+from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.transfer_run import source_reward_file
 
 Policy = Callable[[np.ndarray], np.ndarray]
@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> None:
     for entry in doc:
         print(
             entry["source_algo"],
-            entry["reward_file"] or "reward.pt",
+            entry["reward_file"] or REWARD_FILE,
             {k: round(v["learned"], 3) for k, v in entry["results"].items()},
         )
 
