@@ -154,7 +154,7 @@ def test_cell_statistics_are_over_finished_runs_and_count_the_rest(tmp_path) -> 
     assert "6 runs: 3 finished (1 without the metric), 2 diverged, 1 incomplete." in report
     assert "Statistics are over finished runs only" in report
     assert "- `run2` (gridworld, maxent): diverged at step 40 (train/loss)" in report
-    assert "- `run3` (gridworld, maxent): incomplete" in report
+    assert "- `run3` (gridworld, maxent): incomplete (last logged 5 at step 20)" in report
     assert "- `run4` (gridworld, maxent): finished without eval/reward_mse" in report
     assert "- `run5` (gridworld, irl): diverged at step 7 (train/loss)" in report
     assert "`run0`" not in report and "`run1`" not in report
@@ -202,7 +202,14 @@ def test_report_json_has_the_documented_shape(tmp_path) -> None:
             "diverged_step": 40,
             "diverged_quantity": "train/loss",
         },
-        {"run": "run3", "env": "gridworld", "algo": "maxent", "status": "incomplete"},
+        {
+            "run": "run3",
+            "env": "gridworld",
+            "algo": "maxent",
+            "status": "incomplete",
+            "last_step": 20,
+            "last_value": 5.0,
+        },
         {
             "run": "run4",
             "env": "gridworld",

@@ -64,6 +64,8 @@ def test_an_included_reports_cells_come_first_and_count_in_the_statistics(tmp_pa
             "env": "walker_walk_slippery",
             "algo": "direct",
             "status": "incomplete",
+            "last_step": 100,  # where the killed run had got to
+            "last_value": 101.0,
             "report": str(included),
         }
     ]

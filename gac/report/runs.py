@@ -438,6 +438,10 @@ def exclusion(run: Run, sweep_dir: Path, key: str) -> dict[str, Any]:
         entry["diverged_quantity"] = run.final.get("diverged_quantity")
     elif run.status == FINISHED:
         entry["missing_metric"] = key
+    else:  # stopped early (incomplete, preempted): where it had got to
+        logged = [r for r in run.records if r.get(key) is not None]
+        if logged:
+            entry["last_step"], entry["last_value"] = logged[-1]["step"], logged[-1][key]
     return entry
 
 

@@ -210,6 +210,8 @@ def describe_exclusion(entry: dict[str, Any]) -> str:
         why = f"diverged at step {entry['diverged_step']} ({entry['diverged_quantity']})"
     elif entry["status"] == FINISHED:
         why = f"finished without {entry['missing_metric']}"
+    elif "last_step" in entry:
+        why = f"{entry['status']} (last logged {entry['last_value']:.4g} at step {entry['last_step']})"
     else:
         why = entry["status"]
     return f"- `{entry['run']}` ({entry['env']}, {entry['algo']}): {why}"
