@@ -11,7 +11,8 @@ A reward that gives a run's replay (what SAC found by maximising it) as much as 
 while the true reward there is low has been exploited: re-optimising it from scratch (Table 3's
 transfer) finds behaviour it mis-rates. Each entry: the mean learned and true reward per step,
 their Pearson and Spearman (rank) correlations over the steps, and the mean learned reward in
-bands of the true one (`TRUE_BANDS`): on the whole replay of a from-scratch re-optimisation
+bands of the true one (`TRUE_BANDS`), and for the demonstrations the share of Eq. 7's weight at
+x0 (gamma^t from each start) in each band, `eq7_weight_by_true`: on the whole replay of a from-scratch re-optimisation
 (`--replay-last 0`), what a fresh learner is paid at each stage on its way to the expert. With
 two replays or more, `pooled replays` is the same over all of them.
 """
@@ -68,6 +69,30 @@ def learned_by_true_band(
             "learned": float(learned[mask].mean()) if mask.any() else None,
             "num_steps": int(mask.sum()),
         })  # fmt: skip
+    return out
+
+
+def discounted_weight_by_true_band(
+    true: np.ndarray,
+    episode_lengths: np.ndarray,
+    gamma: float,
+    bands: tuple[float, ...] = TRUE_BANDS,
+) -> list[dict[str, Any]]:
+    """The share of Eq. 7's weight at x0 on each band of the true reward: each demonstration's
+    step t weighs gamma^t (g_E at x0 is the discounted sum of grad r from the episode's start),
+    normalised over all steps. A large share on low bands means Eq. 7 at x0 mostly fits the
+    demonstrations' start-up transient, not the behaviour they settle into."""
+    true = np.asarray(true, np.float64).reshape(-1)
+    lengths = np.asarray(episode_lengths, np.int64).reshape(-1)
+    if lengths.sum() != true.size:
+        raise ValueError(f"episode lengths sum to {lengths.sum()}, but there are {true.size} steps")
+    weight = np.concatenate([gamma ** np.arange(n, dtype=np.float64) for n in lengths])
+    weight /= weight.sum()
+    out = []
+    for i, (lo, hi) in enumerate(itertools.pairwise(bands)):
+        last = i == len(bands) - 2
+        mask = (true >= lo) & ((true <= hi) if last else (true < hi))
+        out.append({"true": [lo, hi], "weight": float(weight[mask].sum())})
     return out
 
 
@@ -167,6 +192,10 @@ def probe(
             demos.obs.numpy(),
         )
     }
+    gamma = float(cfg["algo"]["dmc"]["sac"]["discount"])
+    results["demonstrations"]["eq7_weight_by_true"] = discounted_weight_by_true_band(
+        demos.reward.numpy(), demos.episode_lengths.numpy(), gamma
+    )
     for name, policy in probe_policies(env_cfg["name"], action_dim(env), seed).items():
         obs, action, true = rollout(env_cfg, policy, num_steps, seed)
         results[f"{name} policy ({env_cfg['name']})"] = summary(

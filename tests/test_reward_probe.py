@@ -12,6 +12,7 @@ from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
 from gac.reward_probe import (
     average_ranks,
+    discounted_weight_by_true_band,
     learned_by_true_band,
     learned_reward,
     main,
@@ -40,6 +41,8 @@ def test_the_probe_reports_each_behaviour_and_the_runs_replay(gac_run, tmp_path)
     assert doc["source_algo"] == "gac" and doc["env"] == "mock_reach"
     keys = set(doc["results"])
     assert {"demonstrations", "random policy (mock_reach)", "zero policy (mock_reach)"} <= keys
+    weights = doc["results"]["demonstrations"]["eq7_weight_by_true"]
+    assert sum(b["weight"] for b in weights) == pytest.approx(1.0)
     replay = doc["results"][f"replay of {gac_run}"]
     assert replay["num_steps"] == 120
     # the replay entry is the reward net on the buffer's last 120 transitions
@@ -79,6 +82,18 @@ def test_learned_reward_by_band_of_the_true_one() -> None:
     assert [b["true"] for b in bands] == [[0.0, 0.1], [0.1, 0.5], [0.5, 0.9], [0.9, 1.0]]
     assert [b["learned"] for b in bands] == [2.0, 5.0, None, 8.0]  # the last band is closed
     assert [b["num_steps"] for b in bands] == [2, 1, 0, 2]
+
+
+def test_eq7_weight_by_band_is_gamma_to_the_t_from_each_episode_start() -> None:
+    # two episodes of 3 steps: a low-reward first step then high; gamma 0.5 weighs 1, 0.5, 0.25
+    true = np.array([0.0, 1.0, 1.0, 0.2, 0.95, 1.0])
+    bands = discounted_weight_by_true_band(true, np.array([3, 3]), 0.5, bands=(0.0, 0.5, 1.0))
+    assert [b["true"] for b in bands] == [[0.0, 0.5], [0.5, 1.0]]
+    assert [b["weight"] for b in bands] == pytest.approx([2 / 3.5, 1.5 / 3.5])
+    flat = discounted_weight_by_true_band(true, np.array([6]), 1.0, bands=(0.0, 0.5, 1.0))
+    assert [b["weight"] for b in flat] == pytest.approx([2 / 6, 4 / 6])  # gamma 1: step counts
+    with pytest.raises(ValueError, match="episode lengths sum to 5, but there are 6 steps"):
+        discounted_weight_by_true_band(true, np.array([2, 3]), 0.5)
 
 
 def test_a_snapshot_on_whole_replays_and_their_pool(gac_run, tmp_path) -> None:
