@@ -55,21 +55,28 @@ def correlation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 < b.std() else float("nan")
 
 
+def band_masks(true: np.ndarray, bands: tuple[float, ...]) -> list[tuple[float, float, np.ndarray]]:
+    """(lo, hi, mask of the steps whose true reward lies in `[lo, hi)`) per band, the last closed."""
+    out = []
+    for i, (lo, hi) in enumerate(itertools.pairwise(bands)):
+        last = i == len(bands) - 2
+        out.append((lo, hi, (true >= lo) & ((true <= hi) if last else (true < hi))))
+    return out
+
+
 def learned_by_true_band(
     learned: np.ndarray, true: np.ndarray, bands: tuple[float, ...] = TRUE_BANDS
 ) -> list[dict[str, Any]]:
     """The mean learned reward of the steps whose true reward lies in each band `[lo, hi)` (the
     last band closed), with their count (`learned` None for an empty band)."""
-    out = []
-    for i, (lo, hi) in enumerate(itertools.pairwise(bands)):
-        last = i == len(bands) - 2
-        mask = (true >= lo) & ((true <= hi) if last else (true < hi))
-        out.append({
+    return [
+        {
             "true": [lo, hi],
             "learned": float(learned[mask].mean()) if mask.any() else None,
             "num_steps": int(mask.sum()),
-        })  # fmt: skip
-    return out
+        }
+        for lo, hi, mask in band_masks(true, bands)
+    ]
 
 
 def discounted_weight_by_true_band(
@@ -88,12 +95,10 @@ def discounted_weight_by_true_band(
         raise ValueError(f"episode lengths sum to {lengths.sum()}, but there are {true.size} steps")
     weight = np.concatenate([gamma ** np.arange(n, dtype=np.float64) for n in lengths])
     weight /= weight.sum()
-    out = []
-    for i, (lo, hi) in enumerate(itertools.pairwise(bands)):
-        last = i == len(bands) - 2
-        mask = (true >= lo) & ((true <= hi) if last else (true < hi))
-        out.append({"true": [lo, hi], "weight": float(weight[mask].sum())})
-    return out
+    return [
+        {"true": [lo, hi], "weight": float(weight[mask].sum())}
+        for lo, hi, mask in band_masks(true, bands)
+    ]
 
 
 def summary(learned: np.ndarray, true: np.ndarray, obs: np.ndarray | None = None) -> dict[str, Any]:
