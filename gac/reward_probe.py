@@ -11,10 +11,11 @@ A reward that gives a run's replay (what SAC found by maximising it) as much as 
 while the true reward there is low has been exploited: re-optimising it from scratch (Table 3's
 transfer) finds behaviour it mis-rates. Each entry: the mean learned and true reward per step,
 their Pearson and Spearman (rank) correlations over the steps, and the mean learned reward in
-bands of the true one (`TRUE_BANDS`), and for the demonstrations the share of Eq. 7's weight at
-x0 (gamma^t from each start) in each band, `eq7_weight_by_true`: on the whole replay of a from-scratch re-optimisation
+bands of the true one (`TRUE_BANDS`): on the whole replay of a from-scratch re-optimisation
 (`--replay-last 0`), what a fresh learner is paid at each stage on its way to the expert. With
-two replays or more, `pooled replays` is the same over all of them.
+two replays or more, `pooled replays` is the same over all of them. For the demonstrations,
+`eq7_weight_by_true` is the share of Eq. 7's weight at x0 (gamma^t from each episode's start)
+in each band: how much of the reward's fit is to the demonstrations' start-up.
 """
 
 from __future__ import annotations
