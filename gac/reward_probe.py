@@ -184,7 +184,9 @@ def probe(
 ) -> dict[str, Any]:
     """The probe of `source`'s reward (see the module docstring) as a JSON-ready dict; `reward`:
     one of its snapshots by step, or a reward file (`gac-transfer reward=`'s forms; None: its
-    `reward.pt`)."""
+    `reward.pt`). `num_steps`: each probe policy's rollout length (0: no policy rollouts)."""
+    if num_steps < 0:
+        raise UserError(f"the rollout length must be >= 0 (0: no policy rollouts); got {num_steps}")
     cfg = source_config(source)
     env_cfg = cfg["env"]
     env = make_env(env_cfg["domain"], env_cfg["task"], seed)
@@ -202,7 +204,8 @@ def probe(
     results["demonstrations"]["eq7_weight_by_true"] = discounted_weight_by_true_band(
         demos.reward.numpy(), demos.episode_lengths.numpy(), gamma
     )
-    for name, policy in probe_policies(env_cfg["name"], action_dim(env), seed).items():
+    policies = probe_policies(env_cfg["name"], action_dim(env), seed) if num_steps else {}
+    for name, policy in policies.items():
         obs, action, true = rollout(env_cfg, policy, num_steps, seed)
         results[f"{name} policy ({env_cfg['name']})"] = summary(
             learned_reward(net, obs, action), true, obs
@@ -230,7 +233,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--source", type=Path, nargs="+", required=True, help="runs with reward.pt")
     parser.add_argument("--replay", type=Path, nargs="*", default=[], help="runs to read replay of")
     parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--rollout-steps", type=int, default=1000)
+    parser.add_argument("--rollout-steps", type=int, default=1000, help="0: no policy rollouts")
     parser.add_argument("--replay-last", type=int, default=5000, help="0: the whole replay")
     parser.add_argument(
         "--reward", nargs="*", default=[None], help="each source's snapshots (steps) or files"

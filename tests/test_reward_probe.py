@@ -111,6 +111,10 @@ def test_a_snapshot_on_whole_replays_and_their_pool(gac_run, tmp_path) -> None:
     pooled = doc["results"]["pooled replays"]
     assert pooled["num_steps"] == 2 * entry["num_steps"]
     assert pooled["learned"] == pytest.approx(entry["learned"])
+    no_rollouts = probe(gac_run, [gac_run], num_steps=0, last=0, reward="150")
+    assert set(no_rollouts["results"]) == {"demonstrations", f"replay of {gac_run}"}
+    with pytest.raises(UserError, match="rollout length must be >= 0"):
+        probe(gac_run, [], num_steps=-1)
     with pytest.raises(UserError, match="saved no reward at step 7"):
         probe(gac_run, [], num_steps=5, reward="7")
     out = tmp_path / "p.json"
