@@ -1,0 +1,106 @@
+score:
+  name: learned
+  preset: cpu
+  hidden_dim: 256
+  hidden_depth: 2
+  lr_q_gradient: 0.0003
+  lr_score: 0.0003
+  alpha_g: 0.2
+  target_update_every: 1
+  num_q_updates: 1
+  batch_size: 128
+  use_score_net: false
+  num_indicators: 2
+  precision: float32
+  reward_grad: auto
+  discount: 0.99
+env:
+  family: dmc
+  workspace: gac.workspaces.rl.DMCWorkspace
+  from_pixels: false
+  action_repeat: 1
+  num_steps: 1000000
+  name: walker_walk
+  domain: walker
+  task: walk
+algo:
+  dmc:
+    obs_shape: ???
+    action_dim: ???
+    device: cpu
+    seed: 0
+    sac:
+      hidden_dim: 256
+      hidden_depth: 2
+      lr: 0.0003
+      init_temperature: null
+      tau: 0.005
+      target_update_every_steps: 2
+      actor_update_every_steps: 1
+      discount: 0.99
+      log_std_bounds:
+      - -5.0
+      - 2.0
+      augment_pad: 0
+    _target_: gac.algos.transfer.FrozenRewardSAC
+    source: /work/main/outputs/r28/wk_demostates60k_s1
+    reward_file: /work/main/outputs/r28/wk_demostates60k_s1/rewards/reward_210000.pt
+  name: transfer
+  source: /work/main/outputs/r28/wk_demostates60k_s1
+  reward_file: /work/main/outputs/r28/wk_demostates60k_s1/rewards/reward_210000.pt
+rl:
+  hidden_depth: 2
+  tau: 0.005
+  target_update_every_steps: 2
+  actor_update_every_steps: 1
+  replay_capacity: 1000000
+  discount: 0.99
+  log_std_bounds:
+  - -5.0
+  - 2.0
+  eval_every_steps: 15000
+  num_eval_episodes: 10
+  num_final_eval_episodes: 20
+  log_every_steps: 1000
+  checkpoint_every_steps: 10000
+  save_replay: true
+  reward_snapshot_every_steps: null
+  q_gradient_check_rollouts: 0
+  gac:
+    reward_update_every_steps: 20
+    actor_update_every_steps: 1
+    init_temperature: 0.1
+    reward_lr_decay: constant
+    reward_normalization: none
+    learner_starts: episodes
+    reward_optimizer: adam
+    sac_reset_every_steps: null
+    sac_reset_clears_replay: false
+    reward_state_only: false
+    reward_lr: 0.0001
+    initial_batch_size: 64
+    warmup_updates: 0
+    reward_update_until: null
+  name: cpu
+  hidden_dim: 256
+  batch_size: 256
+  lr: 0.0003
+  init_temperature: 0.1
+  seed_steps: 1000
+logger:
+  wandb: false
+  console: false
+seed: 0
+num_steps: 150000
+device: cpu
+num_threads: 1
+progress: false
+demos: null
+num_demos: null
+protocol:
+  name: reward_reopt_cpu
+  budgets:
+    cartpole_swingup: 50000
+    ball_in_cup_catch: 80000
+    walker_walk: 150000
+  default_budget: 150000
