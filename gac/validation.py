@@ -50,6 +50,9 @@ INTEGERS: dict[str, int] = {
     "score.hidden_dim": 1,
     "rl.gac.initial_batch_size": 1,
     "rl.gac.warmup_updates": 0,
+    "score.guard.patience": 1,
+    "score.guard.window": 1,
+    "score.guard.min_history": 1,
 }
 # key: (low, high, low inclusive): real numbers in a range.
 REALS: dict[str, tuple[float, float, bool]] = {
@@ -60,6 +63,7 @@ REALS: dict[str, tuple[float, float, bool]] = {
     "score.alpha_g": (0.0, 1.0, False),
     "rl.gac.reward_lr": (0.0, math.inf, True),
     "score.lr_q_gradient": (0.0, math.inf, False),
+    "score.guard.factor": (1.0, math.inf, False),
 }
 BOOLEANS = ("progress", "rl.save_replay")
 DEVICE_TYPES = ("cpu", "cuda", "mps")
@@ -148,6 +152,13 @@ def _check_rules(cfg: DictConfig) -> None:
             "the env picks score=learned_<rl> (learned_cpu, learned_paper) with the preset's "
             "Q-gradient settings: drop score=learned, or name one of those"
         )
+    score_batch, sac_batch = _get(cfg, "score.batch_size"), _get(cfg, "rl.batch_size")
+    if algo == "gac" and family == "dmc" and _ABSENT not in (score_batch, sac_batch):
+        if int(score_batch) > int(sac_batch):
+            raise UserError(
+                f"score.batch_size ({score_batch}) must be <= rl.batch_size ({sac_batch}): g_L's "
+                "Eq. 4 rows are the first rows of SAC's replay batch"
+            )
     if (
         algo == "gac"
         and family == "kw"

@@ -65,9 +65,9 @@ def test_pixel_envs_set_the_shared_learners_augmentation() -> None:
 
 
 def test_the_rl_presets_share_one_base_and_repeat_none_of_it() -> None:
-    """conf/rl/{cpu,paper}.yaml compose conf/rl/base/common.yaml and set only their own values."""
+    """conf/rl/{cpu,paper,authors_cpu}.yaml compose conf/rl/base/common.yaml and set only their own values."""
     common = raw(Path(CONF_DIR) / "rl" / "base" / "common.yaml")
-    for preset in ("cpu", "paper"):
+    for preset in ("cpu", "paper", "authors_cpu"):
         own = raw(Path(CONF_DIR) / "rl" / f"{preset}.yaml")
         assert "base/common@_here_" in own["defaults"]
         repeated = [k for k in own if k in common and own[k] == common[k] and k != "gac"]
@@ -77,3 +77,22 @@ def test_the_rl_presets_share_one_base_and_repeat_none_of_it() -> None:
         rl = compose_train([f"rl={preset}", "env=cartpole_swingup"]).rl
         assert rl.name == preset and rl.discount == common["discount"]
         assert rl.gac.reward_update_every_steps == common["gac"]["reward_update_every_steps"]
+
+
+def test_the_authors_cpu_preset_has_the_authors_rates_at_cpu_widths() -> None:
+    """rl=authors_cpu (issue 39): ermongroup/gac's SAC, g and reward rates, mixing, seed steps and
+    warm-up, with rl=cpu's widths; the env picks score=learned_authors_cpu."""
+    cfg = compose_train(["rl=authors_cpu", "env=walker_walk", "algo=gac"])
+    cpu = compose_train(["rl=cpu", "env=walker_walk", "algo=gac"])
+    assert (cfg.rl.lr, cfg.rl.seed_steps, cfg.rl.init_temperature) == (1e-4, 5000, 0.01)
+    assert (cfg.rl.gac.reward_lr, cfg.rl.gac.warmup_updates) == (1e-5, 100)
+    assert cfg.rl.gac.initial_batch_size == 1024
+    assert cfg.score.preset == "authors_cpu"
+    assert (cfg.score.alpha_g, cfg.score.target_update_every, cfg.score.lr_q_gradient) == (
+        0.005,
+        2,
+        1e-4,
+    )
+    assert (cfg.rl.hidden_dim, cfg.rl.batch_size) == (cpu.rl.hidden_dim, cpu.rl.batch_size)
+    assert (cfg.score.hidden_dim, cfg.score.batch_size) == (cpu.score.hidden_dim, 128)
+    assert cfg.algo.dmc.sac.lr == 1e-4 and cfg.algo.dmc.warmup_updates == 100

@@ -64,6 +64,14 @@ def _written(run: Path) -> list[str]:
         ([*REACH, "rl.discount=1.5"], "rl.discount must be a number in (0.0, 1.0]"),
         ([*REACH, "rl.lr=-1"], "rl.lr must be a number in (0.0, inf]"),
         (["env=mock_reach", "algo=gac", "score=learned"], "score=learned is the generic"),
+        (
+            ["env=mock_reach", "algo=gac", "rl.batch_size=64", "score.batch_size=128"],
+            "score.batch_size (128) must be <= rl.batch_size (64)",
+        ),
+        (
+            ["env=cartpole_swingup", "algo=gac", "experiment=smoke", "score.guard.patience=0"],
+            "score.guard.patience must be a positive integer; got 0",
+        ),
     ],
 )
 def test_a_bad_setting_is_one_line_naming_the_key_before_anything_is_written(

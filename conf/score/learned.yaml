@@ -19,3 +19,9 @@ precision: float32        # float32 | bfloat16: g_psi's (and s_omega's) matmuls 
 reward_grad: auto         # per-sample grad_theta r: auto (closed form when possible) | func | closed_form
 # gamma of Eq. 4, inherited from the environment (tabular/KW `gamma`, else the RL preset's `discount`)
 discount: ${oc.select:env.gamma,${oc.select:rl.discount,0.99}}
+guard:                    # the Q-gradient guard (GAC on DMC, gac.score.guard.QGradientGuard)
+  factor: 20.0            # skip a reward step when g's Eq. 4 loss or target norm since the last one
+                          # exceeds this x its running median (null: watch and log only)
+  patience: 250           # skipped reward steps in a row (x N_theta env steps) that end the run as diverged
+  window: 2000            # accepted Eq. 4 steps the running medians are taken over
+  min_history: 500        # Eq. 4 steps before the guard judges

@@ -15,8 +15,10 @@ Q-gradients come from `gac.score.ScoreLearner`, configured by the `score` group
 regressions in one batched Eq. 4 step) or two networks (`num_indicators: 0`).
 
 Where this differs from the paper's Algorithm 3:
-  - the RL step comes first in each iteration (as in Algorithm 2), the reward step after the
-    Q-gradient steps; Algorithm 3 leaves the order inside an iteration implicit;
+  - the order inside an iteration is the authors' (Q-gradient steps, the reward step, then the
+    SAC step; Algorithm 2 puts the RL step first); Algorithm 3 leaves it implicit;
+  - a reward step is skipped while g_psi's Eq. 4 regression is blown up (the Q-gradient guard,
+    `gac.score.guard`, `score.guard.*`; a persistent blow-up ends the run as diverged);
   - the reward step uses Adam on the ascent direction (the authors' choice, lr 1e-5) rather
     than the plain step theta + eta_r (...; `reward_optimizer="sgd"` is that plain step);
   - the rates are tied to the budget through the `rl` preset: `rl=paper` has the authors'
@@ -45,6 +47,7 @@ from gac.algos.imitation import LearnedRewardImitation, policy_sample
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.errors import SettingError
 from gac.losses import maxent_irl_direction
+from gac.score.guard import QGradientGuard
 from gac.score.learner import ScoreLearner
 from gac.score.monte_carlo import direction_agreement, discounted_grad_sum
 from gac.score.reward_grad import num_params, per_sample_reward_grad
@@ -146,6 +149,7 @@ class GAC(LearnedRewardImitation):
             self.learners.append(ScoreLearner(**common, **kwargs, seed=seed + 11))
         self.num_q_updates = int(cfg.get("num_q_updates", 1))
         self.score_batch_size = int(cfg.get("batch_size", 256))
+        self.guard = QGradientGuard(**dict(cfg.get("guard") or {}))
         self.reward_grad_method = str(cfg.get("reward_grad", "auto"))
         starts = episode_starts(self.demos.episode_lengths)
         self.expert_x0 = self.demos.obs[starts].float().to(self.device)
@@ -204,6 +208,10 @@ class GAC(LearnedRewardImitation):
         metrics: dict[str, float] = {}
         for _ in range(self.num_q_updates):
             metrics = self.update_q_gradients(batch)
+            self.guard.observe(
+                max(v for k, v in metrics.items() if k.endswith("q_gradient_loss")),
+                max(v for k, v in metrics.items() if k.endswith("q_gradient_target_norm")),
+            )
         return metrics
 
     # ----- the reward step (Eq. 7) ------------------------------------------------------------
@@ -218,7 +226,10 @@ class GAC(LearnedRewardImitation):
         return torch.as_tensor(self.initial_obs[idx], device=self.device)
 
     def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """theta <- Adam step up mean g_E(x0, a0) - mean g_L(x0~, a0~) (Algorithm 3, Eq. 7)."""
+        """theta <- Adam step up mean g_E(x0, a0) - mean g_L(x0~, a0~) (Algorithm 3, Eq. 7),
+        unless the Q-gradient guard (gac.score.guard) finds g_psi blown up since the last one."""
+        if not self.guard.allow_reward_step(step):
+            return {**self.last_reward_metrics, **self.guard.metrics()}
         if self.reward_states == "demonstrations":
             expert = self.sample_expert(self.initial_batch_size)
             expert_x, expert_a, x0 = expert.obs, expert.action, expert.obs
@@ -238,6 +249,7 @@ class GAC(LearnedRewardImitation):
             "train/reward_expert_x0": float(r_expert),
             "train/reward_learner_x0": float(r_learner),
             "train/num_initial_obs": float(self.num_initial),
+            **self.guard.metrics(),
         }
 
     # ----- diagnostics ------------------------------------------------------------------------
@@ -278,6 +290,7 @@ class GAC(LearnedRewardImitation):
             "score_learners": [learner.state_dict() for learner in self.learners],
             "initial_obs": self.initial_obs.copy(),
             "num_initial": self.num_initial,
+            "q_gradient_guard": self.guard.state_dict(),
         }
 
     def load_extra_state(self, state: dict[str, Any]) -> None:
@@ -287,3 +300,5 @@ class GAC(LearnedRewardImitation):
             learner.load_state_dict(learner_state)
         self.initial_obs[:] = state["initial_obs"]
         self.num_initial = int(state["num_initial"])
+        if "q_gradient_guard" in state:  # (absent from checkpoints made before the guard)
+            self.guard.load_state_dict(state["q_gradient_guard"])
