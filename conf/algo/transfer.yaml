@@ -12,5 +12,10 @@ dmc:
   _target_: gac.algos.transfer.FrozenRewardSAC
   source: ${algo.source}
   reward_file: ${algo.reward_file}
+  reward_ensemble: null       # diagnostics (issue 39): [reward files]: SAC on the combine of the source's reward and these
+  reward_ensemble_combine: mean  # mean | min
+  reward_scale: 1.0           # SAC maximises reward_scale * r + reward_shift (scale > 0)
+  reward_shift: 0.0
+  demos_in_replay: false      # true: the replay starts with the source's demonstrations
   sac:                        # the shared SAC learner (conf/algo/base/sac_learner.yaml), as algo=sac's, bar:
     init_temperature: null    # null: the source run's (each reward re-optimised at the temperature it was learned with)

@@ -71,6 +71,11 @@ class Agent(ABC):
         would. Default: never."""
         return False
 
+    def replay_prefill(self) -> Demonstrations | None:
+        """Transitions the Workspace puts in a fresh run's replay before the first step (e.g.
+        demonstrations a re-optimiser learns from beside its own data), or None (default)."""
+        return None
+
     def learned_reward(self) -> nn.Module | None:
         """The learned reward network `(obs, action) -> [B]`, or None for fixed-reward agents."""
         return None

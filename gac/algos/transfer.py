@@ -35,6 +35,7 @@ from gac.algos.imitation import (
     make_sac,
     reward_for_critic,
 )
+from gac.algos.reward_transforms import AffineReward, RewardEnsemble
 from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations, load_demonstrations
@@ -93,10 +94,15 @@ def load_source_reward(
         raise UserError(f"reward file {path} of transfer source {source} not found")
     if not path.is_file():
         raise UserError(f"transfer source {source} has no {REWARD_FILE} (train it to the end)")
+    return load_frozen_reward(path, obs_dim, action_dim)
+
+
+def load_frozen_reward(path: str | Path, obs_dim: int, action_dim: int) -> nn.Module:
+    """A state reward file (`reward.pt` format), frozen, checked against the target's dims."""
     net = load_reward_file(path)
     if not hasattr(net, "obs_dim"):  # an EncodedReward: learned from pixels
-        raise UserError(f"transfer source {source} learned its reward from pixels; transfer is "
-                        "between state tasks")  # fmt: skip
+        raise UserError(f"{path} is a reward learned from pixels; transfer is between state "
+                        "tasks")  # fmt: skip
     check_shapes(
         {"obs_dim": net.obs_dim, "action_dim": net.action_dim}, obs_dim, action_dim, str(path)
     )
@@ -169,6 +175,13 @@ class FrozenRewardSAC(Agent):
         start: "scratch" (fresh networks), or "source": the source's SAC networks and
             temperature (`WARM_START_KEYS`; the same architecture), re-optimised from the
             policy that learned the reward (`algo=transfer_finetune`);
+        reward_ensemble: further reward files; SAC maximises the `reward_ensemble_combine`
+            ("mean" or "min") of the source's reward and theirs (a diagnostic);
+        reward_scale, reward_shift: SAC maximises scale * r + shift (scale > 0: the reward's
+            ordering unchanged, its size against the entropy term changed; a diagnostic);
+        demos_in_replay: the replay starts with the source's demonstrations (a diagnostic:
+            does a re-optimiser that has seen the expert's transitions find what the reward
+            pays for them?);
         device, seed.
     """
 
@@ -182,6 +195,11 @@ class FrozenRewardSAC(Agent):
         sac: Mapping[str, Any],
         reward_file: str | None = None,
         start: str = "scratch",
+        reward_ensemble: list[str] | None = None,
+        reward_ensemble_combine: str = "mean",
+        reward_scale: float = 1.0,
+        reward_shift: float = 0.0,
+        demos_in_replay: bool = False,
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
@@ -190,14 +208,25 @@ class FrozenRewardSAC(Agent):
         obs_dim = check_state_observations(obs_shape, self.name)
         self.source = str(source)
         self.device = torch.device(device)
-        self.reward_net = load_source_reward(source, obs_dim, int(action_dim), reward_file)
-        self.reward_net = self.reward_net.to(self.device)
+        reward = load_source_reward(source, obs_dim, int(action_dim), reward_file)
+        if reward_ensemble:
+            others = [load_frozen_reward(p, obs_dim, int(action_dim)) for p in reward_ensemble]
+            reward = RewardEnsemble([reward, *others], reward_ensemble_combine)
+        if (float(reward_scale), float(reward_shift)) != (1.0, 0.0):
+            reward = AffineReward(reward, reward_scale, reward_shift)
+        self.reward_net = reward.requires_grad_(False).eval().to(self.device)
         sac = dict(sac)
         if sac.get("init_temperature") is None:
             sac["init_temperature"] = source_sac_config(source_config(source))["init_temperature"]
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         self.sac.reward_fn = self.policy_reward
         self.source_demos = load_source_demonstrations(source)
+        if demos_in_replay and self.source_demos is None:
+            raise UserError(
+                f"demos_in_replay: transfer source {source} names no demonstrations file that "
+                "exists"
+            )
+        self.demos_in_replay = bool(demos_in_replay)
         if start == "source":
             self.start_from_source()
 
@@ -227,6 +256,10 @@ class FrozenRewardSAC(Agent):
 
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         return self.sac.update(batch, step)
+
+    def replay_prefill(self) -> Demonstrations | None:
+        """The source's demonstrations with `demos_in_replay`, else None."""
+        return self.source_demos if self.demos_in_replay else None
 
     def learned_reward(self) -> nn.Module:
         return self.reward_net

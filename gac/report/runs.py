@@ -369,6 +369,7 @@ def column_label(
         temperature = OmegaConf.select(cfg, "algo.dmc.sac.init_temperature", default=None)
         if temperature is not None:  # null: the source's (each reward at its own temperature)
             notes.append(f"re-optimised at temperature {temperature}")
+        notes += reoptimiser_diagnostics(cfg)
         suffix = f" ({', '.join(notes)})" if notes else ""
         return f"{source_algo or 'transfer'} reward{suffix}"
     if algo == "direct" and expert_source_env(OmegaConf.select(cfg, "algo.source", default="")):
@@ -377,6 +378,23 @@ def column_label(
         variant = gac_variant(cfg)
         return f"gac ({cfg.score.name}{', ' + variant if variant else ''})"
     return algo
+
+
+def reoptimiser_diagnostics(cfg) -> list[str]:
+    """A transfer run's changes to the frozen reward or to its SAC (issue 39's diagnostics):
+    an ensemble of rewards, a positive affine rescale, demonstrations in the replay."""
+    notes = []
+    ensemble = OmegaConf.select(cfg, "algo.dmc.reward_ensemble", default=None)
+    if ensemble:
+        combine = OmegaConf.select(cfg, "algo.dmc.reward_ensemble_combine", default="mean")
+        notes.append(f"{combine} of {len(ensemble) + 1} rewards")
+    scale = float(OmegaConf.select(cfg, "algo.dmc.reward_scale", default=1.0))
+    shift = float(OmegaConf.select(cfg, "algo.dmc.reward_shift", default=0.0))
+    if (scale, shift) != (1.0, 0.0):
+        notes.append(f"x {scale:g} {'+' if shift >= 0 else '-'} {abs(shift):g}")
+    if OmegaConf.select(cfg, "algo.dmc.demos_in_replay", default=False):
+        notes.append("demos in replay")
+    return notes
 
 
 def demonstration_returns(cfg) -> list[float]:

@@ -226,6 +226,8 @@ class DMCWorkspace(Workspace):
             restored = self.restore_episode(self.episode_in_progress)
             time_step, episode_reward, episode_length, next_checkpoint, update_metrics = restored
             self.episode_in_progress = None
+        if self.step == 0 and self.agent.learns and len(self.replay) == 0:
+            self.prefill_replay()
         start_time, start_step = time.perf_counter(), self.step
         while self.step < num_steps:
             if time_step is None or time_step.last():
@@ -295,6 +297,21 @@ class DMCWorkspace(Workspace):
         self.save_final()
         self.agent.save_reward(self.run_dir / REWARD_FILE)  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
+
+    def prefill_replay(self) -> None:
+        """Put the agent's `replay_prefill` transitions (if any) in the empty replay."""
+        prefill = self.agent.replay_prefill()
+        if prefill is None:
+            return
+        for i in range(prefill.num_transitions):
+            self.replay.add(
+                prefill.obs[i].numpy(),
+                prefill.action[i].numpy(),
+                float(prefill.reward[i]),
+                prefill.next_obs[i].numpy(),
+                float(prefill.discount[i]),
+            )
+        print(f"replay: starts with {prefill.num_transitions} demonstration transitions")
 
     def snapshot_episode(
         self,

@@ -1,0 +1,110 @@
+"""The re-optimisation diagnostics of issue 39 (algo=transfer): a positive affine rescale of the
+frozen reward, an ensemble (mean or min) of several frozen rewards, and a replay that starts with
+the source's demonstrations; each checked against the reward by hand, and labelled in the
+report."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from gac.algos.imitation import load_reward_file
+from gac.algos.reward_transforms import AffineReward, RewardEnsemble
+from gac.errors import UserError
+from gac.workspace import make_workspace
+from tests.conftest import compose_train
+from tests.workspaces.imitation_demos import save_reach_demonstrations
+
+BASE = ["env=mock_reach", "experiment=smoke", "num_steps=200", "progress=false"]
+
+
+@pytest.fixture(scope="module")
+def sources(tmp_path_factory) -> dict[str, Path]:
+    """Two finished GAC smoke runs (seeds 0 and 1) on mock_reach and their demonstrations."""
+    root = tmp_path_factory.mktemp("sources")
+    demos = save_reach_demonstrations(root / "demos.pt", 2)
+    runs = {}
+    for seed in (0, 1):
+        run = root / f"gac{seed}"
+        cfg = compose_train([*BASE, "algo=gac", f"demos={demos}", "num_demos=1", f"seed={seed}"])
+        make_workspace(cfg, run).train()
+        runs[f"gac{seed}"] = run
+    return runs
+
+
+def _transfer(sources, *extra: str, run: Path):
+    cfg = compose_train([*BASE, "algo=transfer", f"algo.source={sources['gac0']}", *extra])
+    return make_workspace(cfg, run)
+
+
+def _probe(dim: int = 2, n: int = 64) -> tuple[torch.Tensor, torch.Tensor]:
+    gen = torch.Generator().manual_seed(0)
+    return torch.randn(n, dim, generator=gen), torch.rand(n, 1, generator=gen) * 2 - 1
+
+
+def test_the_rescaled_reward_is_scale_r_plus_shift(tmp_path, sources) -> None:
+    ws = _transfer(sources, "algo.dmc.reward_scale=10", "algo.dmc.reward_shift=-2", run=tmp_path)
+    raw = load_reward_file(sources["gac0"] / "reward.pt")
+    obs, act = _probe()
+    torch.testing.assert_close(ws.agent.reward_net(obs, act), 10 * raw(obs, act) - 2)
+    torch.testing.assert_close(
+        ws.agent.policy_reward(obs, act, obs).squeeze(-1), 10 * raw(obs, act) - 2
+    )
+    with pytest.raises(UserError, match="reward_scale must be > 0"):
+        AffineReward(raw, scale=-1.0)
+
+
+@pytest.mark.parametrize("combine", ["mean", "min"])
+def test_the_ensemble_is_the_mean_or_min_of_its_rewards(tmp_path, sources, combine) -> None:
+    other = sources["gac1"] / "reward.pt"
+    ws = _transfer(
+        sources,
+        f"algo.dmc.reward_ensemble=[{other}]",
+        f"algo.dmc.reward_ensemble_combine={combine}",
+        run=tmp_path,
+    )
+    first, second = (load_reward_file(s / "reward.pt") for s in sources.values())
+    obs, act = _probe()
+    both = torch.stack([first(obs, act), second(obs, act)])
+    expected = both.mean(0) if combine == "mean" else both.min(0).values
+    torch.testing.assert_close(ws.agent.reward_net(obs, act), expected)
+    assert not torch.equal(first(obs, act), second(obs, act))  # two different rewards
+    final = ws.train()  # trains, checkpoints and reports like any transfer
+    assert np.isfinite(final["eval/episode_reward"])
+    with pytest.raises(UserError, match="at least 2"):
+        RewardEnsemble([first])
+    with pytest.raises(UserError, match="combine must be one of"):
+        RewardEnsemble([first, second], "max")
+
+
+def test_demonstrations_in_the_replay_are_its_first_rows(tmp_path, sources) -> None:
+    ws = _transfer(sources, "algo.dmc.demos_in_replay=true", "num_steps=60", run=tmp_path)
+    demos = ws.agent.source_demos
+    ws.train()
+    rows = ws.replay.state_dict()
+    n = demos.num_transitions
+    np.testing.assert_array_equal(rows["obs"][:n], demos.obs.numpy())
+    np.testing.assert_array_equal(rows["action"][:n], demos.action.numpy())
+    assert len(ws.replay) == n + 60
+
+
+def test_the_report_names_each_diagnostic(tmp_path, sources) -> None:
+    from gac.report import write_report
+
+    other = sources["gac1"] / "reward.pt"
+    variants = {
+        "scaled": ["algo.dmc.reward_scale=10"],
+        "ensemble": [f"algo.dmc.reward_ensemble=[{other}]", "algo.dmc.reward_ensemble_combine=min"],
+        "demos": ["algo.dmc.demos_in_replay=true"],
+    }
+    for name, extra in variants.items():
+        _transfer(sources, *extra, "num_steps=50", run=tmp_path / "sweep" / name).train()
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    labels = set(doc["results"]["mock_reach"])
+    assert {"gac reward (x 10 + 0)", "gac reward (min of 2 rewards)"} <= labels, labels
+    assert "gac reward (demos in replay)" in labels, labels
