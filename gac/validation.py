@@ -64,6 +64,7 @@ REALS: dict[str, tuple[float, float, bool]] = {
     "rl.gac.reward_lr": (0.0, math.inf, True),
     "score.lr_q_gradient": (0.0, math.inf, False),
     "score.guard.factor": (1.0, math.inf, False),
+    "rl.gac.past_learner_weight": (0.0, math.inf, True),
 }
 BOOLEANS = ("progress", "rl.save_replay")
 DEVICE_TYPES = ("cpu", "cuda", "mps")

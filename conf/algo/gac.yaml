@@ -52,4 +52,5 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   learner_starts: ${rl.gac.learner_starts}  # episodes: g_L at the learner's x0~ ~ P_0 (Algorithm 3) | demonstrations: at the demos' x0 (a variant)
   reward_optimizer: ${rl.gac.reward_optimizer}  # adam (the authors') | sgd: theta + eta_r * direction (Algorithm 3's step)
   sac_reset_every_steps: ${rl.gac.sac_reset_every_steps}  # null (the paper) | k: SAC restarts every k env steps while the reward learns (a variant)
+  past_learner_weight: ${rl.gac.past_learner_weight}  # 0 (the paper) | lambda: Eq. 7 plus lambda/(1-gamma) (E_demos - E_replay)[grad r], negatives from every past learner (a variant)
   sac_reset_clears_replay: ${rl.gac.sac_reset_clears_replay}  # false: the replay is kept across restarts | true: emptied, seed steps again (each restart learns from scratch)

@@ -91,6 +91,13 @@ class GAC(LearnedRewardImitation):
             or "demonstrations" (a variant: x0~ are the demonstrations' first states, so with
             few demonstrations g_E and g_L are compared at the same starts instead of g_E at
             the demonstrations' x0 against g_L averaged over P_0).
+        past_learner_weight: lambda of a term beyond the paper (0: Algorithm 3): the reward
+            step also ascends lambda / (1 - gamma) (mean grad r on demonstration transitions -
+            mean grad r on the replay batch). The replay holds every learner transition since
+            step 0 (it is never emptied here, and its capacity exceeds the budget), so this is
+            Eq. 7 with the learner's occupancy replaced by that of all past learners: the reward
+            is pushed down wherever any learner has been (on the floor, in a crouch) and not
+            only where the current one goes. lambda = 1 weighs it as Eq. 7's own term.
     """
 
     name = "gac"
@@ -103,6 +110,7 @@ class GAC(LearnedRewardImitation):
         initial_capacity: int = 1000,
         reward_states: str = "initial",
         learner_starts: str = "episodes",
+        past_learner_weight: float = 0.0,
         **kwargs: Any,
     ) -> None:
         score = dict(score)
@@ -131,6 +139,14 @@ class GAC(LearnedRewardImitation):
                 f"learner_starts must be 'episodes' or 'demonstrations'; got {learner_starts!r}"
             )
         self.learner_starts = learner_starts
+        if not float(past_learner_weight) >= 0:
+            raise SettingError(f"past_learner_weight must be >= 0; got {past_learner_weight}")
+        if float(past_learner_weight) > 0 and kwargs.get("sac_reset_clears_replay"):
+            raise SettingError(
+                "past_learner_weight takes its negatives from the replay, which "
+                "sac_reset_clears_replay empties: use one or the other"
+            )
+        self.past_learner_weight = float(past_learner_weight)
         super().__init__(*args, **kwargs)
 
     def build(self, seed: int) -> None:
@@ -240,6 +256,12 @@ class GAC(LearnedRewardImitation):
         g_expert = self.q_gradient(expert_x, expert_a, EXPERT)
         g_learner = self.q_gradient(x0, a0, LEARNER)
         direction = maxent_irl_direction(g_expert, g_learner)
+        extra: dict[str, float] = {}
+        if self.past_learner_weight > 0:
+            past = self.past_learner_direction(batch)
+            scale = self.past_learner_weight / (1.0 - self.learners[0].gamma)
+            extra["train/past_learner_step_norm"] = float(scale * past.norm())
+            direction = direction + scale * past
         self.ascend_reward(direction)
         with torch.no_grad():
             r_expert = self.reward_net(expert_x, expert_a).mean()
@@ -249,8 +271,22 @@ class GAC(LearnedRewardImitation):
             "train/reward_expert_x0": float(r_expert),
             "train/reward_learner_x0": float(r_learner),
             "train/num_initial_obs": float(self.num_initial),
+            **extra,
             **self.guard.metrics(),
         }
+
+    def past_learner_direction(self, batch: TransitionBatch) -> Tensor:
+        """mean grad r on as many demonstration transitions as `batch` has rows - mean grad r
+        on `batch` (a uniform draw of the replay: every past learner) `[P]`."""
+        demos = self.sample_expert(batch.obs.shape[0])
+        method = self.reward_grad_method
+        expert = per_sample_reward_grad(
+            self.reward_net, self.features(demos.obs), demos.action, method
+        )
+        learner = per_sample_reward_grad(
+            self.reward_net, self.features(batch.obs), batch.action, method
+        )
+        return maxent_irl_direction(expert, learner)
 
     # ----- diagnostics ------------------------------------------------------------------------
     def check_q_gradients(self, rollouts: list[tuple[Tensor, Tensor]]) -> dict[str, float]:

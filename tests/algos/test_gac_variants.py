@@ -10,6 +10,7 @@ import torch
 from torch.nn.utils import parameters_to_vector
 
 from gac.algos.gac import GAC
+from gac.errors import SettingError
 from tests.conftest import SAC_SMALL, SCORE, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
 
@@ -148,3 +149,45 @@ def test_a_state_only_reward_learns_and_saves_as_one(tmp_path) -> None:
     torch.testing.assert_close(loaded(obs, action), agent.reward_net(obs, action))
     torch.testing.assert_close(loaded(obs, action), loaded(obs, -action))
     assert "state_only" not in full.reward_kwargs  # the authors' files are unchanged
+
+
+def test_past_learner_negatives_add_lambda_over_one_minus_gamma_times_demos_minus_replay() -> None:
+    """past_learner_weight (issue 39): the reward step's direction is Eq. 7's plus
+    lambda / (1 - gamma) (mean grad r on demonstrations - mean grad r on the replay batch),
+    reproduced by hand with the same random draws (SGD, so theta moves by lr x direction)."""
+    from gac.algos.gac import EXPERT, LEARNER
+    from gac.algos.imitation import policy_sample
+    from gac.losses import maxent_irl_direction
+    from gac.score.reward_grad import per_sample_reward_grad
+
+    weight, lr = 0.5, 1e-2
+    agent = make_gac(past_learner_weight=weight, reward_optimizer="sgd", reward_lr=lr)
+    plain = make_gac(reward_optimizer="sgd", reward_lr=lr)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    for step in range(5):
+        agent.update_models(batch, step)
+    sac_gen = agent.sac.generator.get_state()
+    rng = agent.rng.bit_generator.state
+    x0 = agent.learner_initial_obs()
+    eq7 = maxent_irl_direction(
+        agent.q_gradient(agent.expert_x0, agent.expert_a0, EXPERT),
+        agent.q_gradient(x0, policy_sample(agent.sac, x0), LEARNER),
+    )
+    demos = agent.sample_expert(64)
+    past = per_sample_reward_grad(agent.reward_net, demos.obs, demos.action).mean(0) - (
+        per_sample_reward_grad(agent.reward_net, batch.obs, batch.action).mean(0)
+    )
+    expected = eq7 + weight / (1 - SCORE["discount"]) * past
+    agent.sac.generator.set_state(sac_gen)
+    agent.rng.bit_generator.state = rng
+    before = reward_vector(agent)
+    metrics = agent.update_reward(batch, 20)
+    torch.testing.assert_close(reward_vector(agent) - before, lr * expected, rtol=1e-4, atol=1e-7)
+    assert metrics["train/past_learner_step_norm"] == pytest.approx(
+        float((weight / (1 - SCORE["discount"]) * past).norm()), rel=1e-4
+    )
+    assert "train/past_learner_step_norm" not in plain.update_reward(batch, 20)
+    with pytest.raises(SettingError, match="past_learner_weight must be >= 0"):
+        make_gac(past_learner_weight=-1.0)
+    with pytest.raises(SettingError, match="sac_reset_clears_replay empties"):
+        make_gac(past_learner_weight=1.0, sac_reset_every_steps=100, sac_reset_clears_replay=True)

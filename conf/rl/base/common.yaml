@@ -28,4 +28,5 @@ gac:
   reward_optimizer: adam      # adam (the authors') | sgd: the step scales with the Eq. 7 direction (Algorithm 3's)
   sac_reset_every_steps: null # a variant: SAC restarts from fresh weights every k env steps while the reward learns
   sac_reset_clears_replay: false  # with it: each restart also empties the replay (a from-scratch learner, as a re-optimisation)
+  past_learner_weight: 0.0     # 0 (the paper) | lambda > 0: the reward also pushed down on every past learner transition (the replay), up on the demonstrations (a variant)
   reward_state_only: false    # false: r_theta(x, a) (the authors') | true: r_theta(x), a reward of the state alone (a variant)
