@@ -19,6 +19,7 @@ num_threads: 1            # torch intra-op threads per job: small networks run f
 progress: true            # tqdm progress bar
 demos: null               # imitation on DMC: path of a demonstrations file (gac-demos writes one)
 num_demos: null           # ... and how many of its episodes to use (null: all)
+demo_selection: first     # ... which: first (the file's first k, every seed alike) | random (k drawn by the seed, the authors')
 
 hydra:
   run:    # <time>_<6 random hex>: runs started in the same second never share a directory

@@ -16,6 +16,7 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from gac.data.demos import DEMO_SELECTIONS
 from gac.errors import UserError
 
 _ABSENT = object()
@@ -140,6 +141,11 @@ def _check_files(cfg: DictConfig, demonstrations: bool) -> None:
 
 def _check_rules(cfg: DictConfig) -> None:
     """Combinations of settings that cannot run."""
+    selection = _get(cfg, "demo_selection")
+    if selection not in (_ABSENT, None) and selection not in DEMO_SELECTIONS:
+        raise UserError(
+            f"demo_selection must be one of {', '.join(DEMO_SELECTIONS)}; got {selection!r}"
+        )
     family, algo = _get(cfg, "env.family"), _get(cfg, "algo.name")
     score = _get(cfg, "score.name")
     if algo == "gac" and family == "dmc" and score not in ("learned", _ABSENT):
@@ -160,6 +166,12 @@ def _check_rules(cfg: DictConfig) -> None:
                 f"score.batch_size ({score_batch}) must be <= rl.batch_size ({sac_batch}): g_L's "
                 "Eq. 4 rows are the first rows of SAC's replay batch"
             )
+    until = _get(cfg, "algo.dmc.reward_update_until_step")
+    if family == "dmc" and isinstance(until, int) and until > int(cfg.num_steps):
+        raise UserError(
+            f"the reward would never freeze: rl.gac.reward_update_until gives step {until}, past "
+            f"num_steps={cfg.num_steps} (a fraction <= 1 of the budget, or null for never)"
+        )
     if (
         algo == "gac"
         and family == "kw"

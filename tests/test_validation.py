@@ -72,6 +72,11 @@ def _written(run: Path) -> list[str]:
             ["env=cartpole_swingup", "algo=gac", "experiment=smoke", "score.guard.patience=0"],
             "score.guard.patience must be a positive integer; got 0",
         ),
+        (
+            ["env=mock_reach", "algo=gac", "rl.gac.reward_update_until=500"],
+            "the reward would never freeze: rl.gac.reward_update_until gives step 500",
+        ),
+        (["env=mock_reach", "algo=gac", "demo_selection=best"], "demo_selection must be one of"),
     ],
 )
 def test_a_bad_setting_is_one_line_naming_the_key_before_anything_is_written(

@@ -10,6 +10,8 @@ rl:
   num_eval_episodes: 2
   log_every_steps: 50
   checkpoint_every_steps: 100
+  gac:
+    initial_batch_size: 64  # (algo=gac) learner x0~ per reward step at a smoke run's size
 score:                    # learned Q-gradients (unused with score=exact)
   hidden_dim: 32
   batch_size: 16

@@ -72,7 +72,11 @@ def load_source_demonstrations(source: str | Path) -> Demonstrations | None:
         return None
     num = cfg.get("num_demos")
     return load_demonstrations(
-        path, env_name=str(cfg["env"]["name"]), num_episodes=None if num is None else int(num)
+        path,
+        env_name=str(cfg["env"]["name"]),
+        num_episodes=None if num is None else int(num),
+        selection=str(cfg.get("demo_selection") or "first"),
+        seed=int(cfg.get("seed") or 0),
     )
 
 

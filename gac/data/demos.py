@@ -37,6 +37,9 @@ VERSION = 1
 _ARRAY_KEYS = ("obs", "action", "reward", "next_obs", "next_action", "discount")
 
 
+DEMO_SELECTIONS = ("first", "random")  # which k of a file's episodes a run imitates
+
+
 class DemonstrationsError(UserError, ValueError):
     """A demonstrations file is missing, corrupt, or does not match what the caller expects
     (a user error for the `gac-*` commands; still a ValueError for library callers)."""
@@ -77,6 +80,40 @@ class Demonstrations(NamedTuple):
             episode_returns=self.episode_returns[:num_episodes],
         )
 
+    def episodes(self, which: list[int]) -> Demonstrations:
+        """The episodes at indices `which` (in that order)."""
+        if not which or not all(0 <= i < self.num_episodes for i in which):
+            raise DemonstrationsError(
+                f"episodes {which} are not a non-empty choice among {self.num_episodes}"
+            )
+        ends = torch.cumsum(self.episode_lengths, 0)
+        starts = ends - self.episode_lengths
+        rows = torch.cat([torch.arange(int(starts[i]), int(ends[i])) for i in which])
+        pick = torch.as_tensor(which, dtype=torch.long)
+        return self._replace(
+            **{k: getattr(self, k)[rows] for k in _ARRAY_KEYS},
+            episode_lengths=self.episode_lengths[pick],
+            episode_returns=self.episode_returns[pick],
+        )
+
+    def choose(self, num_episodes: int, selection: str = "first", seed: int = 0) -> Demonstrations:
+        """k episodes: the first k (`selection="first"`, the paper's 'k demonstrations') or k
+        drawn without replacement by `seed` (`"random"`, as the authors draw them per seed),
+        kept in file order."""
+        if selection not in DEMO_SELECTIONS:
+            raise DemonstrationsError(
+                f"demo_selection must be one of {', '.join(DEMO_SELECTIONS)}; got {selection!r}"
+            )
+        if selection == "first":
+            return self.first(num_episodes)
+        if not 1 <= num_episodes <= self.num_episodes:
+            raise DemonstrationsError(
+                f"asked for {num_episodes} episodes; the file holds {self.num_episodes}"
+            )
+        rng = np.random.default_rng(int(seed))
+        which = sorted(rng.choice(self.num_episodes, size=num_episodes, replace=False).tolist())
+        return self.episodes(which)
+
     def batch(
         self, idx: np.ndarray | None = None, device: torch.device | str = "cpu"
     ) -> TransitionBatch:
@@ -113,8 +150,11 @@ def load_demonstrations(
     obs_shape: tuple[int, ...] | None = None,
     action_dim: int | None = None,
     num_episodes: int | None = None,
+    selection: str = "first",
+    seed: int = 0,
 ) -> Demonstrations:
-    """Load and validate a demonstrations file; optionally check env, shapes and keep k episodes.
+    """Load and validate a demonstrations file; optionally check env, shapes and keep k episodes
+    (`Demonstrations.choose`: the first k, or k drawn by `seed` with `selection="random"`).
 
     Raises `DemonstrationsError` naming the file for a missing, corrupt or mismatched file.
     """
@@ -150,7 +190,7 @@ def load_demonstrations(
             f"{path} has {demos.action.shape[1]}-dimensional actions, expected {action_dim}"
         )
     if num_episodes is not None:
-        demos = demos.first(int(num_episodes))
+        demos = demos.choose(int(num_episodes), selection, seed)
     return demos
 
 

@@ -402,7 +402,12 @@ def demonstration_returns(cfg) -> list[float]:
     if cfg.get("demos") is None or cfg.env.get("family") != "dmc":
         return []
     try:
-        demos = load_demonstrations(cfg.demos, num_episodes=cfg.get("num_demos"))
+        demos = load_demonstrations(
+            cfg.demos,
+            num_episodes=cfg.get("num_demos"),
+            selection=str(cfg.get("demo_selection") or "first"),
+            seed=int(cfg.get("seed") or 0),
+        )
     except DemonstrationsError:
         return []
     return [float(r) for r in demos.episode_returns]

@@ -170,6 +170,8 @@ class DMCWorkspace(Workspace):
             obs_shape=self.obs_shape,
             action_dim=self.action_dim,
             num_episodes=None if num_demos is None else int(num_demos),
+            selection=str(self.cfg.get("demo_selection") or "first"),
+            seed=int(self.cfg.seed),
         )
 
     # ----- checkpoints ----------------------------------------------------------------------
@@ -229,6 +231,7 @@ class DMCWorkspace(Workspace):
         if self.step == 0 and self.agent.learns and len(self.replay) == 0:
             self.prefill_replay()
         start_time, start_step = time.perf_counter(), self.step
+        told_eta = False
         while self.step < num_steps:
             if time_step is None or time_step.last():
                 time_step = self.env.reset()
@@ -257,6 +260,8 @@ class DMCWorkspace(Workspace):
 
             if self.step % int(rl.log_every_steps) == 0:
                 elapsed = time.perf_counter() - start_time
+                if not told_eta and self.step >= self.update_start_step + int(rl.log_every_steps):
+                    told_eta = self.tell_time_left(start_step, elapsed, num_steps)
                 self.log(
                     {
                         **update_metrics,
@@ -297,6 +302,21 @@ class DMCWorkspace(Workspace):
         self.save_final()
         self.agent.save_reward(self.run_dir / REWARD_FILE)  # learned rewards, for gac-transfer
         return {"step": self.step, "episode": self.episode, **self.last_eval}
+
+    def tell_time_left(self, start_step: int, elapsed: float, num_steps: int) -> bool:
+        """Print, once updates run, how long the rest of the run will take at the speed so far
+        (random seed steps excluded, so the estimate is of learning steps); True when told."""
+        seed_steps = max(0, min(self.update_start_step, self.step) - start_step)
+        learning = self.step - start_step - seed_steps
+        if learning <= 0 or elapsed <= 0:
+            return False
+        speed = learning / elapsed  # (seed steps cost little: an upper bound on the time)
+        left = (num_steps - self.step) / speed
+        print(
+            f"speed: {speed:.0f} agent steps/s; {num_steps - self.step} steps left, about "
+            f"{left / 3600:.1f} h ({left / 60:.0f} min) at this rate"
+        )
+        return True
 
     def prefill_replay(self) -> None:
         """Put the agent's `replay_prefill` transitions (if any) in the empty replay."""

@@ -106,3 +106,37 @@ def test_schema_violations(tmp_path: Path) -> None:
         load_demonstrations(path)
     with pytest.raises(DemonstrationsError, match="env_name"):
         save_demonstrations(path, _demos()._replace(env_name=""))
+
+
+def test_random_selection_draws_k_whole_episodes_by_seed(tmp_path: Path) -> None:
+    """demo_selection=random (the authors' per-seed draw): k distinct whole episodes in file
+    order, the same for a seed, others for other seeds; first is the file's first k."""
+    demos = _demos(lengths=(3, 2, 4, 1, 5, 2))
+    path = save_demonstrations(tmp_path / "demos.pt", demos)
+    ends = torch.cumsum(demos.episode_lengths, 0)
+    starts = ends - demos.episode_lengths
+    draws = set()
+    for seed in range(8):
+        chosen = load_demonstrations(path, num_episodes=3, selection="random", seed=seed)
+        again = load_demonstrations(path, num_episodes=3, selection="random", seed=seed)
+        torch.testing.assert_close(chosen.obs, again.obs)
+        assert chosen.num_episodes == 3
+        # each chosen episode is one of the file's, whole, with its own return
+        which, row = [], 0
+        for length, ret in zip(chosen.episode_lengths, chosen.episode_returns, strict=True):
+            i = next(
+                j
+                for j in range(demos.num_episodes)
+                if demos.episode_lengths[j] == length
+                and torch.equal(demos.obs[starts[j] : ends[j]], chosen.obs[row : row + length])
+            )
+            assert float(demos.episode_returns[i]) == float(ret)
+            which.append(i)
+            row += int(length)
+        assert which == sorted(set(which))
+        draws.add(tuple(which))
+    assert len(draws) > 1
+    first = load_demonstrations(path, num_episodes=3, selection="first", seed=5)
+    torch.testing.assert_close(first.obs, demos.first(3).obs)
+    with pytest.raises(DemonstrationsError, match="demo_selection must be one of"):
+        load_demonstrations(path, num_episodes=3, selection="best")

@@ -212,4 +212,6 @@ def test_table2_paper_is_the_authors_protocol() -> None:
     assert (score.alpha_g, score.target_update_every, score.num_indicators) == (0.005, 2, 2)
     assert (dmc.reward_lr, dmc.reward_update_every_steps) == (1e-5, 20)
     assert (dmc.initial_batch_size, dmc.warmup_updates) == (1024, 100)
-    assert dmc.reward_update_until_step == 2_000_000
+    # the authors' stop_reward_update is 2e6 of 8e6 steps: a quarter of the budget (an absolute
+    # 2e6 never froze the reward within table2_paper's 1M steps)
+    assert dmc.reward_update_until_step == 250_000
