@@ -84,13 +84,27 @@ def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
 FAMILY_SECTIONS = ("tabular", "kw", "dmc")
 
 
+# Options added after runs began whose default is not null or false, each at the value that is
+# how a run made before it ran (so such a run resumes under the new code).
+ADDED_OPTIONS: dict[str, Any] = {
+    "demo_selection": "first",
+    "algo.dmc.past_learner_weight": 0.0,
+    "rl.gac.past_learner_weight": 0.0,
+    "algo.dmc.reward_ensemble_combine": "mean",
+    "algo.dmc.reward_scale": 1.0,
+    "algo.dmc.reward_shift": 0.0,
+}
+
+
 def _differs(saved: Mapping[str, Any], requested: Mapping[str, Any], key: str) -> bool:
     """Whether two flattened configs differ at `key`. A key only one of them holds differs
-    unless it is off there (null or false): an option added after a run began defaults to
-    off, which is how the run ran."""
+    unless it is off there (null, false, or its `ADDED_OPTIONS` value): an option added after a
+    run began defaults to off, which is how the run ran."""
     if key in saved and key in requested:
         return saved[key] != requested[key]
     value = saved[key] if key in saved else requested[key]
+    if key in ADDED_OPTIONS and value == ADDED_OPTIONS[key]:
+        return False
     return not (value is None or value is False)
 
 

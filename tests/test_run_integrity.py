@@ -45,6 +45,24 @@ def test_config_differences_ignores_only_the_resumable_keys() -> None:
     assert config_differences(saved, other) == ["a.b", "a.c", "seed"]
 
 
+def test_an_option_added_since_a_run_began_at_its_old_behaviour_is_no_difference() -> None:
+    """A run checkpointed before demo_selection / past_learner_weight existed resumes when they
+    are at the values that reproduce how it ran, and not at others (gac.workspace.ADDED_OPTIONS)."""
+    saved = {"seed": 0, "algo": {"dmc": {"lr": 1}}}
+    same = {
+        **saved,
+        "demo_selection": "first",
+        "algo": {"dmc": {"lr": 1, "past_learner_weight": 0.0}},
+    }
+    assert config_differences(saved, same) == []
+    other = {
+        **same,
+        "demo_selection": "random",
+        "algo": {"dmc": {"lr": 1, "past_learner_weight": 1.0}},
+    }
+    assert config_differences(saved, other) == ["algo.dmc.past_learner_weight", "demo_selection"]
+
+
 def test_config_differences_ignore_the_algorithms_sections_for_other_families() -> None:
     """A DMC run reads algo.dmc, not algo.kw or algo.tabular: those may change on resume."""
     saved = {"env": {"family": "dmc"}, "algo": {"dmc": {"lr": 1}, "kw": {"hidden_dim": 256}}}
