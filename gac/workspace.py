@@ -389,8 +389,40 @@ class Workspace(ABC):
         )
 
 
+def foreign_targets(tree: Any, prefix: str = "") -> list[str]:
+    """`key=value` of every class path in a config (`env.workspace`, any `_target_`) that is
+    not gac's own (`gac.<...>`)."""
+    found = []
+    if isinstance(tree, Mapping):
+        for key, value in tree.items():
+            path = f"{prefix}.{key}" if prefix else str(key)
+            if key in ("_target_", "workspace") and isinstance(value, str):
+                if value.split(".", 1)[0] != "gac":
+                    found.append(f"{path}={value}")
+            else:
+                found += foreign_targets(value, path)
+    elif isinstance(tree, list | tuple):
+        for i, value in enumerate(tree):
+            found += foreign_targets(value, f"{prefix}[{i}]")
+    return found
+
+
+def check_targets(cfg: DictConfig) -> None:
+    """Refuse (UserError, nothing imported) a config naming a class outside gac: a run
+    directory's config.yaml may have been copied or edited, and loading it must run only gac's
+    own code."""
+    found = foreign_targets(OmegaConf.to_container(cfg, resolve=False))
+    if found:
+        raise UserError(
+            f"the config names a class outside gac ({', '.join(found)}); only gac.* classes are "
+            "built (nothing was imported)"
+        )
+
+
 def make_workspace(cfg: DictConfig, run_dir: str | Path) -> Workspace:
-    """Build the Workspace named by `cfg.env.workspace` (a dotted class path)."""
+    """Build the Workspace named by `cfg.env.workspace` (a dotted class path within gac; every
+    `_target_` of the config must be gac's too: `check_targets`)."""
+    check_targets(cfg)
     target = cfg.env.get("workspace")
     if not target:
         raise UserError(f"env config {cfg.env.get('name')!r} does not name a `workspace:` class")

@@ -155,3 +155,39 @@ def test_a_reward_file_with_a_nan_weight_is_a_user_error_not_divergence(tmp_path
     save_checkpoint(tmp_path / "reward.pt", state)
     with pytest.raises(UserError, match="state_dict.net.0.weight = nan"):
         load_reward_file(tmp_path / "reward.pt")
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("env.workspace", "this.s"),
+        ("algo.dmc._target_", "os.system"),
+        ("env.problem._target_", "os.getcwd"),
+    ],
+)
+def test_a_copied_run_naming_a_class_outside_gac_is_refused_and_imports_nothing(
+    tmp_path, monkeypatch, capsys, key, value
+) -> None:
+    """gac-evaluate on a run whose config.yaml was edited to name another package's class: one
+    `error:` line (exit 2) naming the key, and the module is never imported (issue 41, item 5)."""
+    import sys
+
+    from omegaconf import OmegaConf
+
+    import gac.cli
+    from gac.workspace import make_workspace
+    from tests.conftest import compose_train
+
+    run = tmp_path / "run"
+    make_workspace(compose_train(["num_steps=5", "progress=false"]), run).train()
+    cfg = OmegaConf.load(run / "config.yaml")
+    OmegaConf.update(cfg, key, value, force_add=True)
+    OmegaConf.save(cfg, run / "config.yaml")
+    monkeypatch.delitem(sys.modules, "this", raising=False)
+    monkeypatch.setattr(sys, "argv", ["gac-evaluate", f"run={run}"])
+    with pytest.raises(SystemExit) as exit_info:
+        gac.cli.evaluate()
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert exit_info.value.code == 2 and len(lines) == 1, lines
+    assert f"{key}={value}" in lines[0] and "outside gac" in lines[0]
+    assert "this" not in sys.modules
