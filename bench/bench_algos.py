@@ -8,7 +8,7 @@ taking turns so that load on the shared machine hits all of them alike. GAC is t
 cpu preset runs it (one indicator Q-gradient network, the SAC batch split into 128 learner +
 128 expert rows, a reward step every 20 env steps, SAC's actor every env step) at each
 `--score-hidden` width (the cpu preset's 256x2 and the paper's 1024x2); then with 256 rows a
-side, with a reward step every env step, and with the `rl.gac` option of an actor step every 4
+side, with a reward step every env step, and with the `algo.dmc.sac.actor_update_every_steps=4` option of an actor step every 4
 env steps. Hot spots, profiled apart: the per-sample reward Jacobian (closed
 form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513), walker_walk's
 (D=24, A=6: 2049) and quadruped_run's (D=78, A=12: 5889), g_psi in float32 and in bf16
@@ -114,7 +114,7 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
     }
     # GAC as rl=cpu runs it: halves of the SAC batch for g_L and g_E, a reward step every 20 env
     # steps, the SAC actor every env step (as the baselines'); then the full batch on each side,
-    # a reward step every env step, and the rl.gac option of an actor step every 4 env steps
+    # a reward step every env step, and the algo.dmc.sac.actor_update_every_steps=4 option
     variants = [(w, BATCH // 2, 20, 1) for w in score_hidden] + [(score_hidden[0], BATCH, 20, 1)]
     variants += [(score_hidden[0], BATCH // 2, 1, 1), (score_hidden[0], BATCH // 2, 20, 4)]
     for width, rows, every, actor_every in variants:

@@ -8,7 +8,7 @@ defaults:
   - rl: cpu               # SAC preset for DMC families: cpu | paper
   - logger: jsonl         # jsonl (plain files only) | wandb (also wandb, offline by default)
   - _self_
-  - optional experiment: null   # e.g. experiment=smoke shrinks every budget (after _self_: it wins)
+  - experiment: none      # a protocol, e.g. experiment=smoke shrinks every budget (after _self_: it wins; none: no protocol)
 
 seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
 num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)

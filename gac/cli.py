@@ -30,6 +30,7 @@ from omegaconf.errors import MissingMandatoryValue
 from gac.checkpoint import atomic_write_text
 from gac.errors import DivergenceError, UserError
 from gac.preemption import PREEMPTED_EXIT, Preempted
+from gac.preflight import check_request
 from gac.run_dir import (
     EVALUATION_FILE,
     HYDRA_CONFIG,
@@ -201,8 +202,13 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
 
 
 def train() -> None:
-    """`gac-train [overrides]`: compose the config and run the job (or the sweep with -m)."""
+    """`gac-train [overrides]`: compose the config and run the job (or the sweep with -m); a bad
+    request is refused in one line before Hydra starts (`gac.preflight`)."""
     FailedJobsCallback.failures = []
+    argv = sys.argv[1:]
+    if not any(a.startswith("-") and a not in ("-m", "--multirun") for a in argv):
+        overrides = [a for a in argv if a not in ("-m", "--multirun")]
+        run_reporting_errors(lambda: check_request(CONF_DIR, overrides))
     _train()
     failed = FailedJobsCallback.failures
     if failed:

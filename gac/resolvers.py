@@ -4,7 +4,7 @@
   in the same second differ (`hydra.run.dir`, `hydra.sweep.dir` in conf/train.yaml).
 - `${steps_of:<total>,<spec>}`: a step count from a spec: null stays null, a value in (0, 1] is
   that fraction of `total`, a larger value is a step count (for budget-relative schedules such
-  as `rl.gac.reward_update_until: 0.6`).
+  as `algo.dmc.reward_update_until: 0.6`).
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.data.demos import DEMO_SELECTIONS
 from gac.errors import UserError
+from gac.resolvers import steps_of
 
 _ABSENT = object()
 
@@ -31,6 +32,7 @@ INTEGERS: dict[str, int] = {
     "env.eval_every_steps": 1,
     "env.num_demos": 1,
     "rl.batch_size": 1,
+    "env.horizon": 1,
     "rl.seed_steps": 0,
     "rl.replay_capacity": 1,
     "rl.hidden_dim": 1,
@@ -45,12 +47,12 @@ INTEGERS: dict[str, int] = {
     "rl.q_gradient_check_rollouts": 0,
     "rl.reward_snapshot_every_steps": 1,
     "score.batch_size": 1,
-    "rl.gac.reward_update_every_steps": 1,
-    "rl.gac.actor_update_every_steps": 1,
+    "algo.dmc.reward_update_every_steps": 1,
+    "algo.dmc.sac.actor_update_every_steps": 1,
     "score.target_update_every": 1,
     "score.hidden_dim": 1,
-    "rl.gac.initial_batch_size": 1,
-    "rl.gac.warmup_updates": 0,
+    "algo.dmc.initial_batch_size": 1,
+    "algo.dmc.warmup_updates": 0,
     "score.guard.patience": 1,
     "score.guard.window": 1,
     "score.guard.min_history": 1,
@@ -62,10 +64,10 @@ REALS: dict[str, tuple[float, float, bool]] = {
     "rl.discount": (0.0, 1.0, False),
     "rl.init_temperature": (0.0, math.inf, False),
     "score.alpha_g": (0.0, 1.0, False),
-    "rl.gac.reward_lr": (0.0, math.inf, True),
+    "algo.dmc.reward_lr": (0.0, math.inf, True),
     "score.lr_q_gradient": (0.0, math.inf, False),
     "score.guard.factor": (1.0, math.inf, False),
-    "rl.gac.past_learner_weight": (0.0, math.inf, True),
+    "algo.dmc.past_learner_weight": (0.0, math.inf, True),
 }
 BOOLEANS = ("progress", "rl.save_replay")
 DEVICE_TYPES = ("cpu", "cuda", "mps")
@@ -139,14 +141,59 @@ def _check_files(cfg: DictConfig, demonstrations: bool) -> None:
             raise UserError(f"env.table: {exc}") from None
 
 
+# `???` values the Workspace fills at run time (the env's shapes, the loaded demonstrations).
+RUNTIME_FILLED = ("obs_shape", "action_dim", "demonstrations")
+
+
+def missing_values(node: Any, prefix: str = "") -> list[str]:
+    """Dotted keys of `???` values in a config (unresolved; `RUNTIME_FILLED` leaves aside)."""
+    found = []
+    if isinstance(node, DictConfig):
+        for key in node.keys():
+            path = f"{prefix}.{key}" if prefix else str(key)
+            child = node._get_node(key)
+            if child is not None and child._is_missing():
+                if key not in RUNTIME_FILLED:
+                    found.append(path)
+            elif isinstance(child, DictConfig):
+                found += missing_values(child, path)
+    return found
+
+
+def _check_missing(cfg: DictConfig) -> None:
+    """A required value left `???` (env.path of env=tabular_file, algo.source of a transfer) is
+    one line naming it; the algorithm's sections for other env families are not read."""
+    family = _get(cfg, "env.family")
+    other_sections = tuple(f"algo.{f}." for f in ("tabular", "kw", "dmc") if f != family)
+    for key in missing_values(cfg):
+        if not key.startswith(other_sections):
+            raise UserError(f"the config value {key} is missing (`???`): give it, e.g. {key}=...")
+
+
+def algorithms_for(family: str) -> list[str]:
+    """The algo configs (conf/algo/*.yaml) with a section for env family `family`."""
+    from gac.cli import CONF_DIR
+
+    names = []
+    for path in sorted((Path(CONF_DIR) / "algo").glob("*.yaml")):
+        if family in (OmegaConf.load(path) or {}):
+            names.append(path.stem)
+    return names
+
+
 def _check_rules(cfg: DictConfig) -> None:
     """Combinations of settings that cannot run."""
+    family, algo = _get(cfg, "env.family"), _get(cfg, "algo.name")
+    if family not in (_ABSENT, None) and _get(cfg, f"algo.{family}") is _ABSENT:
+        raise UserError(
+            f"algo={algo} does not run on env={_get(cfg, 'env.name')} (a {family} env); the "
+            f"algorithms for {family} envs are {', '.join(algorithms_for(str(family)))}"
+        )
     selection = _get(cfg, "demo_selection")
     if selection not in (_ABSENT, None) and selection not in DEMO_SELECTIONS:
         raise UserError(
             f"demo_selection must be one of {', '.join(DEMO_SELECTIONS)}; got {selection!r}"
         )
-    family, algo = _get(cfg, "env.family"), _get(cfg, "algo.name")
     score = _get(cfg, "score.name")
     if algo == "gac" and family == "dmc" and score not in ("learned", _ABSENT):
         raise UserError(
@@ -166,12 +213,17 @@ def _check_rules(cfg: DictConfig) -> None:
                 f"score.batch_size ({score_batch}) must be <= rl.batch_size ({sac_batch}): g_L's "
                 "Eq. 4 rows are the first rows of SAC's replay batch"
             )
-    until = _get(cfg, "algo.dmc.reward_update_until_step")
-    if family == "dmc" and isinstance(until, int) and until > int(cfg.num_steps):
-        raise UserError(
-            f"the reward would never freeze: rl.gac.reward_update_until gives step {until}, past "
-            f"num_steps={cfg.num_steps} (a fraction <= 1 of the budget, or null for never)"
+    until = _get(cfg, "algo.dmc.reward_update_until")
+    if family == "dmc" and until not in (_ABSENT, None):
+        step = steps_of(
+            int(cfg.num_steps), real(until, "algo.dmc.reward_update_until", 0, math.inf, False)
         )
+        if step > int(cfg.num_steps):
+            raise UserError(
+                f"the reward would never freeze: algo.dmc.reward_update_until={until} is step "
+                f"{step}, past num_steps={cfg.num_steps} (a fraction <= 1 of the budget, or null "
+                "for never)"
+            )
     if (
         algo == "gac"
         and family == "kw"
@@ -217,6 +269,7 @@ def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
             raise UserError(f"{key} must be true or false; got {value!r}")
     check_device(_get(cfg, "device") if _get(cfg, "device") is not _ABSENT else "cpu")
     _check_rules(cfg)
+    _check_missing(cfg)
     demonstrations = takes_demonstrations(cfg)
     for key in ("demos", "num_demos"):
         if demonstrations or cfg.get(key) is None:

@@ -45,6 +45,7 @@ from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 from gac.preemption import Preempted, PreemptionGuard
 from gac.provenance import record_start
+from gac.resolvers import steps_of
 from gac.run_dir import FINAL, LATEST, RESOLVED_CONFIG, checkpoint_dir, read_run_config
 from gac.run_lock import RunLock
 
@@ -108,11 +109,35 @@ def _differs(saved: Mapping[str, Any], requested: Mapping[str, Any], key: str) -
     return not (value is None or value is False)
 
 
+# Keys of configs saved before GAC's options had one home (algo.dmc): rl.gac.<key> was echoed into
+# algo.dmc (compared there), and algo.dmc.reward_update_until_step is now derived from
+# algo.dmc.reward_update_until and num_steps.
+RETIRED_PREFIXES = ("rl.gac.", "algo.dmc.reward_update_until_step")
+
+
+def migrate_saved(flat: dict[str, Any]) -> dict[str, Any]:
+    """A flattened saved config in today's keys (see `RETIRED_PREFIXES`)."""
+    out = {k: v for k, v in flat.items() if not k.startswith(RETIRED_PREFIXES)}
+    if "algo.dmc.reward_update_until_step" in flat and "algo.dmc.reward_update_until" not in flat:
+        out["algo.dmc.reward_update_until"] = flat["algo.dmc.reward_update_until_step"]
+    return out
+
+
+def _freeze_as_step(flat: dict[str, Any]) -> dict[str, Any]:
+    """`algo.dmc.reward_update_until` as the env step it names (a fraction of the config's own
+    num_steps, or a step), so that 0.7 of 300k and 210000 compare equal."""
+    spec = flat.get("algo.dmc.reward_update_until")
+    if "num_steps" not in flat or isinstance(spec, bool) or not isinstance(spec, int | float):
+        return flat
+    return {**flat, "algo.dmc.reward_update_until": steps_of(int(flat["num_steps"]), spec)}
+
+
 def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
     """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` and the
     algorithm's sections for other env families than the requested run's aside. A key one
     config lacks and the other holds as null or false is no difference (`_differs`)."""
-    a, b = _flatten(saved), _flatten(requested)
+    a = _freeze_as_step(migrate_saved(_flatten(saved)))
+    b = _freeze_as_step(_flatten(requested))
     family = (requested.get("env") or {}).get("family")
     unread = tuple(f"algo.{section}" for section in FAMILY_SECTIONS if family and section != family)
     allowed = (*RESUMABLE_KEYS, *unread)

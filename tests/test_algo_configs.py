@@ -49,9 +49,9 @@ def test_an_rl_setting_reaches_every_algorithms_sac(algo: str) -> None:
     own |= dict.fromkeys(("transfer", "transfer_finetune"), {"init_temperature"})
     for key in set(base) - own.get(algo, set()) - {"augment_pad"}:
         assert sac[key] == cfg.rl[key], key
-    if algo == "gac":  # GAC's own temperature and actor cadence (rl.gac)
+    if algo == "gac":  # GAC's own temperature and actor cadence (algo.dmc.sac)
         _, gac = composed(
-            "gac", "rl.gac.init_temperature=0.02", "rl.gac.actor_update_every_steps=4"
+            "gac", "algo.dmc.sac.init_temperature=0.02", "algo.dmc.sac.actor_update_every_steps=4"
         )
         assert (gac.init_temperature, gac.actor_update_every_steps) == (0.02, 4)
     if algo.startswith("transfer"):
@@ -70,13 +70,11 @@ def test_the_rl_presets_share_one_base_and_repeat_none_of_it() -> None:
     for preset in ("cpu", "paper", "authors_cpu"):
         own = raw(Path(CONF_DIR) / "rl" / f"{preset}.yaml")
         assert "base/common@_here_" in own["defaults"]
-        repeated = [k for k in own if k in common and own[k] == common[k] and k != "gac"]
-        shared = common["gac"]
-        repeated += [f"gac.{k}" for k, v in own["gac"].items() if k in shared and shared[k] == v]
+        repeated = [k for k in own if k in common and own[k] == common[k]]
         assert not repeated, f"rl/{preset}.yaml repeats {repeated}"
+        assert "gac" not in own and "gac" not in common  # GAC's options: conf/algo/gac*
         rl = compose_train([f"rl={preset}", "env=cartpole_swingup"]).rl
         assert rl.name == preset and rl.discount == common["discount"]
-        assert rl.gac.reward_update_every_steps == common["gac"]["reward_update_every_steps"]
 
 
 def test_the_authors_cpu_preset_has_the_authors_rates_at_cpu_widths() -> None:
@@ -85,8 +83,8 @@ def test_the_authors_cpu_preset_has_the_authors_rates_at_cpu_widths() -> None:
     cfg = compose_train(["rl=authors_cpu", "env=walker_walk", "algo=gac"])
     cpu = compose_train(["rl=cpu", "env=walker_walk", "algo=gac"])
     assert (cfg.rl.lr, cfg.rl.seed_steps, cfg.rl.init_temperature) == (1e-4, 5000, 0.01)
-    assert (cfg.rl.gac.reward_lr, cfg.rl.gac.warmup_updates) == (1e-5, 100)
-    assert cfg.rl.gac.initial_batch_size == 1024
+    assert (cfg.algo.dmc.reward_lr, cfg.algo.dmc.warmup_updates) == (1e-5, 100)
+    assert cfg.algo.dmc.initial_batch_size == 1024
     assert cfg.score.preset == "authors_cpu"
     assert (cfg.score.alpha_g, cfg.score.target_update_every, cfg.score.lr_q_gradient) == (
         0.005,
@@ -95,4 +93,21 @@ def test_the_authors_cpu_preset_has_the_authors_rates_at_cpu_widths() -> None:
     )
     assert (cfg.rl.hidden_dim, cfg.rl.batch_size) == (cpu.rl.hidden_dim, cpu.rl.batch_size)
     assert (cfg.score.hidden_dim, cfg.score.batch_size) == (cpu.score.hidden_dim, 128)
-    assert cfg.algo.dmc.sac.lr == 1e-4 and cfg.algo.dmc.warmup_updates == 100
+    assert cfg.algo.dmc.sac.lr == 1e-4 and cfg.algo.dmc.sac.init_temperature == 0.01
+
+
+def test_every_gac_option_has_one_home_under_its_algorithm() -> None:
+    """Issue 41: GAC's DMC options are algo.dmc.<key>, declared in conf/algo/gac.yaml; the rl
+    presets' files in conf/algo/gac_presets and an experiment's in conf/algo/gac_protocols set
+    only keys declared there, and nothing of GAC's is under rl."""
+    declared = raw(Path(CONF_DIR) / "algo" / "gac.yaml")["dmc"]
+    for folder in ("gac_presets", "gac_protocols"):
+        for path in sorted((Path(CONF_DIR) / "algo" / folder).glob("*.yaml")):
+            values = raw(path) or {}
+            unknown = [k for k in values if k not in declared]
+            assert not unknown, f"{path.name} sets {unknown}, not declared in conf/algo/gac.yaml"
+    for preset in ("cpu", "paper", "authors_cpu"):
+        assert (Path(CONF_DIR) / "algo" / "gac_presets" / f"{preset}.yaml").is_file()
+        assert "gac" not in compose_train([f"rl={preset}", "env=walker_walk", "algo=gac"]).rl
+    cfg = compose_train(["env=walker_walk", "algo=gac", "algo.dmc.reward_lr=0.002"])
+    assert cfg.algo.dmc.reward_lr == 0.002

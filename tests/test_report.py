@@ -282,16 +282,15 @@ def test_protocol_records_an_algorithms_own_section_per_env_from_its_runs_only()
         cfg = OmegaConf.create(
             {
                 "env": {"name": env},
-                "algo": {"name": algo},
+                "algo": {"name": algo, "dmc": {"until": until, "obs_shape": "???"}},
                 "seed": 0,
-                "rl": {"gac": {"until": until}},
             }
         )
         return Run(Path(env + algo), cfg, "finished", {}, [])
 
     doc = protocol_of([run("a", "gac", 0.7), run("b", "gac", 0.6), run("a", "dac", 0.1)])
     assert doc["gac"] == {"a": {"until": 0.7}, "b": {"until": 0.6}}  # not DAC's unused 0.1
-    assert "rl.gac" not in doc
+    assert "algo.dmc" not in doc
     assert "gac" not in protocol_of([run("a", "dac", 0.1)])
 
 

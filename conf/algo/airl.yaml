@@ -10,7 +10,7 @@ dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace
   reward_hidden_dim: 64       # reward g(x, a): [x, a] -> 64 -> 1 (what transfer reuses)
   reward_hidden_depth: 1
   reward_sigmoid: false       # g is a free-range reward (f = g + gamma h' - h is a logit)
-  reward_state_only: false    # true: the reward reads the state alone (as algo=gac's rl.gac.reward_state_only)
+  reward_state_only: false    # true: the reward reads the state alone (as algo=gac's algo.dmc.reward_state_only)
   shaping_hidden_dim: 64      # potential h(x): [x] -> 64 -> 1
   shaping_hidden_depth: 1
   reward_lr: 3.0e-4           # Adam step size of g and h

@@ -1,9 +1,14 @@
 # Gradient Actor-Critic (Algorithm 3): MaxEnt IRL along the Q-gradient difference of Theorem 2.
 # Each environment family reads its own section; `score=` picks exact or learned Q-gradients.
+# On DMC every GAC option is algo.dmc.<key> (one path, declared below); the values that depend on
+# the budget come from the rl preset's file in gac_presets/ and an experiment's GAC part from
+# gac_protocols/<experiment>.yaml, both merged over these.
 defaults:
   - base/dmc_agent@dmc      # obs_shape, action_dim, device, seed
   - base/sac_learner@dmc.sac  # the shared SAC learner, sized by the rl preset
   - _self_
+  - gac_presets@dmc: ${rl}  # the budget-bound rates of the rl preset (cpu | paper | authors_cpu)
+  - optional gac_protocols@dmc: ${experiment}  # an experiment's GAC settings, when it has any
 name: gac
 tabular:                  # gridworld and other tabular MDPs (gac.tabular.irl)
   lr: 0.1                 # step size of gradient ascent on the discounted log-likelihood
@@ -32,25 +37,25 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   _target_: gac.algos.gac.GAC
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   sac:                        # the shared SAC learner (conf/algo/base/sac_learner.yaml), bar GAC's own:
-    init_temperature: ${rl.gac.init_temperature}  # rl.gac's: the sigmoid reward's spread is small
-    actor_update_every_steps: ${rl.gac.actor_update_every_steps}  # GAC's own policy cadence (rl.gac)
+    init_temperature: 0.01    # the authors': the sigmoid reward's spread is small (gac_presets/ set it too)
+    actor_update_every_steps: 1  # SAC actor step per env step under GAC (the authors'); 4 keeps g_L accurate (docs/imitation.md)
   score: ${score}             # the score group (ScoreLearner sizes, lrs, alpha_g, indicators; DMC: score=learned_${rl})
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (the authors')
   reward_hidden_depth: 1
   reward_sigmoid: true
-  reward_state_only: ${rl.gac.reward_state_only}  # false: r_theta(x, a) (the authors') | true: r_theta(x) (a variant: a reward of where the demos go)
-  reward_lr: ${rl.gac.reward_lr}  # eta_r: Adam on the Eq. 7 direction (paper preset: the authors' 1e-5)
-  reward_update_every_steps: ${rl.gac.reward_update_every_steps}  # N_theta (paper preset: the authors' 20)
-  reward_update_until_step: ${steps_of:${num_steps},${rl.gac.reward_update_until}}  # freeze r_theta after this env step (null: never)
-  reward_lr_decay: ${rl.gac.reward_lr_decay}  # constant | linear (to 0 at reward_update_until_step)
-  warmup_updates: ${rl.gac.warmup_updates}    # first updates train only g_psi (the authors': 100)
-  reward_normalization: ${rl.gac.reward_normalization}  # none | standardize: SAC sees (r - mu) / sigma (EMA batch statistics)
+  reward_state_only: false    # false: r_theta(x, a) (the authors') | true: r_theta(x) (a variant: a reward of where the demos go)
+  reward_lr: 1.0e-4           # eta_r: Adam on the Eq. 7 direction (gac_presets/: cpu 1e-4, the authors' 1e-5)
+  reward_update_every_steps: 20  # N_theta: a reward step every 20 env steps (the authors')
+  reward_update_until: null   # freeze r_theta after this env step, or this fraction of num_steps if <= 1 (null: never)
+  reward_lr_decay: constant   # constant | linear (to 0 at reward_update_until)
+  warmup_updates: 0           # first updates train only g_psi (the authors': 100)
+  reward_normalization: none  # none (the authors') | standardize: SAC sees (r - mu) / sigma (EMA batch statistics)
   expert_batch_size: null     # unused by GAC (its demo batches are score.batch_size)
-  initial_batch_size: ${rl.gac.initial_batch_size}  # learner initial state-actions per reward step
+  initial_batch_size: 1024    # learner initial state-actions per reward step (the authors')
   initial_capacity: 1000      # learner episode starts kept
   reward_states: initial      # initial: Eq. 7 at x0 (Algorithm 3) | demonstrations: at demo states (a variant)
-  learner_starts: ${rl.gac.learner_starts}  # episodes: g_L at the learner's x0~ ~ P_0 (Algorithm 3) | demonstrations: at the demos' x0 (a variant)
-  reward_optimizer: ${rl.gac.reward_optimizer}  # adam (the authors') | sgd: theta + eta_r * direction (Algorithm 3's step)
-  sac_reset_every_steps: ${rl.gac.sac_reset_every_steps}  # null (the paper) | k: SAC restarts every k env steps while the reward learns (a variant)
-  past_learner_weight: ${rl.gac.past_learner_weight}  # 0 (the paper) | lambda: Eq. 7 plus lambda/(1-gamma) (E_demos - E_replay)[grad r], negatives from every past learner (a variant)
-  sac_reset_clears_replay: ${rl.gac.sac_reset_clears_replay}  # false: the replay is kept across restarts | true: emptied, seed steps again (each restart learns from scratch)
+  learner_starts: episodes    # episodes: g_L at the learner's x0~ ~ P_0 (Algorithm 3) | demonstrations: at the demos' x0 (a variant)
+  reward_optimizer: adam      # adam (the authors') | sgd: theta + eta_r * direction (Algorithm 3's step)
+  sac_reset_every_steps: null # null (the paper) | k: SAC restarts every k env steps while the reward learns (a variant)
+  past_learner_weight: 0.0    # 0 (the paper) | lambda: Eq. 7 plus lambda/(1-gamma) (E_demos - E_replay)[grad r], negatives from every past learner (a variant)
+  sac_reset_clears_replay: false  # false: the replay is kept across restarts | true: emptied, seed steps again (each restart learns from scratch)

@@ -18,7 +18,7 @@ dmc:                          # DeepMind Control (gac.algos.gcl.GCL): Eq. 8 with
   reward_hidden_dim: 64       # r_theta: [x, a] -> 64 -> 1 with a sigmoid output (as GAC's)
   reward_hidden_depth: 1
   reward_sigmoid: true
-  reward_state_only: false    # true: the reward reads the state alone (as algo=gac's rl.gac.reward_state_only)
+  reward_state_only: false    # true: the reward reads the state alone (as algo=gac's algo.dmc.reward_state_only)
   reward_lr: 3.0e-4           # Adam step size of the reward (as DAC's and AIRL's)
   reward_update_every_steps: 1  # one Monte Carlo Eq. 8 step per env step
   expert_batch_size: null     # null: the replay batch size

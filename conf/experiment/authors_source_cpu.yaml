@@ -20,5 +20,4 @@ rl:
   num_final_eval_episodes: 20
   q_gradient_check_rollouts: 8
   reward_snapshot_every_steps: 100000
-  gac:
-    reward_update_until: 980000
+# the reward learned to 980k: conf/algo/gac_protocols/authors_source_cpu.yaml

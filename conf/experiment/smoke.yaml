@@ -10,8 +10,6 @@ rl:
   num_eval_episodes: 2
   log_every_steps: 50
   checkpoint_every_steps: 100
-  gac:
-    initial_batch_size: 64  # (algo=gac) learner x0~ per reward step at a smoke run's size
 score:                    # learned Q-gradients (unused with score=exact)
   hidden_dim: 32
   batch_size: 16

@@ -19,6 +19,13 @@ protocol:                     # recorded with every run (and by gac-report as th
   default_budget: 100000
   num_demos: 1
   eval_points: 10
+  # GAC's reward schedule per task (conf/algo/gac_protocols/table2_cpu.yaml), chosen on seeds 0-1
+  # among the measured directions (docs/results/gac_cpu): cartpole holds its return with the reward
+  # frozen at 70% of the budget; ball_in_cup collapses with that freeze and holds with the reward lr
+  # decayed to 0 at 60%.
+  gac_schedule:
+    cartpole_swingup: {until: 0.7, decay: constant}
+    ball_in_cup_catch: {until: 0.6, decay: linear}
 
 num_steps: ${oc.select:protocol.budgets.${env.name},${protocol.default_budget}}
 num_demos: ${protocol.num_demos}
@@ -30,18 +37,7 @@ rl:
   num_final_eval_episodes: 20
   q_gradient_check_rollouts: 8   # algo=gac: the Eq. 7 direction against Monte Carlo at each eval
   reward_snapshot_every_steps: ${rl.eval_every_steps}  # the learned reward at each eval (rewards/reward_<step>.pt, gac-transfer reward=<step>)
-  gac:                           # algo=gac (unused by the others), docs/imitation.md "Results"
-    init_temperature: 0.01       # the authors' (rl=paper): the sigmoid reward's spread is small
-    initial_batch_size: 1024     # the authors' learner x0 samples per reward step
-    reward_update_until: ${oc.select:table2_gac_schedule.${env.name}.until,0.7}
-    reward_lr_decay: ${oc.select:table2_gac_schedule.${env.name}.decay,constant}
-
-# GAC's reward schedule per task, chosen on seeds 0-1 among the measured directions
-# (docs/results/gac_cpu): cartpole holds its return with the reward frozen at 70% of the budget;
-# ball_in_cup collapses with that freeze and holds with the reward lr decayed to 0 at 60%.
-table2_gac_schedule:
-  cartpole_swingup: {until: 0.7, decay: constant}
-  ball_in_cup_catch: {until: 0.6, decay: linear}
+# algo=gac: conf/algo/gac_protocols/table2_cpu.yaml applies protocol.gac_schedule
 
 hydra:
   sweeper:

@@ -1,6 +1,6 @@
 # @package _global_
 # Table 2 as the paper runs it (GPU-sized): rl=paper (pytorch_sac at 1024 x 2, batch 1024, and
-# the authors' GAC settings: rl.gac in conf/rl/paper.yaml), one demonstration, ten seeds, the
+# the authors' GAC settings: conf/algo/gac_presets/paper.yaml), one demonstration, ten seeds, the
 # final return the mean of 20 evaluation episodes, on the nine DMC tasks:
 #   gac-train -m experiment=table2_paper device=cuda
 #   gac-report outputs/multirun/<sweep>

@@ -20,10 +20,6 @@ rl:
   num_final_eval_episodes: 20
   q_gradient_check_rollouts: 8   # algo=gac: the Eq. 7 direction against Monte Carlo at each eval
   reward_snapshot_every_steps: ${rl.eval_every_steps}  # the learned reward at each eval (rewards/reward_<step>.pt, gac-transfer reward=<step>)
-  gac:                           # algo=gac: experiment=table2_cpu's settings (docs/imitation.md)
-    init_temperature: 0.01       # the authors': the sigmoid reward's spread is small
-    initial_batch_size: 1024     # the authors' learner x0 samples per reward step
-    reward_update_until: 0.7     # the reward transferred is r_theta frozen at 70% of the budget
 
 hydra:
   sweeper:

@@ -12,8 +12,3 @@ batch_size: 256
 lr: 1.0e-4                    # the authors' actor, critic and temperature step size
 init_temperature: 0.01        # the authors'
 seed_steps: 5000              # the authors' uniform-random steps before the first update
-gac:
-  reward_lr: 1.0e-5           # the authors' Adam step on Eq. 7 every 20 env steps
-  initial_batch_size: 1024    # the authors' learner x0~ samples per reward step
-  warmup_updates: 100         # the authors': g_psi alone for the first 100 updates
-  reward_update_until: null   # freeze r_theta after this env step, or this fraction of num_steps if <= 1

@@ -22,7 +22,7 @@ Where this differs from the paper's Algorithm 3:
   - the reward step uses Adam on the ascent direction (the authors' choice, lr 1e-5) rather
     than the plain step theta + eta_r (...; `reward_optimizer="sgd"` is that plain step);
   - the rates are tied to the budget through the `rl` preset: `rl=paper` has the authors'
-    (`score=learned_paper`: alpha_g 0.005; `rl.gac`: Adam lr 1e-5 every 20 env steps);
+    (`score=learned_paper`: alpha_g 0.005; `conf/algo/gac_presets/paper.yaml`: Adam lr 1e-5 every 20 env steps);
     `rl=cpu` (`score=learned_cpu`) alpha_g 0.2 and lr 1e-4 every 20 steps, since at ~1e4 steps
     the authors' rates neither converge the Q-gradients nor move theta (docs/imitation.md
     measures the Eq. 7 direction against Monte Carlo);

@@ -145,7 +145,9 @@ FAMILY_PROTOCOL_KEYS = {
 DIAGNOSTIC_KEYS = ("train/effective_sample_size",)
 # Sections one algorithm reads (unused by the others): recorded per env from that algorithm's runs;
 # on Keane-Wolpin every estimator's own `algo.kw` section (optimizer, lr, l2, ...).
-ALGO_PROTOCOL_KEYS = {"gac": "rl.gac"}
+ALGO_PROTOCOL_KEYS = {"gac": "algo.dmc"}
+# Entries of an algorithm's section that are not settings (filled at run time, or a class path).
+UNRECORDED = ("_target_", "obs_shape", "action_dim", "demonstrations", "device", "seed")
 FAMILY_ALGO_SECTIONS = {"kw": "algo.kw"}
 
 
@@ -170,7 +172,7 @@ def _algo_section(run: Run) -> str | None:
 def protocol_of(runs: list[Run]) -> dict[str, Any]:
     """The settings behind a report: `PROTOCOL_KEYS` and the run's family's keys (shared value,
     or distinct values), each algorithm's own section (`ALGO_PROTOCOL_KEYS`, or the family's,
-    e.g. Keane-Wolpin's `algo.kw`; per env from its runs: `{"gac": {"<env>": {rl.gac}}}`), the
+    e.g. Keane-Wolpin's `algo.kw`; per env from its runs: `{"gac": {"<env>": {algo.dmc}}}`), the
     seeds, and the budget and evaluation cadence per env."""
     values: dict[str, list[Any]] = defaultdict(list)
     sections: dict[str, dict[str, list[Any]]] = defaultdict(lambda: defaultdict(list))
@@ -185,6 +187,7 @@ def protocol_of(runs: list[Run]) -> dict[str, Any]:
         section = OmegaConf.select(run.cfg, key, default=None) if key else None
         if isinstance(section, DictConfig):
             value = OmegaConf.to_container(section, resolve=True)
+            value = {k: v for k, v in value.items() if k not in UNRECORDED}
             if value not in sections[_algo_name(run)][run.env]:
                 sections[_algo_name(run)][run.env].append(value)
     doc: dict[str, Any] = {k: v[0] if len(v) == 1 else v for k, v in values.items()}

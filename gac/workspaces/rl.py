@@ -14,7 +14,7 @@ and one `agent.update(replay batch, step)` per env step; `eval/*` every `rl.eval
 learned reward also writes it every k steps as `rewards/reward_<step>.pt`, so the reward's
 quality can be measured along the run (`gac-transfer reward=<step>`). An agent whose
 `restart_point(step)` says it restarted its learner there gets an empty replay and
-`rl.seed_steps` random steps again (GAC's `rl.gac.sac_reset_clears_replay`). A run that finds `latest.pt` resumes from it: step counters,
+`rl.seed_steps` random steps again (GAC's `algo.dmc.sac_reset_clears_replay`). A run that finds `latest.pt` resumes from it: step counters,
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
 
@@ -60,6 +60,7 @@ from gac.experts import (
     shipped_demonstrations,
 )
 from gac.guard import check_metrics
+from gac.resolvers import steps_of
 from gac.run_dir import (
     REWARD_FILE,
     SOURCE_FILE,
@@ -139,6 +140,9 @@ class DMCWorkspace(Workspace):
         agent_kwargs = OmegaConf.to_container(agent_cfg, resolve=True)  # `???` stay as strings
         agent_kwargs["obs_shape"] = list(self.obs_shape)
         agent_kwargs["action_dim"] = self.action_dim
+        if "reward_update_until" in agent_kwargs:  # a step, or a fraction of the budget
+            spec = agent_kwargs.pop("reward_update_until")
+            agent_kwargs["reward_update_until_step"] = steps_of(int(self.cfg.num_steps), spec)
         objects: dict[str, Any] = {}  # passed as they are (instantiate would convert them)
         if "demonstrations" in agent_kwargs:
             del agent_kwargs["demonstrations"]

@@ -16,6 +16,7 @@ from gac.algos.imitation import export_reward, load_reward_file
 from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
 from gac.logging import read_metrics
+from gac.resolvers import steps_of
 from gac.run_dir import REWARD_FILE
 from gac.workspace import NotAvailableError, make_workspace
 from tests.conftest import compose_train
@@ -149,16 +150,19 @@ def test_table2_cpu_experiment_composes_the_documented_protocol() -> None:
     assert (cfg.rl.num_eval_episodes, cfg.rl.num_final_eval_episodes) == (10, 20)
     assert cfg.score.alpha_g == 0.2 and cfg.score.hidden_dim == 256  # score=learned_cpu
     # GAC's per-task reward schedule (docs/imitation.md): ball_in_cup decays to 0 at 60% ...
-    assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
-    assert cfg.algo.dmc.reward_update_until_step == 48000
+    dmc = cfg.algo.dmc
+    assert (dmc.sac.init_temperature, dmc.initial_batch_size) == (0.01, 1024)
+    assert steps_of(cfg.num_steps, dmc.reward_update_until) == 48000
     assert cfg.algo.dmc.reward_lr_decay == "linear"
     # ... cartpole keeps the full rate and freezes at 70%; other tasks default to the freeze
     cartpole = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "algo=gac"])
-    assert cartpole.algo.dmc.reward_update_until_step == 70000
+    assert steps_of(cartpole.num_steps, cartpole.algo.dmc.reward_update_until) == 70000
     assert cartpole.algo.dmc.reward_lr_decay == "constant"
     other = compose_train(["experiment=table2_cpu", "env=finger_spin", "algo=sac"])
     assert other.num_steps == 100000 and other.rl.eval_every_steps == 10000
-    assert other.rl.gac.reward_update_until == 0.7 and other.rl.gac.reward_lr_decay == "constant"
+    assert "reward_update_until" not in other.algo.dmc  # GAC's schedule: GAC's alone
+    gac_other = compose_train(["experiment=table2_cpu", "env=finger_spin", "algo=gac"]).algo.dmc
+    assert (gac_other.reward_update_until, gac_other.reward_lr_decay) == (0.7, "constant")
     shorter = compose_train(["experiment=table2_cpu", "env=cartpole_swingup", "num_steps=5000"])
     assert shorter.rl.eval_every_steps == 500
 
@@ -214,4 +218,4 @@ def test_table2_paper_is_the_authors_protocol() -> None:
     assert (dmc.initial_batch_size, dmc.warmup_updates) == (1024, 100)
     # the authors' stop_reward_update is 2e6 of 8e6 steps: a quarter of the budget (an absolute
     # 2e6 never froze the reward within table2_paper's 1M steps)
-    assert dmc.reward_update_until_step == 250_000
+    assert steps_of(cfg.num_steps, dmc.reward_update_until) == 250_000

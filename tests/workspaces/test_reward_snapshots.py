@@ -149,11 +149,11 @@ def test_a_snapshot_is_re_optimised_and_labelled_by_its_step(source, tmp_path) -
         ).train()
 
 
-RESTARTS = ["rl.gac.sac_reset_every_steps=150", "rl.gac.sac_reset_clears_replay=true"]
+RESTARTS = ["algo.dmc.sac_reset_every_steps=150", "algo.dmc.sac_reset_clears_replay=true"]
 
 
 def test_a_restart_with_an_empty_replay_learns_from_scratch_and_resumes_exactly(tmp_path) -> None:
-    """`rl.gac.sac_reset_clears_replay`: at each restart (150, 300) the replay is emptied and
+    """`algo.dmc.sac_reset_clears_replay`: at each restart (150, 300) the replay is emptied and
     the seed steps (100) come again; a run stopped in those seed steps resumes in them."""
     demos = save_reach_demonstrations(tmp_path / "demos.pt", 2)
     base = [*SMOKE, "algo=gac", f"demos={demos}", "num_demos=2", *RESTARTS]
@@ -236,5 +236,6 @@ def test_the_report_follows_a_reward_along_its_run(source, tmp_path) -> None:
     assert [row.split(" | ")[2:4] for row in rows] == [["100", "1"], ["200", "2"]]
     evals = {r["step"]: r["eval/episode_reward"] for r in read_metrics(source / "metrics.jsonl")
              if "eval/episode_reward" in r}  # fmt: skip
-    assert f"{evals[200]:.1f}" in rows[1].split(" | ")[4]  # the source's evaluation at 200
+    shown = float(rows[1].split(" | ")[4].split(" ± ")[0])  # the source's evaluation at 200
+    assert shown == pytest.approx(evals[200], rel=1e-3)
     assert (tmp_path / "sweep" / "reward_along_run_mock_reach.png").is_file()

@@ -31,7 +31,7 @@ def sources(tmp_path_factory) -> dict[str, Path]:
     for algo in ("gac", "dac", "sac"):
         extra = [f"demos={demos}", "num_demos=1"] if algo != "sac" else []
         if algo == "gac":  # GAC's own SAC temperature, as experiment=table2_cpu sets it
-            extra.append("rl.gac.init_temperature=0.01")
+            extra.append("algo.dmc.sac.init_temperature=0.01")
         run = root / algo
         make_workspace(compose_train([*TRANSFER, f"algo={algo}", *extra]), run).train()
         runs[algo] = run
@@ -234,8 +234,8 @@ def test_table3_protocols_compose(experiment, algo, steps) -> None:
     if "sources" in experiment:
         assert cfg.num_demos == 10 and cfg.score.name == "learned"
         # GAC's source reward is learned with experiment=table2_cpu's GAC settings
-        assert (cfg.rl.gac.init_temperature, cfg.rl.gac.initial_batch_size) == (0.01, 1024)
-        assert cfg.algo.dmc.reward_update_until_step == 210000  # 70% of the budget
+        assert (cfg.algo.dmc.sac.init_temperature, cfg.algo.dmc.initial_batch_size) == (0.01, 1024)
+        assert cfg.algo.dmc.reward_update_until == 0.7  # of the budget: step 210000
     else:
         assert cfg.env.perturb.surface_friction == 0.2
         assert cfg.rl.name == ("paper" if "paper" in experiment else "cpu")

@@ -1,7 +1,7 @@
 # The shared SAC learner (gac.algos.sac.SAC) as every DMC algorithm builds it: one place, sized
 # and paced by the rl preset (rl.*). Composed into algo=sac's `dmc` and into the `dmc.sac` of
 # the algorithms on SAC (dac, airl, gcl, gac, transfer); an algorithm's own file changes a key
-# only where it differs (gac: rl.gac's temperature and actor cadence; transfer: the source's
+# only where it differs (gac: its temperature and actor cadence, algo.dmc.sac.*; transfer: the source's
 # temperature).
 hidden_dim: ${rl.hidden_dim}
 hidden_depth: ${rl.hidden_depth}
