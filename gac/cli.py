@@ -28,9 +28,10 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
 from gac.checkpoint import atomic_write_text
+from gac.conf_dir import CONF_DIR
 from gac.errors import DivergenceError, UserError
 from gac.preemption import PREEMPTED_EXIT, Preempted
-from gac.preflight import check_request
+from gac.preflight import check_request, override_keys
 from gac.run_dir import (
     EVALUATION_FILE,
     HYDRA_CONFIG,
@@ -46,7 +47,6 @@ from gac.validation import integer, validate_config
 from gac.workspace import ENVIRONMENT_ERRNOS, Workspace, make_workspace
 
 # gac/conf: the repo's conf/, shipped in the package
-CONF_DIR = str(Path(__file__).resolve().parent / "conf")
 USER_ERROR_EXIT, DIVERGED_EXIT = 2, 3
 
 
@@ -105,11 +105,6 @@ def _describe(exc: BaseException) -> str:
 
 
 # ----- gac-train ----------------------------------------------------------------------------
-def override_keys(overrides: list[str]) -> set[str]:
-    """The top-level keys a user set on the command line (`demos=x`, `+a.b=c` -> demos, a)."""
-    return {o.lstrip("+~").split("=", 1)[0].split(".", 1)[0] for o in overrides if "=" in o}
-
-
 def share_cores(cfg: DictConfig, hydra_cfg: DictConfig) -> None:
     """Under a parallel launcher (joblib: several jobs in one machine), give each job
     cores // n_jobs torch threads unless num_threads is set, so jobs x threads <= cores."""

@@ -27,3 +27,10 @@ class DivergenceError(RuntimeError):
     def __init__(self, step: int, quantity: str, value: object) -> None:
         self.step, self.quantity, self.value = int(step), quantity, value
         super().__init__(f"run diverged at step {step}: {quantity} = {value}")
+
+
+def warn(message: str) -> None:
+    """One `warning: <message>` line on stderr: something a result lacks, said, not hidden."""
+    import sys
+
+    print(f"warning: {message}", file=sys.stderr)

@@ -19,6 +19,7 @@ from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
 from gac.errors import UserError
+from gac.validation import validate_config
 
 # More combinations than this in a command-line sweep: only the first this many are checked
 # (each job is still validated when it starts).
@@ -27,6 +28,11 @@ MAX_CHECKED_COMBINATIONS = 64
 MOVED_PREFIXES = {"rl.gac.": "algo.dmc."}
 MOVED_KEYS = {"rl.gac.init_temperature": "algo.dmc.sac.init_temperature",
               "rl.gac.actor_update_every_steps": "algo.dmc.sac.actor_update_every_steps"}  # fmt: skip
+
+
+def override_keys(overrides: list[str]) -> set[str]:
+    """The top-level keys a user set on the command line (`demos=x`, `+a.b=c` -> demos, a)."""
+    return {o.lstrip("+~").split("=", 1)[0].split(".", 1)[0] for o in overrides if "=" in o}
 
 
 def moved_key_hint(key: str) -> str | None:
@@ -88,9 +94,6 @@ def combinations(overrides: list[str]) -> list[list[str]]:
 def check_request(conf_dir: str | Path, overrides: list[str]) -> None:
     """Compose and validate every combination of `overrides`; UserError (one line) for the first
     that fails."""
-    from gac.cli import override_keys
-    from gac.validation import validate_config
-
     try:
         jobs = combinations(overrides)
     except HydraException as exc:

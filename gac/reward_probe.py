@@ -35,7 +35,7 @@ from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
-from gac.experts import load_expert_policy
+from gac.experts import load_expert_policy, resolve_recorded_file
 from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.transfer_run import source_reward_file
 
@@ -192,7 +192,7 @@ def probe(
     env = make_env(env_cfg["domain"], env_cfg["task"], seed)
     reward_file = None if reward is None else source_reward_file(Path(source), reward)
     net = load_source_reward(source, obs_shape(env)[0], action_dim(env), reward_file)
-    demos = load_demonstrations(cfg["demos"])
+    demos = load_demonstrations(resolve_recorded_file(cfg["demos"]))
     results = {
         "demonstrations": summary(
             learned_reward(net, demos.obs.numpy(), demos.action.numpy()),

@@ -37,6 +37,16 @@ def split_argv(argv: list[str]) -> tuple[list[str], list[str]]:
     return own, [a for a in argv if a not in own]
 
 
+def portable_path(path: str | Path) -> Path:
+    """`path` as a run records it: relative to the working directory when it lies inside it (a
+    clone of the repo and its outputs/ move together), else absolute."""
+    resolved = Path(path).resolve()
+    try:
+        return resolved.relative_to(Path.cwd().resolve())
+    except ValueError:
+        return resolved
+
+
 def source_reward_file(source: Path, reward: Any) -> Path:
     """The reward file `reward=` names: a step of the source's snapshots
     (`rewards/reward_<step>.pt`, `rl.reward_snapshot_every_steps`) or a file's path."""
@@ -50,10 +60,10 @@ def source_reward_file(source: Path, reward: Any) -> Path:
                 f"reward={text}: {source} saved no reward at step {text}; it has {have}"
             )
         return path
-    path = Path(text).resolve()
+    path = Path(text)
     if not path.is_file():
         raise UserError(f"reward={text}: no such reward file")
-    return path
+    return portable_path(path)
 
 
 def transfer_overrides(
@@ -74,7 +84,7 @@ def transfer_overrides(
         source: Path | str = args["run"]
         src = {"rl": {"name": info["rl"]}, "seed": 0, "algo": {"name": "expert"}}
     else:
-        source = Path(args["run"]).resolve()
+        source = portable_path(args["run"])
         src = run_config_dict(source, role="transfer source")
         if src["env"].get("family") != "dmc":
             raise UserError(f"transfer source {source} is not a DMC run")

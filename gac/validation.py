@@ -16,8 +16,10 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, OmegaConf
 
+from gac.conf_dir import CONF_DIR
 from gac.data.demos import DEMO_SELECTIONS
 from gac.errors import UserError
+from gac.experts import resolve_recorded_file
 from gac.resolvers import steps_of
 
 _ABSENT = object()
@@ -125,7 +127,11 @@ def check_device(value: Any) -> torch.device:
 
 def _check_files(cfg: DictConfig, demonstrations: bool) -> None:
     demos = _get(cfg, "demos")
-    if demonstrations and demos not in (None, _ABSENT) and not Path(str(demos)).is_file():
+    if (
+        demonstrations
+        and demos not in (None, _ABSENT)
+        and not resolve_recorded_file(demos).is_file()
+    ):
         raise UserError(f"demos={demos}: demonstrations file not found: {demos}")
     family = _get(cfg, "env.family")
     if family == "tabular":
@@ -172,8 +178,6 @@ def _check_missing(cfg: DictConfig) -> None:
 
 def algorithms_for(family: str) -> list[str]:
     """The algo configs (conf/algo/*.yaml) with a section for env family `family`."""
-    from gac.cli import CONF_DIR
-
     names = []
     for path in sorted((Path(CONF_DIR) / "algo").glob("*.yaml")):
         if family in (OmegaConf.load(path) or {}):

@@ -39,8 +39,8 @@ from gac.algos.reward_transforms import AffineReward, RewardEnsemble
 from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations, load_demonstrations
-from gac.errors import UserError
-from gac.experts import expert_source_env, load_expert_actor
+from gac.errors import UserError, warn
+from gac.experts import expert_source_env, load_expert_actor, resolve_recorded_file
 from gac.nets import Actor, mean_action
 from gac.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
 
@@ -67,8 +67,15 @@ def load_source_demonstrations(source: str | Path) -> Demonstrations | None:
     """The demonstrations a source run learned its reward from (its recorded `demos` file and
     `num_demos`), or None when the run names none or the file is gone."""
     cfg = source_config(source)
-    path = cfg.get("demos")
-    if not path or not Path(path).is_file():
+    recorded = cfg.get("demos")
+    if not recorded:
+        return None
+    path = resolve_recorded_file(recorded)
+    if not path.is_file():
+        warn(
+            f"the demonstrations of transfer source {source} ({recorded}) are not on this "
+            "machine: eval/reward_corr_demos is not measured"
+        )
         return None
     num = cfg.get("num_demos")
     return load_demonstrations(

@@ -20,6 +20,7 @@ actor from `gac.nets`, never from `gac.algos`.
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -62,6 +63,30 @@ def shipped_demonstrations(env_name: str) -> Path | None:
     """The env's shipped demonstrations file, or None."""
     path = EXPERTS_DIR / env_name / DEMOS_FILE
     return path if path.is_file() else None
+
+
+def shipped_demos_name(env_name: str) -> str:
+    """How a run records the env's shipped demonstrations: `expert:<env>`, a name that holds on
+    any machine (never this one's absolute path)."""
+    return f"{EXPERT_SOURCE_PREFIX}{env_name}"
+
+
+# The tail of an absolute path to a shipped file, as runs made before `expert:` names recorded it.
+_SHIPPED_TAIL = re.compile(r"(?:^|/)gac/experts/([^/]+)/([^/]+)$")
+
+
+def resolve_recorded_file(value: str | Path) -> Path:
+    """The file a run's config names: `expert:<env>` is that env's shipped demonstrations; an
+    absolute path into another machine's `gac/experts/` is this install's copy of that file;
+    anything else is the path itself (relative paths from the working directory)."""
+    text = str(value)
+    env = expert_source_env(text)
+    if env is not None:
+        return EXPERTS_DIR / env / DEMOS_FILE
+    path = Path(text)
+    if not path.exists() and (shipped := _SHIPPED_TAIL.search(text)) is not None:
+        return EXPERTS_DIR / shipped.group(1) / shipped.group(2)
+    return path
 
 
 def expert_info(env_name: str) -> dict[str, Any]:

@@ -13,8 +13,14 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError, load_demonstrations
-from gac.errors import UserError
-from gac.experts import describe_source, expert_source_env, reward_digest, snapshot_step
+from gac.errors import UserError, warn
+from gac.experts import (
+    describe_source,
+    expert_source_env,
+    resolve_recorded_file,
+    reward_digest,
+    snapshot_step,
+)
 from gac.logging import read_metrics
 from gac.report.estimates import estimates_doc
 from gac.report.plots import Curve
@@ -404,9 +410,16 @@ def demonstration_returns(cfg) -> list[float]:
     """True returns of the demonstrations an imitation run used ([] if none or unreadable)."""
     if cfg.get("demos") is None or cfg.env.get("family") != "dmc":
         return []
+    path = resolve_recorded_file(cfg.demos)
+    if not path.is_file():
+        warn(
+            f"the demonstrations {cfg.demos} of a {cfg.env.name} run are not on this machine: "
+            "its expert column and normalised scores are left out"
+        )
+        return []
     try:
         demos = load_demonstrations(
-            cfg.demos,
+            path,
             num_episodes=cfg.get("num_demos"),
             selection=str(cfg.get("demo_selection") or "first"),
             seed=int(cfg.get("seed") or 0),
@@ -473,7 +486,9 @@ def exclusion(run: Run, sweep_dir: Path, key: str) -> dict[str, Any]:
 
 def _add_expert(summary: Summary, run: Run, metric: str | None, seen: set[tuple]) -> None:
     """Add the demonstrations' returns of an imitation run, once per demos file and count."""
-    demos_key = (run.env, str(run.cfg.get("demos")), str(run.cfg.get("num_demos")))
+    recorded = run.cfg.get("demos")
+    where = str(resolve_recorded_file(recorded).resolve()) if recorded else None
+    demos_key = (run.env, where, str(run.cfg.get("num_demos")), str(run.cfg.get("demo_selection")))
     if metric in (None, "eval/episode_reward") and demos_key not in seen:
         seen.add(demos_key)
         summary.expert[run.env].extend(demonstration_returns(run.cfg))

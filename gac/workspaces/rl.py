@@ -57,7 +57,9 @@ from gac.experts import (
     describe_source,
     expert_info,
     load_expert_policy,
+    resolve_recorded_file,
     shipped_demonstrations,
+    shipped_demos_name,
 )
 from gac.guard import check_metrics
 from gac.resolvers import steps_of
@@ -155,18 +157,21 @@ class DMCWorkspace(Workspace):
             raise
 
     def load_demonstrations(self) -> Demonstrations:
-        """The `demos=<file>` demonstrations, checked against this env; `num_demos=<k>` keeps k."""
+        """The `demos=<file>` demonstrations, checked against this env; `num_demos=<k>` keeps k
+        (`demo_selection`: the first k, or k drawn by the seed). Without `demos=` the env's
+        shipped ones, recorded as `demos: expert:<env>` (a name, not this machine's path)."""
         path = self.cfg.get("demos")
         if not path:
-            path = shipped_demonstrations(str(self.cfg.env.name))
-            if path is None:
+            if shipped_demonstrations(str(self.cfg.env.name)) is None:
                 raise UserError(
                     f"algo {self.cfg.algo.name!r} needs demonstrations and env "
                     f"{self.cfg.env.name!r} ships none: pass demos=<file> (make one with "
                     "`gac-demos run=<expert run dir>`)"
                 )
-            print(f"demos: using the shipped demonstrations {path}")
-            self.cfg.demos = str(path)  # recorded in config.yaml (and read by gac-report)
+            path = shipped_demos_name(str(self.cfg.env.name))
+            print(f"demos: using the shipped demonstrations ({path})")
+            self.cfg.demos = path  # recorded in config.yaml (and read by gac-report)
+        path = resolve_recorded_file(path)
         num_demos = self.cfg.get("num_demos")
         return load_demonstrations(
             path,

@@ -23,12 +23,12 @@ env:
   task: swingup
 algo:
   name: transfer
-  source: /work/main/outputs/r28/cp_base_s0
+  source: outputs/r28/cp_base_s0
   dmc:
     _target_: gac.algos.transfer.FrozenRewardSAC
     obs_shape: ???
     action_dim: ???
-    source: /work/main/outputs/r28/cp_base_s0
+    source: outputs/r28/cp_base_s0
     device: cpu
     seed: 0
     sac:

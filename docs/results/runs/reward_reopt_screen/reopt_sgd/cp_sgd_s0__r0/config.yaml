@@ -43,9 +43,9 @@ algo:
       - 2.0
       augment_pad: 0
     _target_: gac.algos.transfer.FrozenRewardSAC
-    source: /work/main/outputs/r28/cp_sgd_s0
+    source: outputs/r28/cp_sgd_s0
   name: transfer
-  source: /work/main/outputs/r28/cp_sgd_s0
+  source: outputs/r28/cp_sgd_s0
 rl:
   hidden_depth: 2
   tau: 0.005

@@ -144,7 +144,7 @@ num_steps: 100000
 device: cpu
 num_threads: 1
 progress: false
-demos: /work/main/gac/experts/cartpole_swingup/demos_10.pt
+demos: expert:cartpole_swingup
 num_demos: 1
 protocol:
   name: table2_cpu

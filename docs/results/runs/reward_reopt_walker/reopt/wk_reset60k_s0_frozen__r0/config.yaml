@@ -43,9 +43,9 @@ algo:
       - 2.0
       augment_pad: 0
     _target_: gac.algos.transfer.FrozenRewardSAC
-    source: /work/main/outputs/r28/wk_reset60k_s0_frozen
+    source: outputs/r28/wk_reset60k_s0_frozen
   name: transfer
-  source: /work/main/outputs/r28/wk_reset60k_s0_frozen
+  source: outputs/r28/wk_reset60k_s0_frozen
 rl:
   hidden_depth: 2
   tau: 0.005

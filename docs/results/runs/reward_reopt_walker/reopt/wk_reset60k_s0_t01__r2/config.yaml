@@ -43,10 +43,10 @@ algo:
       - 2.0
       augment_pad: 0
     _target_: gac.algos.transfer.FrozenRewardSAC
-    source: /work/main/outputs/r28/wk_reset60k_s0
+    source: outputs/r28/wk_reset60k_s0
     reward_file: null
   name: transfer
-  source: /work/main/outputs/r28/wk_reset60k_s0
+  source: outputs/r28/wk_reset60k_s0
   reward_file: null
 rl:
   hidden_depth: 2

@@ -43,11 +43,11 @@ algo:
       - 2.0
       augment_pad: 0
     _target_: gac.algos.transfer.FrozenRewardSAC
-    source: /work/main/outputs/r28/wk_state60k_s1
-    reward_file: /work/main/outputs/r28/wk_state60k_s1/rewards/reward_210000.pt
+    source: outputs/r28/wk_state60k_s1
+    reward_file: outputs/r28/wk_state60k_s1/rewards/reward_210000.pt
   name: transfer
-  source: /work/main/outputs/r28/wk_state60k_s1
-  reward_file: /work/main/outputs/r28/wk_state60k_s1/rewards/reward_210000.pt
+  source: outputs/r28/wk_state60k_s1
+  reward_file: outputs/r28/wk_state60k_s1/rewards/reward_210000.pt
 rl:
   hidden_depth: 2
   tau: 0.005

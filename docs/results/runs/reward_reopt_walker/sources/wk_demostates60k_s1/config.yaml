@@ -146,7 +146,7 @@ num_steps: 300000
 device: cpu
 num_threads: 1
 progress: false
-demos: /work/main/gac/experts/walker_walk/demos_10.pt
+demos: expert:walker_walk
 num_demos: 10
 protocol:
   name: table3_sources_cpu
