@@ -41,6 +41,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
 from gac.errors import ConfigMismatchError, DivergenceError, UserError
+from gac.experts import resolve_recorded_file
 from gac.guard import check_metrics, check_state
 from gac.logging import MetricsLogger
 from gac.preemption import Preempted, PreemptionGuard
@@ -132,12 +133,20 @@ def _freeze_as_step(flat: dict[str, Any]) -> dict[str, Any]:
     return {**flat, "algo.dmc.reward_update_until": steps_of(int(flat["num_steps"]), spec)}
 
 
+def _same_files(flat: dict[str, Any]) -> dict[str, Any]:
+    """`demos` as the file it names (`expert:<env>`, or a path recorded before such names), so a
+    run recorded with this machine's path resumes under its portable name."""
+    if not flat.get("demos"):
+        return flat
+    return {**flat, "demos": str(resolve_recorded_file(flat["demos"]).resolve())}
+
+
 def config_differences(saved: Mapping[str, Any], requested: Mapping[str, Any]) -> list[str]:
     """Dotted keys whose values differ between two resolved configs, `RESUMABLE_KEYS` and the
     algorithm's sections for other env families than the requested run's aside. A key one
     config lacks and the other holds as null or false is no difference (`_differs`)."""
-    a = _freeze_as_step(migrate_saved(_flatten(saved)))
-    b = _freeze_as_step(_flatten(requested))
+    a = _same_files(_freeze_as_step(migrate_saved(_flatten(saved))))
+    b = _same_files(_freeze_as_step(_flatten(requested)))
     family = (requested.get("env") or {}).get("family")
     unread = tuple(f"algo.{section}" for section in FAMILY_SECTIONS if family and section != family)
     allowed = (*RESUMABLE_KEYS, *unread)

@@ -63,6 +63,27 @@ def test_an_option_added_since_a_run_began_at_its_old_behaviour_is_no_difference
     assert config_differences(saved, other) == ["algo.dmc.past_learner_weight", "demo_selection"]
 
 
+def test_a_run_recorded_with_a_path_into_gac_experts_resumes_under_its_portable_name() -> None:
+    """Runs made before `demos: expert:<env>` recorded this machine's path (issue 41, item 4)."""
+    saved = {"seed": 0, "demos": "/old/machine/gac/experts/walker_walk/demos_10.pt"}
+    assert config_differences(saved, {"seed": 0, "demos": "expert:walker_walk"}) == []
+    assert config_differences(saved, {"seed": 0, "demos": "expert:cartpole_swingup"}) == ["demos"]
+
+
+def test_gac_options_saved_under_rl_gac_resume_under_algo_dmc() -> None:
+    """Configs saved before GAC's options moved to algo.dmc (issue 41, item 1): rl.gac.* echoed
+    them, and the freeze step was algo.dmc.reward_update_until_step."""
+    saved = {
+        "num_steps": 300_000,
+        "rl": {"gac": {"reward_lr": 1e-4, "reward_update_until": 0.7}},
+        "algo": {"dmc": {"reward_lr": 1e-4, "reward_update_until_step": 210_000}},
+    }
+    now = {"num_steps": 300_000, "algo": {"dmc": {"reward_lr": 1e-4, "reward_update_until": 0.7}}}
+    assert config_differences(saved, now) == []
+    later = {"num_steps": 300_000, "algo": {"dmc": {"reward_lr": 1e-4, "reward_update_until": 0.5}}}
+    assert config_differences(saved, later) == ["algo.dmc.reward_update_until"]
+
+
 def test_config_differences_ignore_the_algorithms_sections_for_other_families() -> None:
     """A DMC run reads algo.dmc, not algo.kw or algo.tabular: those may change on resume."""
     saved = {"env": {"family": "dmc"}, "algo": {"dmc": {"lr": 1}, "kw": {"hidden_dim": 256}}}

@@ -430,6 +430,7 @@ def write_report(
     curve PNGs beside it; returns the Markdown path. `include`: earlier report JSONs whose cells
     join the sweep's (`gac.report.include`). Raises ValueError (writing nothing) for a `metric`
     no run reports, UserError (writing nothing) for an included file that cannot be merged."""
+    from gac.report.health import health_markdown, health_table
     from gac.report.include import include_report, included_markdown
 
     sweep_dir = Path(sweep_dir)
@@ -466,6 +467,9 @@ def write_report(
         text += "\n" + along
     if diagnostics := diagnostics_markdown(summary):
         text += "\n" + diagnostics
+    health = health_table(runs, sweep_dir)
+    if health_text := health_markdown(health):
+        text += "\n" + health_text
     if estimates := estimates_markdown(summary.estimates):
         text += "\n" + estimates
     text += "\n" + exclusions_markdown(summary)
@@ -492,6 +496,8 @@ def write_report(
     if pngs:
         text += "\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pngs) + "\n"
     doc = report_json(summary, sweep_dir, stats)
+    if health:
+        doc["q_gradient_health"] = health
     if included:
         doc["included"] = included
     if unreadable:
