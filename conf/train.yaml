@@ -16,7 +16,7 @@ device: cpu               # torch device for learned components
 num_threads: 1            # torch intra-op threads per job: small networks run fastest on one
                           # (torch's default count ran gac-transfer 15x slower); raise it for big
                           # ones; null: torch's default (a parallel launcher's share of the cores)
-progress: true            # tqdm progress bar
+progress: auto            # tqdm progress bar: auto (on a terminal, off in a log file) | true | false
 demos: null               # imitation on DMC: path of a demonstrations file (gac-demos writes one)
 num_demos: null           # ... and how many of its episodes to use (null: all)
 demo_selection: first     # ... which: first (the file's first k, every seed alike) | random (k drawn by the seed, the authors')

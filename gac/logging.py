@@ -125,3 +125,13 @@ def _start_wandb(run_dir: Path, kwargs: dict[str, Any]):
     kwargs.setdefault("mode", "offline")
     kwargs.setdefault("dir", str(run_dir))
     return wandb.init(**kwargs)
+
+
+def show_progress(setting: object) -> bool:
+    """Whether a run draws its tqdm bar: `progress: true` / `false`, or `auto` (the default):
+    on when stderr is a terminal, off in a log file (a background job, a sweep's log)."""
+    if setting == "auto" or setting is None:
+        import sys
+
+        return sys.stderr.isatty()
+    return bool(setting)

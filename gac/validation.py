@@ -71,7 +71,7 @@ REALS: dict[str, tuple[float, float, bool]] = {
     "score.guard.factor": (1.0, math.inf, False),
     "algo.dmc.past_learner_weight": (0.0, math.inf, True),
 }
-BOOLEANS = ("progress", "rl.save_replay")
+BOOLEANS = ("rl.save_replay",)
 DEVICE_TYPES = ("cpu", "cuda", "mps")
 
 
@@ -271,6 +271,9 @@ def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
         value = _get(cfg, key)
         if value is not _ABSENT and not isinstance(value, bool):
             raise UserError(f"{key} must be true or false; got {value!r}")
+    progress = _get(cfg, "progress")
+    if progress not in (_ABSENT, None, "auto") and not isinstance(progress, bool):
+        raise UserError(f"progress must be true, false or auto; got {progress!r}")
     check_device(_get(cfg, "device") if _get(cfg, "device") is not _ABSENT else "cpu")
     _check_rules(cfg)
     _check_missing(cfg)

@@ -56,7 +56,7 @@ def _written(run: Path) -> list[str]:
         (["num_threads=0"], "num_threads must be a positive integer; got 0"),
         (["num_threads=-2"], "num_threads must be a positive integer; got -2"),
         (["device=banana"], "device must be one of cpu, cuda"),
-        (["progress=maybe"], "progress must be true or false"),
+        (["progress=maybe"], "progress must be true, false or auto"),
         (["env.checkpoint_every_steps=0"], "env.checkpoint_every_steps must be a positive"),
         ([*REACH, "rl.batch_size=0"], "rl.batch_size must be a positive integer; got 0"),
         ([*REACH, "rl.batch_size=-3"], "rl.batch_size must be a positive integer; got -3"),

@@ -13,7 +13,6 @@ protocol:
   num_demos: 10
 num_steps: 1000000
 num_demos: ${protocol.num_demos}
-progress: false
 num_threads: 1
 rl:
   eval_every_steps: 50000

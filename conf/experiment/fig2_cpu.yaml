@@ -18,7 +18,6 @@ protocol:
 
 num_steps: ${protocol.budget}
 demos: ${protocol.demos_file}
-progress: false
 num_threads: 1
 rl:
   batch_size: 64

@@ -18,7 +18,6 @@ protocol:
   seeds: 10
 
 demos: ${protocol.demos_file}
-progress: false
 rl:
   eval_every_steps: 20000
   num_eval_episodes: 5

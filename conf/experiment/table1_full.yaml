@@ -48,7 +48,6 @@ algo:
                             # run=<dir> std_errors=true` adds them afterwards (mle, exact gac)
 env:
   horizon: ${oc.select:protocol.horizons.${algo.name},${protocol.horizon}}
-progress: false
 hydra:
   sweeper:
     params:

@@ -17,7 +17,6 @@ algo:
 env:
   horizon: ${protocol.horizon}
 num_steps: 200
-progress: false
 hydra:
   sweeper:
     params:

@@ -29,7 +29,6 @@ protocol:                     # recorded with every run (and by gac-report as th
 
 num_steps: ${oc.select:protocol.budgets.${env.name},${protocol.default_budget}}
 num_demos: ${protocol.num_demos}
-progress: false
 num_threads: 1
 rl:
   eval_every_steps: ${steps_of:${num_steps},0.1}

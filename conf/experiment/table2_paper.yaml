@@ -16,7 +16,6 @@ protocol:
   seeds: 10
 
 num_demos: ${protocol.num_demos}
-progress: false
 rl:
   eval_every_steps: 20000       # the authors' eval_frequency
   num_eval_episodes: 5          # ... and num_eval_episodes

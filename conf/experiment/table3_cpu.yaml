@@ -29,7 +29,6 @@ protocol:
     walker_walk_stiff: 150000
   default_budget: 150000
 num_steps: ${oc.select:protocol.budgets.${env.name},${protocol.default_budget}}
-progress: false
 num_threads: 1
 rl:
   eval_every_steps: ${steps_of:${num_steps},0.1}

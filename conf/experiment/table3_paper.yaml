@@ -11,7 +11,6 @@ defaults:
 protocol:
   name: table3_paper
 num_steps: 1000000
-progress: false
 rl:
   eval_every_steps: 20000
   num_eval_episodes: 5

@@ -13,7 +13,6 @@ protocol:
   num_demos: 10               # the paper's Table 3: rewards learned from ten demonstrations
 num_steps: 300000
 num_demos: ${protocol.num_demos}
-progress: false
 num_threads: 1
 rl:
   eval_every_steps: ${steps_of:${num_steps},0.1}

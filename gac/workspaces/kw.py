@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from hydra.utils import get_method
 from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
 
 from gac.algos.kw.build import EstimatorContext
 from gac.algos.kw.estimators import AdamState, KWProblem
@@ -32,6 +33,7 @@ from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos, save_demos, simulate
 from gac.envs.kw.solve import KWModel, make_model, solve
 from gac.errors import UserError
+from gac.logging import show_progress
 from gac.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
 from gac.workspace import NotAvailableError, Workspace
 
@@ -228,8 +230,15 @@ class KWWorkspace(Workspace):
             iterator = self.estimator.iterate(remaining, self.theta if start else None, self.adam)
         final_eval: dict[str, float] | None = None
         last_adam_step = num_steps if self.estimator.uses_adam else None
+        bar = tqdm(
+            total=num_steps,
+            initial=min(start, num_steps),
+            desc=f"{self.cfg.algo.name} on {self.cfg.env.name}",
+            disable=not show_progress(self.cfg.get("progress")),
+        )
         for (local_step, theta_k, metrics, adam_k), is_last in mark_last(iterator, last_adam_step):
             step = local_step if adam_k is not None else start + local_step
+            bar.update(max(0, step - bar.n))
             self.theta, self.adam, self.step = theta_k, adam_k, step
             if step % eval_every == 0 or is_last:
                 final_eval = self._evaluate(self.theta)
@@ -238,6 +247,7 @@ class KWWorkspace(Workspace):
             if step % eval_every == 0:
                 self.save()
             self.preemption_point()  # L-BFGS and MSM wait between steps (gac.optim.stepwise)
+        bar.close()
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)
         self.finished_budget = num_steps

@@ -62,6 +62,7 @@ from gac.experts import (
     shipped_demos_name,
 )
 from gac.guard import check_metrics
+from gac.logging import show_progress
 from gac.resolvers import steps_of
 from gac.run_dir import (
     REWARD_FILE,
@@ -230,7 +231,9 @@ class DMCWorkspace(Workspace):
         snapshot_every = int(rl.get("reward_snapshot_every_steps") or 0)
         next_checkpoint = self.step + int(rl.checkpoint_every_steps)
         update_metrics: dict[str, float] = {}
-        bar = tqdm(total=num_steps, initial=self.step, disable=not self.cfg.get("progress", True))
+        bar = tqdm(
+            total=num_steps, initial=self.step, disable=not show_progress(self.cfg.get("progress"))
+        )
         time_step = None  # episodes start at the top of the loop, so a run that stops at an
         episode_reward, episode_length = 0.0, 0  # episode end and one extended from there agree
         if self.episode_in_progress is not None:  # resumed from a mid-episode preemption

@@ -21,6 +21,7 @@ from tqdm import tqdm
 from gac import tabular as gt
 from gac.checkpoint import atomic_write_json
 from gac.guard import check_metrics
+from gac.logging import show_progress
 from gac.run_dir import REWARD_ARRAYS, THETA_FILE
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
@@ -160,7 +161,11 @@ class TabularWorkspace(Workspace):
         mdp, reward, theta_true = self.problem.mdp, self.problem.reward, self.problem.theta_true
         cfg, env = self.cfg, self.cfg.env
         num_steps = int(cfg.num_steps)
-        bar = tqdm(range(self.step, num_steps), desc="exact MaxEnt IRL", disable=not cfg.progress)
+        bar = tqdm(
+            range(self.step, num_steps),
+            desc="exact MaxEnt IRL",
+            disable=not show_progress(cfg.progress),
+        )
         for step in bar:
             grad, metrics = irl_step(
                 mdp,

@@ -199,4 +199,6 @@ def test_a_missing_problem_file_is_named(tmp_path):
 def test_a_problem_file_env_without_its_path_says_so(tmp_path, cli):
     out = cli("gac-train", ["env=tabular_file", f"hydra.run.dir={tmp_path / 'run'}"], cwd=REPO)
     assert out.returncode == 2 and "env.path is missing (`???`): give it" in out.stderr
-    assert out.stderr.count("\n") == 1 and not (tmp_path / "run").exists()  # one line, nothing written
+    assert (
+        out.stderr.count("\n") == 1 and not (tmp_path / "run").exists()
+    )  # one line, nothing written
