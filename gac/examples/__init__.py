@@ -1,0 +1,1 @@
+"""Example inputs shipped with gac, so the README's commands run on a fresh clone."""
