@@ -6,7 +6,7 @@ consistent point.
 `PreemptionGuard` installs the handlers for the duration of a run and remembers the ones it
 replaced. The Workspace asks `requested` at its checkpoint points (every step for tabular and KW
 runs, every agent step for DMC runs: mid-episode the checkpoint also holds the episode in
-progress, gac.workspaces.rl), saves `latest.pt` and raises `Preempted`: within one step of the
+progress, gac.workspaces.dmc), saves `latest.pt` and raises `Preempted`: within one step of the
 signal. The CLI then hands the signal to the handler that was there before (submitit's: on
 SIGUSR2 it requeues the job and exits, locally with code 144; on SIGTERM it only logs) or exits
 with `PREEMPTED_EXIT` (143, as a SIGTERM-killed process); the requeued or rerun job resumes from

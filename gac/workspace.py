@@ -114,11 +114,15 @@ def _differs(saved: Mapping[str, Any], requested: Mapping[str, Any], key: str) -
 # algo.dmc (compared there), and algo.dmc.reward_update_until_step is now derived from
 # algo.dmc.reward_update_until and num_steps.
 RETIRED_PREFIXES = ("rl.gac.", "algo.dmc.reward_update_until_step")
+# Workspace class paths of runs made before a module was renamed, and where each class is now.
+LEGACY_WORKSPACES = {"gac.workspaces.rl.DMCWorkspace": "gac.workspaces.dmc.DMCWorkspace"}
 
 
 def migrate_saved(flat: dict[str, Any]) -> dict[str, Any]:
     """A flattened saved config in today's keys (see `RETIRED_PREFIXES`)."""
     out = {k: v for k, v in flat.items() if not k.startswith(RETIRED_PREFIXES)}
+    if flat.get("env.workspace") in LEGACY_WORKSPACES:
+        out["env.workspace"] = LEGACY_WORKSPACES[flat["env.workspace"]]
     if "algo.dmc.reward_update_until_step" in flat and "algo.dmc.reward_update_until" not in flat:
         out["algo.dmc.reward_update_until"] = flat["algo.dmc.reward_update_until_step"]
     return out
@@ -457,7 +461,7 @@ def make_workspace(cfg: DictConfig, run_dir: str | Path) -> Workspace:
     """Build the Workspace named by `cfg.env.workspace` (a dotted class path within gac; every
     `_target_` of the config must be gac's too: `check_targets`)."""
     check_targets(cfg)
-    target = cfg.env.get("workspace")
+    target = LEGACY_WORKSPACES.get(str(cfg.env.get("workspace")), cfg.env.get("workspace"))
     if not target:
         raise UserError(f"env config {cfg.env.get('name')!r} does not name a `workspace:` class")
     try:

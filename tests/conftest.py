@@ -124,7 +124,7 @@ def records(run_dir: Path) -> list[dict]:
 def eval_returns_by_hand(ws, step: int, num_episodes: int) -> list[float]:
     """The returns a DMC workspace's `run_eval(num_episodes, step)` should log, recomputed with a
     plain loop: deterministic actions in a fresh env seeded like the evaluation at `step`."""
-    from gac.workspaces.rl import EVAL_SEED_OFFSET
+    from gac.workspaces.dmc import EVAL_SEED_OFFSET
 
     env = ws.make_env(int(ws.cfg.seed) + EVAL_SEED_OFFSET + step)
     returns = []

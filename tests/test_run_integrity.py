@@ -70,6 +70,22 @@ def test_a_run_recorded_with_a_path_into_gac_experts_resumes_under_its_portable_
     assert config_differences(saved, {"seed": 0, "demos": "expert:cartpole_swingup"}) == ["demos"]
 
 
+def test_a_run_recorded_with_the_old_dmc_workspace_path_resumes_and_loads() -> None:
+    """gac.workspaces.rl was renamed gac.workspaces.dmc (issue 41): older run configs name the
+    old path; they resume, and make_workspace builds the class where it is now."""
+    from gac.workspace import LEGACY_WORKSPACES
+
+    saved = {"env": {"workspace": "gac.workspaces.rl.DMCWorkspace"}}
+    assert (
+        config_differences(saved, {"env": {"workspace": "gac.workspaces.dmc.DMCWorkspace"}}) == []
+    )
+    from hydra.utils import get_class
+
+    from gac.workspaces.dmc import DMCWorkspace
+
+    assert get_class(LEGACY_WORKSPACES["gac.workspaces.rl.DMCWorkspace"]) is DMCWorkspace
+
+
 def test_gac_options_saved_under_rl_gac_resume_under_algo_dmc() -> None:
     """Configs saved before GAC's options moved to algo.dmc (issue 41, item 1): rl.gac.* echoed
     them, and the freeze step was algo.dmc.reward_update_until_step."""

@@ -4,7 +4,7 @@ defaults:
   - base/sac_learner@dmc.sac  # the shared SAC learner, sized by the rl preset
   - _self_
 name: airl
-dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
+dmc:                          # DeepMind Control (gac.workspaces.dmc.DMCWorkspace)
   _target_: gac.algos.airl.AIRL
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   reward_hidden_dim: 64       # reward g(x, a): [x, a] -> 64 -> 1 (what transfer reuses)

@@ -3,7 +3,7 @@ defaults:
   - base/dmc_agent@dmc      # obs_shape, action_dim, device, seed
   - _self_
 name: bc
-dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
+dmc:                          # DeepMind Control (gac.workspaces.dmc.DMCWorkspace)
   _target_: gac.algos.bc.BC
   demonstrations: ???         # the Workspace passes the loaded demos=<file> (num_demos=<k>)
   hidden_dim: ${rl.hidden_dim}   # the actor: SAC's, sized by the rl preset

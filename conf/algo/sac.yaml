@@ -5,5 +5,5 @@ defaults:
   - base/sac_learner@dmc      # the shared SAC learner, sized by the rl preset
   - _self_
 name: sac
-dmc:                          # DeepMind Control (gac.workspaces.rl.DMCWorkspace)
+dmc:                          # DeepMind Control (gac.workspaces.dmc.DMCWorkspace)
   _target_: gac.algos.sac.SAC

@@ -566,7 +566,7 @@ def _add_run(
         summary.sources[(run.env, label)][str(source)] = run.source or described_source(run)
 
 
-# The final metrics that describe a re-optimised reward (gac.workspaces.rl.DMCWorkspace)
+# The final metrics that describe a re-optimised reward (gac.workspaces.dmc.DMCWorkspace)
 REWARD_CORRELATION_KEYS = {
     "corr_demos": "eval/reward_corr_demos",
     "corr_replay": "eval/reward_corr_replay",

@@ -35,7 +35,7 @@ def test_every_dmc_env_extends_a_base_and_repeats_none_of_its_keys() -> None:
 @pytest.mark.parametrize("env", ["walker_walk", "cartpole_swingup_pixels", "mock_reach"])
 def test_a_dmc_env_composes_its_base(env: str) -> None:
     cfg = compose_train([f"env={env}"])
-    assert (cfg.env.family, cfg.env.workspace) == ("dmc", "gac.workspaces.rl.DMCWorkspace")
+    assert (cfg.env.family, cfg.env.workspace) == ("dmc", "gac.workspaces.dmc.DMCWorkspace")
     assert cfg.score.name == "learned" and cfg.score.alpha_g == 0.2  # score=learned_cpu
     assert cfg.env.from_pixels == env.endswith("_pixels")
     if cfg.env.from_pixels:

@@ -156,7 +156,7 @@ def test_specs_unchanged_and_dynamics_differ(name: str, nominal_envs) -> None:
 
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_configs_build_the_perturbed_env_through_the_workspace(name: str, tmp_path) -> None:
-    from gac.workspaces.rl import DMCWorkspace
+    from gac.workspaces.dmc import DMCWorkspace
 
     domain, task, perturb = CONFIGS[name]
     cfg = compose_train([f"env={name}", "algo=sac"])
@@ -172,7 +172,7 @@ def test_configs_build_the_perturbed_env_through_the_workspace(name: str, tmp_pa
 
 
 def test_base_config_is_nominal_and_command_line_perturb(tmp_path) -> None:
-    from gac.workspaces.rl import DMCWorkspace
+    from gac.workspaces.dmc import DMCWorkspace
 
     nominal = arrays(make_env("walker", "walk", seed=0))
     cfg = compose_train(["env=walker_walk", "algo=sac"])

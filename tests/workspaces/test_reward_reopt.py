@@ -84,7 +84,7 @@ def test_reward_correlation_on_the_source_demonstrations_is_pearson(tmp_path, ga
 
 
 def test_a_constant_reward_has_correlation_zero_not_nan() -> None:
-    from gac.workspaces.rl import pearson
+    from gac.workspaces.dmc import pearson
 
     assert pearson(torch.ones(5, dtype=torch.float64), torch.arange(5.0).double()) == 0.0
     assert pearson(torch.arange(5.0).double(), 2 * torch.arange(5.0).double()) == pytest.approx(1)

@@ -17,7 +17,7 @@ from gac.data.frame_replay import FrameStackReplay
 from gac.errors import UserError
 from gac.logging import read_metrics
 from gac.workspace import make_workspace
-from gac.workspaces.rl import DMCWorkspace
+from gac.workspaces.dmc import DMCWorkspace
 from tests.conftest import SMOKE, compose_train, eval_returns_by_hand, records
 
 TABLE2 = [
@@ -37,7 +37,7 @@ TABLE2 = [
 def test_every_env_config_composes_with_sac(name: str) -> None:
     cfg = compose_train([f"env={name}", "algo=sac"])
     assert cfg.env.name == name and cfg.env.family == "dmc"
-    assert cfg.env.workspace == "gac.workspaces.rl.DMCWorkspace"
+    assert cfg.env.workspace == "gac.workspaces.dmc.DMCWorkspace"
     assert cfg.algo.dmc.hidden_dim == cfg.rl.hidden_dim == 256  # the cpu preset
     assert cfg.env.from_pixels == name.endswith("_pixels")
     if cfg.env.from_pixels:

@@ -4,7 +4,7 @@
 defaults:
   - override /score@_global_.score: learned_${rl}
 family: dmc
-workspace: gac.workspaces.rl.DMCWorkspace
+workspace: gac.workspaces.dmc.DMCWorkspace
 from_pixels: false        # states: obs[D] float32, the observation dict flattened
 action_repeat: 1          # agent steps per 1000-step episode = 1000 / action_repeat
 num_steps: 1000000        # agent steps to train for (pytorch_sac's budget)

@@ -8,7 +8,7 @@ actor_update_every_steps: 1
 replay_capacity: 1000000
 discount: 0.99
 log_std_bounds: [-5.0, 2.0]
-# The RL loop (gac.workspaces.rl.DMCWorkspace), in agent steps.
+# The RL loop (gac.workspaces.dmc.DMCWorkspace), in agent steps.
 eval_every_steps: 10000       # deterministic-policy evaluation -> eval/episode_reward
 num_eval_episodes: 10
 num_final_eval_episodes: 20  # the final evaluation (the reported return): the paper's 20 trajectories
