@@ -151,7 +151,9 @@ def describe_source(source: str, reward_file: str | None = None) -> dict[str, An
     return; `reward_sha256`: `reward_digest` of the reward it hands on (its `reward.pt`, or
     `reward_file`). With `reward_file` (a reward other than the run's `reward.pt`) also `reward_file`,
     and for one of the run's snapshots `reward_step`, with `return` the run's evaluation at
-    that step."""
+    that step. A `reward_file` from outside the run (another source's, a reference reward) is
+    `external_reward: true` with no algorithm, variant, demonstrations or return: the run only
+    lends its settings."""
     entry: dict[str, Any] = {
         "run": source,
         "env": None,
@@ -178,7 +180,18 @@ def describe_source(source: str, reward_file: str | None = None) -> dict[str, An
         entry["reward_step"] = step = snapshot_step(path, reward_file)
         if step is not None:
             entry["return"] = eval_return_at(path, step)
+        elif not _inside(Path(reward_file), path):  # a reward from elsewhere: the run only
+            entry.update(external_reward=True, variant="", algo=None, num_demos=None)  # lends
+            entry["return"] = None  # its settings (temperature, demonstrations, env)
     return entry
+
+
+def _inside(file: Path, run_dir: Path) -> bool:
+    try:
+        file.resolve().relative_to(run_dir.resolve())
+    except ValueError:
+        return False
+    return True
 
 
 def load_expert_actor(env_name: str) -> torch.nn.Module:

@@ -369,6 +369,8 @@ def column_label(
         reward_file = OmegaConf.select(cfg, "algo.reward_file", default=None)
         if reward_step is None and reward_file is not None:
             reward_step = snapshot_step(str(cfg.algo.source), reward_file)
+        if reward_file is not None and reward_step is None and is_external_reward(cfg):
+            source_algo, source_variant = "external", ""  # the source lends only its settings
         notes = [source_variant] if source_variant else []
         if reward_step is not None:
             notes.append(f"at step {step_label(int(reward_step))}")
@@ -387,6 +389,20 @@ def column_label(
         variant = gac_variant(cfg)
         return f"gac ({cfg.score.name}{', ' + variant if variant else ''})"
     return algo
+
+
+def is_external_reward(cfg) -> bool:
+    """Whether a transfer's `algo.reward_file` lies outside its source run (a reference reward
+    re-optimised with the source's settings, not a reward the source learned)."""
+    reward_file = OmegaConf.select(cfg, "algo.reward_file", default=None)
+    source = OmegaConf.select(cfg, "algo.source", default=None)
+    if reward_file is None or source is None or expert_source_env(str(source)) is not None:
+        return False
+    try:
+        Path(str(reward_file)).resolve().relative_to(Path(str(source)).resolve())
+    except ValueError:
+        return True
+    return False
 
 
 def reoptimiser_diagnostics(cfg) -> list[str]:

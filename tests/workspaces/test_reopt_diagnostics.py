@@ -108,3 +108,21 @@ def test_the_report_names_each_diagnostic(tmp_path, sources) -> None:
     labels = set(doc["results"]["mock_reach"])
     assert {"gac reward (x 10 + 0)", "gac reward (min of 2 rewards)"} <= labels, labels
     assert "gac reward (demos in replay)" in labels, labels
+
+
+def test_a_reward_from_outside_the_source_is_labelled_external(tmp_path, sources) -> None:
+    """A reference reward (another run's, or a released one) re-optimised with a source run's
+    settings: source.json says external_reward with no return, the report's column says so."""
+    from gac.report import write_report
+
+    other = sources["gac1"] / "reward.pt"
+    run = tmp_path / "sweep" / "external"
+    _transfer(sources, f"algo.reward_file={other}", "num_steps=50", run=run).train()
+    described = json.loads((run / "source.json").read_text())
+    assert described["external_reward"] is True and described["return"] is None
+    assert described["algo"] is None and described["variant"] == ""
+    write_report(tmp_path / "sweep")
+    labels = set(
+        json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]["mock_reach"]
+    )
+    assert labels == {"external reward (reward reward.pt)"}, labels
