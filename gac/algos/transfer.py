@@ -38,9 +38,14 @@ from gac.algos.imitation import (
 from gac.algos.reward_transforms import AffineReward, RewardEnsemble
 from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch
-from gac.data.demos import Demonstrations, load_demonstrations
+from gac.data.demos import Demonstrations
 from gac.errors import UserError, warn
-from gac.experts import expert_source_env, load_expert_actor, resolve_recorded_file
+from gac.experts import (
+    expert_source_env,
+    load_expert_actor,
+    resolve_recorded_file,
+    run_demonstrations,
+)
 from gac.nets import Actor, mean_action
 from gac.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
 
@@ -77,14 +82,7 @@ def load_source_demonstrations(source: str | Path) -> Demonstrations | None:
             "machine: eval/reward_corr_demos is not measured"
         )
         return None
-    num = cfg.get("num_demos")
-    return load_demonstrations(
-        path,
-        env_name=str(cfg["env"]["name"]),
-        num_episodes=None if num is None else int(num),
-        selection=str(cfg.get("demo_selection") or "first"),
-        seed=int(cfg.get("seed") or 0),
-    )
+    return run_demonstrations(cfg, path, env_name=str(cfg["env"]["name"]))
 
 
 def load_source_reward(

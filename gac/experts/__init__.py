@@ -89,6 +89,23 @@ def resolve_recorded_file(value: str | Path) -> Path:
     return path
 
 
+def run_demonstrations(cfg: Any, path: str | Path | None = None, **checks: Any):
+    """The demonstrations a run's config names (`demos`, or `path` when given), as the run chose
+    them: `num_demos` episodes by `demo_selection` and `seed` (`Demonstrations.choose`);
+    `checks` (env_name, obs_shape, action_dim) go to `load_demonstrations`. The one reader for
+    the workspace, a transfer's source and the report."""
+    from gac.data.demos import load_demonstrations
+
+    num = cfg.get("num_demos")
+    return load_demonstrations(
+        resolve_recorded_file(cfg.get("demos") if path is None else path),
+        num_episodes=None if num is None else int(num),
+        selection=str(cfg.get("demo_selection") or "first"),
+        seed=int(cfg.get("seed") or 0),
+        **checks,
+    )
+
+
 def expert_info(env_name: str) -> dict[str, Any]:
     """The env's `expert.json` (UserError listing the shipped envs if there is none)."""
     path = EXPERTS_DIR / env_name / INFO_FILE
@@ -180,15 +197,16 @@ def describe_source(source: str, reward_file: str | None = None) -> dict[str, An
         entry["reward_step"] = step = snapshot_step(path, reward_file)
         if step is not None:
             entry["return"] = eval_return_at(path, step)
-        elif not _inside(Path(reward_file), path):  # a reward from elsewhere: the run only
+        elif not is_inside(reward_file, path):  # a reward from elsewhere: the run only
             entry.update(external_reward=True, variant="", algo=None, num_demos=None)  # lends
             entry["return"] = None  # its settings (temperature, demonstrations, env)
     return entry
 
 
-def _inside(file: Path, run_dir: Path) -> bool:
+def is_inside(file: str | Path, run_dir: str | Path) -> bool:
+    """Whether `file` lies inside the run directory `run_dir`."""
     try:
-        file.resolve().relative_to(run_dir.resolve())
+        Path(file).resolve().relative_to(Path(run_dir).resolve())
     except ValueError:
         return False
     return True

@@ -12,13 +12,15 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from gac.checkpoint import read_json_object
-from gac.data.demos import DemonstrationsError, load_demonstrations
+from gac.data.demos import DemonstrationsError
 from gac.errors import UserError, warn
 from gac.experts import (
     describe_source,
     expert_source_env,
+    is_inside,
     resolve_recorded_file,
     reward_digest,
+    run_demonstrations,
     snapshot_step,
 )
 from gac.logging import read_metrics
@@ -398,11 +400,7 @@ def is_external_reward(cfg) -> bool:
     source = OmegaConf.select(cfg, "algo.source", default=None)
     if reward_file is None or source is None or expert_source_env(str(source)) is not None:
         return False
-    try:
-        Path(str(reward_file)).resolve().relative_to(Path(str(source)).resolve())
-    except ValueError:
-        return True
-    return False
+    return not is_inside(str(reward_file), str(source))
 
 
 def reoptimiser_diagnostics(cfg) -> list[str]:
@@ -434,12 +432,7 @@ def demonstration_returns(cfg) -> list[float]:
         )
         return []
     try:
-        demos = load_demonstrations(
-            path,
-            num_episodes=cfg.get("num_demos"),
-            selection=str(cfg.get("demo_selection") or "first"),
-            seed=int(cfg.get("seed") or 0),
-        )
+        demos = run_demonstrations(cfg, path)
     except DemonstrationsError:
         return []
     return [float(r) for r in demos.episode_returns]

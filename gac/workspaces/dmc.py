@@ -45,7 +45,7 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
-from gac.data.demos import Demonstrations, load_demonstrations, save_demonstrations
+from gac.data.demos import Demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.data.pixel_demos import PixelProtocol, pixel_protocol
 from gac.data.replay import ReplayBuffer
@@ -57,7 +57,7 @@ from gac.experts import (
     describe_source,
     expert_info,
     load_expert_policy,
-    resolve_recorded_file,
+    run_demonstrations,
     shipped_demonstrations,
     shipped_demos_name,
 )
@@ -172,16 +172,11 @@ class DMCWorkspace(Workspace):
             path = shipped_demos_name(str(self.cfg.env.name))
             print(f"demos: using the shipped demonstrations ({path})")
             self.cfg.demos = path  # recorded in config.yaml (and read by gac-report)
-        path = resolve_recorded_file(path)
-        num_demos = self.cfg.get("num_demos")
-        return load_demonstrations(
-            path,
+        return run_demonstrations(
+            self.cfg,
             env_name=self.cfg.env.name,
             obs_shape=self.obs_shape,
             action_dim=self.action_dim,
-            num_episodes=None if num_demos is None else int(num_demos),
-            selection=str(self.cfg.get("demo_selection") or "first"),
-            seed=int(self.cfg.seed),
         )
 
     # ----- checkpoints ----------------------------------------------------------------------
