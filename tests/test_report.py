@@ -7,6 +7,7 @@ from omegaconf import OmegaConf
 from gac.data.demos import load_demonstrations
 from gac.errors import UserError
 from gac.report import write_report
+from gac.report.formatting import number
 from gac.report.runs import column_label, find_runs
 from tests.conftest import REPO, make_run
 from tests.workspaces.imitation_demos import save_reach_demonstrations
@@ -42,7 +43,7 @@ def test_imitation_runs_get_an_expert_column_from_their_demonstrations(tmp_path)
         )
     report = write_report(tmp_path / "sweep").read_text()
     assert "| final metric (mean ± std (seeds)) | bc | expert (demos) |" in report
-    assert f"| mock_reach | 15 ± 7.1 (n=2) | {first_return:.4g} ± 0 (n=1) |" in report
+    assert f"| mock_reach | 15 ± 7.1 (n=2) | {number(first_return)} (n=1) |" in report
     doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
     assert doc["results"] == {"mock_reach": {"bc": [10.0, 20.0]}}  # the expert is not a result
     assert doc["expert"] == {"mock_reach": first_return}
@@ -68,7 +69,7 @@ def test_runs_with_several_numbers_of_demonstrations_get_a_cell_and_a_point_each
     (sac / "metrics.json").write_text(json.dumps({"eval/episode_reward": 40.0}))
     report = write_report(tmp_path / "sweep").read_text()
     assert "| dac (1 demos) | dac (3 demos) | sac |" in report
-    assert "| mock_reach | 12 ± 2.8 (n=2) | 32 ± 2.8 (n=2) | 40 ± 0 (n=1) |" in report
+    assert "| mock_reach | 12 ± 2.8 (n=2) | 32 ± 2.8 (n=2) | 40 (n=1) |" in report
     doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
     assert doc["by_num_demos"] == {"mock_reach": {"dac": {"1": [10.0, 14.0], "3": [30.0, 34.0]}}}
     assert (tmp_path / "sweep" / "demos_mock_reach.png").stat().st_size > 1000
@@ -240,7 +241,7 @@ def test_an_explicit_metric_is_reported_for_every_env(tmp_path) -> None:
     sweep = mixed_sweep(tmp_path / "sweep")
     report = write_report(sweep, metric="train/loss").read_text()
     assert "| train/loss | irl | maxent |" in report
-    assert "0.5 ± 0 (n=1; 1 diverged, 1 incomplete, 2 missing metric)" in report
+    assert "0.5 (n=1; 1 diverged, 1 incomplete, 2 missing metric)" in report
     doc = json.loads((sweep / "report.json").read_text())
     assert doc["metric"] == {"gridworld": "train/loss"}
     assert doc["results"]["gridworld"]["maxent"] == [0.5]
@@ -375,7 +376,7 @@ def test_runs_that_log_their_start_get_the_final_metric_relative_to_it(tmp_path)
     }
     text = out.read_text()
     assert "relative to the start (eval/reward_mse / eval/init_reward_mse" in text
-    assert "| kw_edu | 0.00375 ± 0.0018 (n=2) | 0.01 ± 0 (n=1) |" in text
+    assert "| kw_edu | 0.00375 ± 0.0018 (n=2) | 0.01 (n=1) |" in text
     make_run(tmp_path / "plain", "run0", {"eval/reward_mse": 1.0}, curve(1.0))
     write_report(tmp_path / "plain")
     assert "results_relative_to_start" not in json.loads(

@@ -78,7 +78,7 @@ def test_an_included_reports_cells_come_first_and_count_in_the_statistics(tmp_pa
     ]
     assert doc["iqm"]["walker_walk_slippery"]["sac"]["n"] == 3
     text = out.read_text()
-    assert "| walker_walk_slippery | 945 ± 7.1 (n=2; 1 incomplete) | 700 ± 2e+02 (n=3) |" in text
+    assert "| walker_walk_slippery | 945 ± 7.1 (n=2; 1 incomplete) | 700 ± 200 (n=3) |" in text
     assert f"4 runs from `{included}`" in text and "the sweep's own runs only" in text
 
 
@@ -122,7 +122,7 @@ def test_the_console_script_takes_a_comma_separated_include(tmp_path, cli) -> No
     assert out.returncode == 2 and "no.json does not exist" in out.stderr
     out = cli("gac-report", [str(second), f"include={included}"])
     assert out.returncode == 0, out.stderr
-    assert "700 ± 2e+02 (n=3)" in out.stdout
+    assert "700 ± 200 (n=3)" in out.stdout
 
 
 def test_included_diagnostics_and_experts_join_the_sweeps(tmp_path) -> None:

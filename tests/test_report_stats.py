@@ -268,7 +268,8 @@ def test_the_report_markdown_has_the_iqm_and_improvement_tables(imitation_sweep)
     assert "| IQM [95% CI] | bc | gac (learned) |" in report
     assert "| all envs (score / expert) | " in report and "(n=10; 2 envs)" in report
     assert "(n=5; 1 diverged, 1 incomplete) |" in report  # in the IQM table too
-    assert "| P(X > Y) | bc |" in report and "| gac (learned) | " in report
+    assert "| X | Y | P(X > Y) [95% CI] | envs |" in report
+    assert "| gac (learned) | bc | " in report
     assert "![profiles](profiles.png)" in report
     assert "stratified bootstrap" in report
     doc = (imitation_sweep / "report.json").read_text()

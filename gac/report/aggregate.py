@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from gac.report import stats as report_stats
+from gac.report.formatting import grid, number
 from gac.report.runs import Summary, cell_notes, ordered_columns
 from gac.report.stats import BOOTSTRAP_REPS, BOOTSTRAP_SEED, CI_LEVEL
 
@@ -151,12 +152,18 @@ def report_statistics(summary: Summary) -> dict[str, Any]:
 
 
 def format_interval(entry: dict[str, Any], key: str = "iqm", notes: str = "") -> str:
-    """`estimate [lo, hi] (n=N; notes)`, `- (n=0; notes)` without an estimate."""
+    """`estimate [lo, hi] (n=N; notes)` (the estimate alone for one run), `- (n=0; notes)`
+    without an estimate."""
     n = f"n={entry['n']}" + (f"; {notes}" if notes else "")
     if entry[key] is None:
         return f"- ({n})"
+    if entry["n"] == 1:
+        return f"{number(entry[key])} ({n})"
     lo, hi = entry["ci"]
-    return f"{entry[key]:.4g} [{lo:.4g}, {hi:.4g}] ({n})"
+    return f"{number(entry[key])} [{number(lo)}, {number(hi)}] ({n})"
+
+
+AGGREGATE_ROW = "all envs (score / expert)"
 
 
 def iqm_markdown(summary: Summary, stats: dict[str, Any]) -> str:
@@ -164,27 +171,27 @@ def iqm_markdown(summary: Summary, stats: dict[str, Any]) -> str:
     envs = sorted({e for e, _ in summary.cells})
     algos = ordered_columns({a for _, a in summary.cells})
     level = f"{CI_LEVEL:.0%}"
+    aggregate = stats.get("aggregate")
+    rows = envs + ([AGGREGATE_ROW] if aggregate is not None and aggregate["envs"] else [])
+
+    def cell(env: str, algo: str) -> str:
+        if env == AGGREGATE_ROW:
+            entry = aggregate["iqm"][algo]
+            return format_interval(entry, notes=f"{len(entry['envs'])} envs")
+        entry = stats["iqm"][env].get(algo)
+        return (
+            format_interval(entry, notes=cell_notes(summary.cells.get((env, algo))))
+            if entry
+            else "-"
+        )
+
     lines = [
         f"Interquartile mean (IQM: mean of the middle 50% of the counted runs' final values) "
         f"[{level} CI: stratified bootstrap, {BOOTSTRAP_REPS} resamples of the runs within "
         f"each env, seed {BOOTSTRAP_SEED}]:",
         "",
-        f"| IQM [{level} CI] | " + " | ".join(algos) + " |",
-        "|---" * (len(algos) + 1) + "|",
+        *grid(f"IQM [{level} CI]", rows, algos, cell),
     ]
-    for env in envs:
-        cells = []
-        for algo in algos:
-            cell, entry = summary.cells.get((env, algo)), stats["iqm"][env].get(algo)
-            cells.append(format_interval(entry, notes=cell_notes(cell)) if entry else "-")
-        lines.append(f"| {env} | " + " | ".join(cells) + " |")
-    aggregate = stats.get("aggregate")
-    if aggregate is not None and aggregate["envs"]:
-        cells = []
-        for algo in algos:
-            entry = aggregate["iqm"][algo]
-            cells.append(format_interval(entry, notes=f"{len(entry['envs'])} envs"))
-        lines.append("| all envs (score / expert) | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n" + "\n" + normalization_markdown(aggregate)
 
 
@@ -210,32 +217,34 @@ def normalization_markdown(aggregate: dict[str, Any] | None) -> str:
 
 
 def improvement_markdown(stats: dict[str, Any], summary: Summary) -> str:
-    """The table of P(row > column) [95% CI] for the gac columns ("" without one)."""
+    """P(X > Y) [95% CI] for each gac column X against each other column Y that shares an env
+    with it, one pair per row ("" without such a pair); the pairs without a common env are
+    counted, not listed."""
     doc = stats.get("probability_of_improvement")
     if not doc:
         return ""
-    others = sorted({o for pairs in doc.values() for o in pairs})
     lower = sorted({m for m in summary.metric_names.values() if lower_is_better(m)})
     better = f" (lower {', '.join(lower)} is better)" if lower else ""
-    lines = [
-        "Probability of improvement P(row > column): the chance that a counted run of the row "
-        f"beats one of the column on the same env{better}, ties counting 1/2, averaged over "
-        f"the envs where both have runs [{CI_LEVEL:.0%} CI: stratified bootstrap]:",
-        "",
-        "| P(X > Y) | " + " | ".join(others) + " |",
-        "|---" * (len(others) + 1) + "|",
-    ]
+    rows, apart = [], 0
     for gac, pairs in doc.items():
-        cells = []
-        for other in others:
-            entry = pairs.get(other)
-            if entry is None:
-                cells.append("-")
-            elif entry["probability"] is None:
-                cells.append("- (no common env)")
-            else:
-                lo, hi = entry["ci"]
-                envs = len(entry["envs"])
-                cells.append(f"{entry['probability']:.2f} [{lo:.2f}, {hi:.2f}] ({envs} envs)")
-        lines.append(f"| {gac} | " + " | ".join(cells) + " |")
+        for other, entry in sorted(pairs.items()):
+            if entry["probability"] is None:
+                apart += 1
+                continue
+            lo, hi = entry["ci"]
+            interval = f"{entry['probability']:.2f} [{lo:.2f}, {hi:.2f}]"
+            rows.append(f"| {gac} | {other} | {interval} | {len(entry['envs'])} |")
+    if not rows:
+        return ""
+    lines = [
+        "Probability of improvement P(X > Y): the chance that a counted run of X "
+        f"beats one of Y on the same env{better}, ties counting 1/2, averaged over "
+        f"the envs where both have runs [{CI_LEVEL:.0%} CI: stratified bootstrap]"
+        + (f"; {apart} pairs without a common env are left out" if apart else "")
+        + ":",
+        "",
+        "| X | Y | P(X > Y) [95% CI] | envs |",
+        "|---|---|---|---|",
+        *rows,
+    ]
     return "\n".join(lines) + "\n"

@@ -36,6 +36,7 @@ import numpy as np
 
 from gac.checkpoint import read_json_object
 from gac.inference import Z_95
+from gac.report.formatting import number
 from gac.run_dir import THETA_FILE
 
 
@@ -196,7 +197,7 @@ def _share(values: list[float | None]) -> str:
 
 
 def _fmt(value: float | None) -> str:
-    return "-" if value is None else f"{value:.3g}"
+    return "-" if value is None else number(value, 3)
 
 
 def estimates_markdown(doc: dict[str, dict[str, Any]]) -> str:

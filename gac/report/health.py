@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from gac.report.formatting import number
 from gac.report.runs import Run
 
 LOSS, NORM, SKIPPED = (
@@ -69,11 +70,11 @@ def health_markdown(entries: list[dict[str, Any]]) -> str:
     ]
     for e in entries:
         ratio = "-" if e["loss_max_ratio"] is None else f"{e['loss_max_ratio']:.0f}"
-        norm = "-" if e["target_norm_max"] is None else f"{e['target_norm_max']:.1f}"
+        norm = "-" if e["target_norm_max"] is None else number(e["target_norm_max"])
         skipped = "-" if e["reward_steps_skipped"] is None else f"{e['reward_steps_skipped']:.0f}"
         lines.append(
-            f"| {e['run']} | {e['status']} | {e['last_step']} | {e['loss_median']:.4f} | "
-            f"{e['loss_max']:.4g} ({e['loss_max_step']}) | {ratio} | {e['rows_above_20x']} | "
+            f"| {e['run']} | {e['status']} | {e['last_step']} | {number(e['loss_median'])} | "
+            f"{number(e['loss_max'])} ({e['loss_max_step']}) | {ratio} | {e['rows_above_20x']} | "
             f"{e['rows_above_100x']} | {norm} | {skipped} |"
         )
     return "\n".join(lines) + "\n"

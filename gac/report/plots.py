@@ -41,10 +41,18 @@ def _pyplot():
 
 
 def _save(fig, ax, title: str, path: Path) -> Path:
-    """Title, legend and layout of a report figure, written to `path` (PNG, 120 dpi), closed."""
+    """Title, legend and layout of a report figure, written to `path` (PNG, 120 dpi), closed.
+
+    The legend goes below the axes (outside them, so no curve is hidden by it), the figure
+    growing with the number of entries."""
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.set_figheight(fig.get_figheight() + 0.18 * len(labels))
+        fig.legend(handles, labels, fontsize=7, loc="lower center", frameon=False)
+        fig.tight_layout(rect=(0, 0.18 * len(labels) / fig.get_figheight(), 1, 1))
+    else:
+        fig.tight_layout()
     fig.savefig(path, dpi=120)
     _pyplot().close(fig)
     return path

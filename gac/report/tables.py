@@ -106,6 +106,7 @@ from gac.report.aggregate import (
     report_statistics,
 )
 from gac.report.estimates import estimates_markdown
+from gac.report.formatting import grid, mean_std, number
 from gac.report.plots import (
     plot_curves,
     plot_demos,
@@ -133,17 +134,9 @@ from gac.variants import step_label
 EXPERT_LABEL = "expert (demos)"
 
 
-def mean_std(values: list[float]) -> str:
-    """`mean ± std` (sample std; 0 for one value), `-` without values."""
-    if not values:
-        return "-"
-    std = np.std(values, ddof=1) if len(values) > 1 else 0.0
-    return f"{np.mean(values):.4g} ± {std:.2g}"
-
-
 def format_stats(values: list[float], notes: str = "") -> str:
-    """`mean ± std (n=N)` (see `mean_std`), `- (n=0)` without values; `notes` are appended
-    after `; `."""
+    """`mean ± std (n=N)` (see `gac.report.formatting.mean_std`: the value alone for one run),
+    `- (n=0)` without values; `notes` are appended after `; `."""
     n = f"n={len(values)}" + (f"; {notes}" if notes else "")
     return f"{mean_std(values)} ({n})"
 
@@ -156,18 +149,19 @@ def format_cell(cell: Cell | None) -> str:
 
 
 def markdown_table(summary: Summary, metric_name: str) -> str:
-    """The table: a row per env, a column per algo (and the expert column when present)."""
+    """The table: a row per env, a column per algo (and the expert column when present);
+    on its side when there are many columns and few envs (`gac.report.formatting.grid`)."""
     envs = sorted({e for e, _ in summary.cells} | set(summary.expert))
     algos = ordered_columns({a for _, a in summary.cells})
     columns = algos + ([EXPERT_LABEL] if summary.expert else [])
-    lines = [f"| {metric_name} | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
-    for env in envs:
-        cells = [format_cell(summary.cells.get((env, algo))) for algo in algos]
-        if summary.expert:
+
+    def cell(env: str, column: str) -> str:
+        if column == EXPERT_LABEL:
             expert = summary.expert.get(env)
-            cells.append(format_stats(expert) if expert else "-")
-        lines.append(f"| {env} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+            return format_stats(expert) if expert else "-"
+        return format_cell(summary.cells.get((env, column)))
+
+    return "\n".join(grid(metric_name, envs, columns, cell)) + "\n"
 
 
 def per_cell_markdown(title: str, values: Mapping[tuple[str, str], list[float | None]]) -> str:
@@ -177,14 +171,12 @@ def per_cell_markdown(title: str, values: Mapping[tuple[str, str], list[float | 
     algos = ordered_columns({algo for _, algo in values})
     if not envs:
         return ""
-    lines = [title, "", "| | " + " | ".join(algos) + " |", "|---" * (len(algos) + 1) + "|"]
-    for env in envs:
-        cells = []
-        for algo in algos:
-            counted = [v for v in values.get((env, algo), []) if v is not None]
-            cells.append(format_stats(counted) if counted else "-")
-        lines.append(f"| {env} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+
+    def cell(env: str, algo: str) -> str:
+        counted = [v for v in values.get((env, algo), []) if v is not None]
+        return format_stats(counted) if counted else "-"
+
+    return "\n".join([title, "", *grid("", envs, algos, cell)]) + "\n"
 
 
 def last3_markdown(summary: Summary) -> str:
@@ -211,7 +203,7 @@ def describe_exclusion(entry: dict[str, Any]) -> str:
     elif entry["status"] == FINISHED:
         why = f"finished without {entry['missing_metric']}"
     elif "last_step" in entry:
-        why = f"{entry['status']} (last logged {entry['last_value']:.4g} at step {entry['last_step']})"
+        why = f"{entry['status']} (last logged {number(entry['last_value'])} at step {entry['last_step']})"
     else:
         why = entry["status"]
     return f"- `{entry['run']}` ({entry['env']}, {entry['algo']}): {why}"
@@ -248,7 +240,7 @@ def sources_markdown(summary: Summary) -> str:
     for (env, algo), entries in sorted(summary.sources.items()):
         for run in sorted(entries):
             e = entries[run]
-            ret = "-" if e["return"] is None else f"{float(e['return']):.1f}"
+            ret = "-" if e["return"] is None else number(float(e["return"]))
             fields = [env, algo, run, e["env"], e["algo"], e["num_demos"], ret]
             lines.append("| " + " | ".join("-" if f is None else str(f) for f in fields) + " |")
     return "\n".join(lines) + "\n"
