@@ -36,6 +36,7 @@ from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.errors import UserError
 from gac.experts import load_expert_policy, resolve_recorded_file
+from gac.report.stats import correlation
 from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.transfer_run import source_reward_file
 
@@ -49,11 +50,6 @@ def average_ranks(values: np.ndarray) -> np.ndarray:
     _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
     upper = np.cumsum(counts) - 1.0
     return (upper - (counts - 1) / 2.0)[inverse.reshape(-1)]
-
-
-def correlation(a: np.ndarray, b: np.ndarray) -> float:
-    """Pearson correlation of two equal-length arrays; NaN when either is constant."""
-    return float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 < b.std() else float("nan")
 
 
 def band_masks(true: np.ndarray, bands: tuple[float, ...]) -> list[tuple[float, float, np.ndarray]]:

@@ -11,7 +11,9 @@ statistical precipice"), implemented with numpy from the definitions, following 
 - `probability_of_improvement`: P(X > Y), the mean over tasks of the Mann-Whitney U statistic
   over `n * m` (ties count 1/2), with a bootstrap interval resampling the runs of X and of Y
   independently within each task;
-- `mean_ci`: a (vectorised) bootstrap interval of a plain mean, for learning-curve bands.
+- `mean_ci`: a (vectorised) bootstrap interval of a plain mean, for learning-curve bands;
+- `correlation`: Pearson's r of two samples (NaN when either is constant: it is undefined), the
+  one the runs log (`eval/reward_corr_*`) and `gac-reward-probe` reports.
 
 Randomness comes only from `np.random.default_rng(seed)`: a result is a function of its inputs
 (tasks in the mapping's order) and the seed.
@@ -35,6 +37,17 @@ DEFAULT_ALPHA = 0.05
 CI_LEVEL = 1 - DEFAULT_ALPHA
 BOOTSTRAP_REPS = DEFAULT_REPS
 BOOTSTRAP_SEED = 0
+
+
+def correlation(a: ArrayLike, b: ArrayLike) -> float:
+    """Pearson correlation of two equal-length samples; NaN when either is constant (the
+    metrics logger writes it as null)."""
+    a, b = np.asarray(a, dtype=np.float64).ravel(), np.asarray(b, dtype=np.float64).ravel()
+    if a.shape != b.shape:
+        raise ValueError(f"correlation needs samples of one length; got {a.size} and {b.size}")
+    if not (a.std() > 0 and b.std() > 0):
+        return float("nan")
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 class Interval(NamedTuple):

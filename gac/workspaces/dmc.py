@@ -30,6 +30,7 @@ cadence, earlier runs) resumes at an episode start.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from functools import partial
@@ -63,6 +64,7 @@ from gac.experts import (
 )
 from gac.guard import check_metrics
 from gac.logging import show_progress
+from gac.report.stats import correlation
 from gac.resolvers import steps_of
 from gac.run_dir import (
     REWARD_FILE,
@@ -78,11 +80,10 @@ EVAL_SEED_OFFSET = 100_000
 DEMO_SEED_OFFSET = 200_000
 
 
-def pearson(a: torch.Tensor, b: torch.Tensor) -> float:
-    """Pearson correlation of two `[N]` tensors (0 when either is constant)."""
-    if a.std() == 0 or b.std() == 0:
-        return 0.0
-    return float(torch.corrcoef(torch.stack([a, b]))[0, 1])
+def defined(value: float) -> float | None:
+    """`value`, or None where it is undefined (NaN: a constant reward has no correlation), so
+    the metrics say null rather than tripping the divergence check."""
+    return None if math.isnan(value) else value
 
 
 class DMCWorkspace(Workspace):
@@ -437,7 +438,7 @@ class DMCWorkspace(Workspace):
             metrics.update({f"eval/q_gradient_{k}": v for k, v in check.items()})
         return metrics
 
-    def reward_correlation(self, step: int, num: int = 10_000, chunk: int = 500) -> float:
+    def reward_correlation(self, step: int, num: int = 10_000, chunk: int = 500) -> float | None:
         """Pearson correlation of the learned r_theta(x, a) with the true reward on `num`
         replay transitions (every policy the run has had; its own RNG, so training is
         unaffected), scored `chunk` at a time (pixels: 500 stacks are 127 MB as float). A
@@ -449,11 +450,11 @@ class DMCWorkspace(Workspace):
             n = min(chunk, min(num, len(self.replay)) - start)
             batch = self.replay.sample(n, rng, self.device)
             with torch.no_grad():
-                learned.append(reward(batch.obs, batch.action).flatten().double())
+                learned.append(reward(batch.obs, batch.action).flatten().double().cpu())
             true.append(batch.reward.flatten().double())
-        return pearson(torch.cat(learned), torch.cat(true))
+        return defined(correlation(torch.cat(learned).numpy(), torch.cat(true).cpu().numpy()))
 
-    def demos_reward_correlation(self, demos: Demonstrations, chunk: int = 500) -> float:
+    def demos_reward_correlation(self, demos: Demonstrations, chunk: int = 500) -> float | None:
         """Pearson correlation of the learned r_theta(x, a) with the true reward recorded in
         the demonstrations it was learned from (every step of every episode kept): how well
         the reward ranks the expert's own steps."""
@@ -463,7 +464,9 @@ class DMCWorkspace(Workspace):
             action = demos.action[start : start + chunk].to(self.device)
             with torch.no_grad():
                 learned.append(reward(obs, action).flatten().double().cpu())
-        return pearson(torch.cat(learned), demos.reward.flatten().double())
+        return defined(
+            correlation(torch.cat(learned).numpy(), demos.reward.flatten().double().numpy())
+        )
 
     # ----- commands on a trained run --------------------------------------------------------
     def evaluate(self, num_episodes: int) -> dict[str, Any]:

@@ -5,6 +5,7 @@ replay, and gac-report's "Reward quality" table beside the source's own return."
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -83,11 +84,16 @@ def test_reward_correlation_on_the_source_demonstrations_is_pearson(tmp_path, ga
     assert -1.0 <= source_final["eval/reward_corr_demos"] <= 1.0
 
 
-def test_a_constant_reward_has_correlation_zero_not_nan() -> None:
-    from gac.workspaces.dmc import pearson
+def test_a_constant_reward_has_no_correlation_and_it_is_logged_as_null() -> None:
+    from gac.logging import _plain
+    from gac.report.stats import correlation
 
-    assert pearson(torch.ones(5, dtype=torch.float64), torch.arange(5.0).double()) == 0.0
-    assert pearson(torch.arange(5.0).double(), 2 * torch.arange(5.0).double()) == pytest.approx(1)
+    assert math.isnan(correlation(np.ones(5), np.arange(5.0)))
+    assert _plain(correlation(np.ones(5), np.arange(5.0))) is None
+    assert correlation(np.arange(5.0), 2 * np.arange(5.0)) == pytest.approx(1)
+    assert correlation(np.arange(5.0), -np.arange(5.0)) == pytest.approx(-1)
+    with pytest.raises(ValueError, match="one length"):
+        correlation(np.arange(5.0), np.arange(4.0))
 
 
 def test_the_report_puts_the_reopt_return_beside_the_source_return(tmp_path, gac_source) -> None:
