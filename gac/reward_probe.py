@@ -34,6 +34,7 @@ from gac.algos.transfer import load_source_reward, source_config
 from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
+from gac.envs.rollout import run_episode
 from gac.errors import UserError
 from gac.experts import load_expert_policy, resolve_recorded_file
 from gac.report.stats import correlation
@@ -125,18 +126,15 @@ def learned_reward(reward: nn.Module, obs: np.ndarray, action: np.ndarray) -> np
 
 
 def rollout(env_cfg: dict[str, Any], policy: Policy, num_steps: int, seed: int):
-    """`(obs [T, D], action [T, A], reward [T])` of `policy` from one reset of the env."""
+    """`(obs [T, D], action [T, A], reward [T])` of `policy` for `num_steps` steps from a reset
+    of the env, resetting it whenever an episode ends."""
     env = make_env(env_cfg["domain"], env_cfg["task"], seed, perturb=env_cfg.get("perturb"))
-    step = env.reset()
     obs, actions, rewards = [], [], []
-    for _ in range(num_steps):
-        if step.last():
-            step = env.reset()
-        action = policy(step.observation)
-        obs.append(step.observation)
-        actions.append(action)
-        step = env.step(action)
-        rewards.append(step.reward)
+    while len(actions) < num_steps:
+        episode = run_episode(env, policy, max_steps=num_steps - len(actions))
+        obs += episode.obs[:-1]
+        actions += episode.action
+        rewards += episode.reward
     return np.stack(obs), np.stack(actions), np.asarray(rewards)
 
 

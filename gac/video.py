@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from gac.envs.rollout import run_episode
+
 
 def physics_of(env):
     """The dm_control physics at the bottom of a wrapper chain (ValueError if there is none)."""
@@ -35,17 +37,12 @@ def record_episodes(
     """Frames `[H, W, 3]` uint8 (the first `max_frames`) and the episodes' returns."""
     physics = physics_of(env)
     frames: list[np.ndarray] = []
-    returns: list[float] = []
-    for _ in range(num_episodes):
-        time_step, total = env.reset(), 0.0
-        while True:
-            if max_frames is None or len(frames) < max_frames:
-                frames.append(physics.render(height=size, width=size, camera_id=camera_id))
-            if time_step.last():
-                break
-            time_step = env.step(act(time_step.observation))
-            total += float(time_step.reward)
-        returns.append(total)
+
+    def render(_: object) -> None:
+        if max_frames is None or len(frames) < max_frames:
+            frames.append(physics.render(height=size, width=size, camera_id=camera_id))
+
+    returns = [run_episode(env, act, observe=render).total_reward for _ in range(num_episodes)]
     return frames, returns
 
 

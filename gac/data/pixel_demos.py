@@ -28,6 +28,7 @@ from gac.data.demos import Demonstrations
 from gac.envs import wrappers
 from gac.envs.configs import load_env_config
 from gac.envs.dmc import make_env, unwrapped
+from gac.envs.rollout import run_episode
 from gac.errors import UserError
 
 # A deterministic state policy: flattened state obs[D] float32 -> action[A] in [-1, 1].
@@ -111,14 +112,9 @@ def rollout_pixel_episode(
     """One episode of `policy` acting on states in the pixel env `env` (from its reset to its
     time limit, or `max_steps` agent steps when given; a cut is not a terminal: discount 1)."""
     read_state = state_reader(env)
-    time_step = env.reset()
-    obs, action, reward, discount = [time_step.observation], [policy(read_state())], [], []
-    while not time_step.last() and (max_steps is None or len(reward) < max_steps):
-        time_step = env.step(action[-1])
-        obs.append(time_step.observation)
-        action.append(policy(read_state()))
-        reward.append(time_step.reward)
-        discount.append(time_step.discount)
+    episode = run_episode(env, lambda _: policy(read_state()), max_steps)
+    action = [*episode.action, policy(read_state())]  # a_T at x_T, not taken
+    obs, reward, discount = episode.obs, episode.reward, episode.discount
     return PixelEpisode(
         obs=np.stack(obs),
         action=np.stack(action).astype(np.float32),

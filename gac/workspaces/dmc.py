@@ -51,6 +51,7 @@ from gac.data.frame_replay import FrameStackReplay
 from gac.data.pixel_demos import PixelProtocol, pixel_protocol
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
+from gac.envs.rollout import Episode, run_episode
 from gac.errors import UserError
 from gac.experts import (
     ACTOR_FILE,
@@ -397,23 +398,11 @@ class DMCWorkspace(Workspace):
             return int(rl.num_final_eval_episodes)
         return int(rl.num_eval_episodes)
 
-    def rollout(self, env, num_episodes: int, sample: bool = False) -> list[dict[str, Any]]:
+    def rollout(self, env, num_episodes: int, sample: bool = False) -> list[Episode]:
         """Episodes of the agent in `env` (deterministic actions, or sampled from pi when
-        `sample`); per step obs, action, reward, discount."""
-        episodes = []
-        for _ in range(num_episodes):
-            time_step = env.reset()
-            steps: dict[str, list] = {"obs": [], "action": [], "reward": [], "discount": []}
-            while not time_step.last():
-                action = self.agent.act(time_step.observation, eval_mode=not sample)
-                steps["obs"].append(time_step.observation)
-                steps["action"].append(action)
-                time_step = env.step(action)
-                steps["reward"].append(time_step.reward)
-                steps["discount"].append(time_step.discount)
-            steps["obs"].append(time_step.observation)  # the final x_T
-            episodes.append(steps)
-        return episodes
+        `sample`), each a `gac.envs.rollout.Episode`."""
+        act = partial(self.agent.act, eval_mode=not sample)
+        return [run_episode(env, act) for _ in range(num_episodes)]
 
     def run_eval(self, num_episodes: int, step: int) -> dict[str, float]:
         """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`; for
@@ -422,7 +411,7 @@ class DMCWorkspace(Workspace):
         direction on k sampled episodes (`eval/q_gradient_direction_cosine`, ...; their actions
         draw on torch's RNG, so a run with the check is not bit-identical to one without)."""
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET + step)
-        returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
+        returns = [ep.total_reward for ep in self.rollout(env, num_episodes)]
         metrics = {
             "eval/episode_reward": float(np.mean(returns)),
             "eval/episode_reward_std": float(np.std(returns)),
@@ -473,7 +462,7 @@ class DMCWorkspace(Workspace):
         """Mean and std of the true return of the trained policy (deterministic actions)."""
         step = self.load_policy()
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)
-        returns = [float(np.sum(ep["reward"])) for ep in self.rollout(env, num_episodes)]
+        returns = [ep.total_reward for ep in self.rollout(env, num_episodes)]
         return {
             "env": self.cfg.env.name,
             "algo": self.cfg.algo.name,
@@ -518,8 +507,8 @@ class DMCWorkspace(Workspace):
         """(obs `[T, D]`, action `[T, A]`) float32 tensors of episodes with actions ~ pi."""
         return [
             (
-                torch.as_tensor(np.asarray(ep["obs"][:-1]), dtype=torch.float32),
-                torch.as_tensor(np.asarray(ep["action"]), dtype=torch.float32),
+                torch.as_tensor(np.asarray(ep.obs[:-1]), dtype=torch.float32),
+                torch.as_tensor(np.asarray(ep.action), dtype=torch.float32),
             )
             for ep in self.rollout(env, num_episodes, sample=True)
         ]
@@ -533,12 +522,12 @@ class DMCWorkspace(Workspace):
         step = self.load_policy()
         env = self.make_env(int(self.cfg.seed) + DEMO_SEED_OFFSET)
         episodes = self.rollout(env, num_episodes)
-        obs = np.concatenate([np.stack(ep["obs"][:-1]) for ep in episodes])
-        next_obs = np.concatenate([np.stack(ep["obs"][1:]) for ep in episodes])
-        action = np.concatenate([np.stack(ep["action"]) for ep in episodes])
+        obs = np.concatenate([np.stack(ep.obs[:-1]) for ep in episodes])
+        next_obs = np.concatenate([np.stack(ep.obs[1:]) for ep in episodes])
+        action = np.concatenate([np.stack(ep.action) for ep in episodes])
         next_action = np.concatenate(
             [
-                np.stack([*ep["action"][1:], self.agent.act(ep["obs"][-1], eval_mode=True)])
+                np.stack([*ep.action[1:], self.agent.act(ep.obs[-1], eval_mode=True)])
                 for ep in episodes
             ]
         )
@@ -546,14 +535,12 @@ class DMCWorkspace(Workspace):
             env_name=str(self.cfg.env.name),
             obs=torch.as_tensor(obs),
             action=torch.as_tensor(action, dtype=torch.float32),
-            reward=torch.as_tensor(np.concatenate([ep["reward"] for ep in episodes])).float(),
+            reward=torch.as_tensor(np.concatenate([ep.reward for ep in episodes])).float(),
             next_obs=torch.as_tensor(next_obs),
             next_action=torch.as_tensor(next_action, dtype=torch.float32),
-            discount=torch.as_tensor(np.concatenate([ep["discount"] for ep in episodes])).float(),
-            episode_lengths=torch.tensor([len(ep["action"]) for ep in episodes]),
-            episode_returns=torch.tensor(
-                [float(np.sum(ep["reward"])) for ep in episodes], dtype=torch.float64
-            ),
+            discount=torch.as_tensor(np.concatenate([ep.discount for ep in episodes])).float(),
+            episode_lengths=torch.tensor([len(ep.action) for ep in episodes]),
+            episode_returns=torch.tensor([ep.total_reward for ep in episodes], dtype=torch.float64),
             metadata={
                 "source_run": str(self.run_dir),
                 "checkpoint_step": step,
