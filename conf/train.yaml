@@ -1,5 +1,6 @@
 # gac-train: one entry point for every environment family and algorithm.
 #   gac-train env=<name> algo=<name> score=<exact|learned> [seed=..] [num_steps=..]
+# Types and ranges of the keys below and of rl, score, env and algo.dmc: gac/schema.py.
 defaults:
   - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning);
                           # DMC env configs override it to learned (before env, so they can)

@@ -1,77 +1,33 @@
 """The settings a user types, checked before a run builds or writes anything.
 
-`validate_config(cfg, explicit)` checks one typed schema: integers are integers (`seed=1.5` and
-`rl.batch_size=abc` are refused, not truncated or met 100 steps in), counts and sizes are
-positive, rates lie in their ranges, the device exists on this machine, named files exist.
+`validate_config(cfg, explicit)` checks the config against the typed schemas of `gac.schema`
+(dataclasses held by Hydra's ConfigStore): `check_schema` walks their fields, so integers are
+integers (`seed=1.5` and `rl.batch_size=abc` are refused, not truncated or met 100 steps in),
+counts and sizes are positive, rates lie in their ranges and choices are among theirs; then the
+device exists on this machine, combinations of settings can run and named files exist.
 Every mistake is a `UserError` naming the key, so `gac-*` print it as one line and exit 2;
 an error raised anywhere else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import types
+import typing
 from pathlib import Path
 from typing import Any
 
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from gac.conf_dir import CONF_DIR
-from gac.data.demos import DEMO_SELECTIONS
 from gac.errors import UserError
 from gac.experts import resolve_recorded_file
 from gac.resolvers import steps_of
+from gac.schema import TrainSchema
 
 _ABSENT = object()
-
-# key: least value (integers; a key absent from the composed config is not checked).
-INTEGERS: dict[str, int] = {
-    "num_steps": 1,
-    "num_demos": 1,
-    "num_threads": 1,
-    "env.log_every_steps": 1,
-    "env.checkpoint_every_steps": 1,
-    "env.eval_every_steps": 1,
-    "env.num_demos": 1,
-    "rl.batch_size": 1,
-    "env.horizon": 1,
-    "rl.seed_steps": 0,
-    "rl.replay_capacity": 1,
-    "rl.hidden_dim": 1,
-    "rl.hidden_depth": 0,
-    "rl.eval_every_steps": 1,
-    "rl.num_eval_episodes": 1,
-    "rl.num_final_eval_episodes": 0,
-    "rl.log_every_steps": 1,
-    "rl.checkpoint_every_steps": 1,
-    "rl.target_update_every_steps": 1,
-    "rl.actor_update_every_steps": 1,
-    "rl.q_gradient_check_rollouts": 0,
-    "rl.reward_snapshot_every_steps": 1,
-    "score.batch_size": 1,
-    "algo.dmc.reward_update_every_steps": 1,
-    "algo.dmc.sac.actor_update_every_steps": 1,
-    "score.target_update_every": 1,
-    "score.hidden_dim": 1,
-    "algo.dmc.initial_batch_size": 1,
-    "algo.dmc.warmup_updates": 0,
-    "score.guard.patience": 1,
-    "score.guard.window": 1,
-    "score.guard.min_history": 1,
-}
-# key: (low, high, low inclusive): real numbers in a range.
-REALS: dict[str, tuple[float, float, bool]] = {
-    "rl.lr": (0.0, math.inf, False),
-    "rl.tau": (0.0, 1.0, False),
-    "rl.discount": (0.0, 1.0, False),
-    "rl.init_temperature": (0.0, math.inf, False),
-    "score.alpha_g": (0.0, 1.0, False),
-    "algo.dmc.reward_lr": (0.0, math.inf, True),
-    "score.lr_q_gradient": (0.0, math.inf, False),
-    "score.guard.factor": (1.0, math.inf, False),
-    "algo.dmc.past_learner_weight": (0.0, math.inf, True),
-}
-BOOLEANS = ("rl.save_replay",)
 DEVICE_TYPES = ("cpu", "cuda", "mps")
 
 
@@ -103,6 +59,71 @@ def real(value: Any, name: str, low: float, high: float, low_inclusive: bool) ->
         bracket = "[" if low_inclusive else "("
         raise UserError(f"{name} must be a number in {bracket}{low}, {high}]; got {value!r}")
     return float(value)
+
+
+def _one_of(choices: tuple[Any, ...]) -> str:
+    """`true, false or auto`; `one of first, random`."""
+    words = [str(c).lower() if isinstance(c, bool) else str(c) for c in choices]
+    if any(isinstance(c, bool) for c in choices):
+        return ", ".join(words[:-1]) + " or " + words[-1]
+    return "one of " + ", ".join(words)
+
+
+def check_value(value: Any, name: str, kind: Any, bounds: typing.Mapping[str, Any]) -> Any:
+    """`value` checked against a schema field's type `kind` and its metadata `bounds` (`ge`,
+    `gt`, `le`, `choices`), else UserError naming `name`; an int field's value as an int."""
+    union = (
+        typing.get_args(kind) if typing.get_origin(kind) in (typing.Union, types.UnionType) else ()
+    )
+    if value is None and type(None) in union:
+        return value  # `X | None`: null is one of its values
+    kinds = [k for k in union if k is not type(None)] if union else [kind]
+    if "choices" in bounds:
+        if not any(type(value) is type(c) and value == c for c in bounds["choices"]):
+            raise UserError(f"{name} must be {_one_of(bounds['choices'])}; got {value!r}")
+        return value
+    if len(kinds) != 1 or kinds[0] is Any:
+        return value
+    kind = kinds[0]
+    if kind is int:
+        return integer(value, name, bounds.get("ge", 1))
+    if kind is float:
+        low, low_inclusive = (bounds["ge"], True) if "ge" in bounds else (bounds.get("gt"), False)
+        if low is None:
+            low, low_inclusive = -math.inf, True
+        return real(value, name, low, bounds.get("le", math.inf), low_inclusive)
+    if kind is bool and not isinstance(value, bool):
+        raise UserError(f"{name} must be true or false; got {value!r}")
+    if kind is str and not isinstance(value, str):
+        raise UserError(f"{name} must be a string; got {value!r}")
+    if typing.get_origin(kind) is list:
+        if not isinstance(value, ListConfig | list):
+            raise UserError(f"{name} must be a list; got {value!r}")
+        (item,) = typing.get_args(kind) or (Any,)
+        for i, element in enumerate(value):
+            check_value(element, f"{name}[{i}]", item, {})
+    return value
+
+
+def check_schema(cfg: DictConfig, schema: type = TrainSchema, prefix: str = "") -> None:
+    """Check each key a field of `schema` (a `gac.schema` dataclass, its sections recursively)
+    names in `cfg`: its type and the range beside it. A key the config lacks or leaves `???`
+    is not checked here (`_check_missing` names a required one); an integral float given to an
+    int field (`1e5`) becomes the int."""
+    hints = typing.get_type_hints(schema)
+    for spec in dataclasses.fields(schema):
+        key = f"{prefix}{spec.name}"
+        value = _get(cfg, key)
+        if value is _ABSENT:
+            continue
+        kind = hints[spec.name]
+        if dataclasses.is_dataclass(kind):
+            if isinstance(value, DictConfig):
+                check_schema(cfg, kind, f"{key}.")
+            continue
+        checked = check_value(value, key, kind, spec.metadata)
+        if isinstance(value, float) and isinstance(checked, int):
+            OmegaConf.update(cfg, key, checked)
 
 
 def check_device(value: Any) -> torch.device:
@@ -193,11 +214,6 @@ def _check_rules(cfg: DictConfig) -> None:
             f"algo={algo} does not run on env={_get(cfg, 'env.name')} (a {family} env); the "
             f"algorithms for {family} envs are {', '.join(algorithms_for(str(family)))}"
         )
-    selection = _get(cfg, "demo_selection")
-    if selection not in (_ABSENT, None) and selection not in DEMO_SELECTIONS:
-        raise UserError(
-            f"demo_selection must be one of {', '.join(DEMO_SELECTIONS)}; got {selection!r}"
-        )
     score = _get(cfg, "score.name")
     if algo == "gac" and family == "dmc" and score not in ("learned", _ABSENT):
         raise UserError(
@@ -219,9 +235,7 @@ def _check_rules(cfg: DictConfig) -> None:
             )
     until = _get(cfg, "algo.dmc.reward_update_until")
     if family == "dmc" and until not in (_ABSENT, None):
-        step = steps_of(
-            int(cfg.num_steps), real(until, "algo.dmc.reward_update_until", 0, math.inf, False)
-        )
+        step = steps_of(int(cfg.num_steps), float(until))  # a number > 0: check_schema's
         if step > int(cfg.num_steps):
             raise UserError(
                 f"the reward would never freeze: algo.dmc.reward_update_until={until} is step "
@@ -255,26 +269,9 @@ def validate_config(cfg: DictConfig, explicit: set[str] | None = None) -> None:
     `explicit`: the keys set on the command line; `demos=` / `num_demos=` typed for an
     algorithm that takes no demonstrations is an error (an experiment preset's, as in the
     Table 2 sweep's SAC column, is not: it is simply unused). None: check every key."""
-    seed = _get(cfg, "seed")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise UserError(f"seed must be an integer >= 0; got {seed!r}")
-    for key, least in INTEGERS.items():
-        value = _get(cfg, key)
-        if value not in (None, _ABSENT):
-            integer(value, key, least)
-    cfg.num_steps = integer(cfg.num_steps, "num_steps")
-    for key, bounds in REALS.items():
-        value = _get(cfg, key)
-        if value not in (None, _ABSENT):
-            real(value, key, *bounds)
-    for key in BOOLEANS:
-        value = _get(cfg, key)
-        if value is not _ABSENT and not isinstance(value, bool):
-            raise UserError(f"{key} must be true or false; got {value!r}")
-    progress = _get(cfg, "progress")
-    if progress not in (_ABSENT, None, "auto") and not isinstance(progress, bool):
-        raise UserError(f"progress must be true, false or auto; got {progress!r}")
     check_device(_get(cfg, "device") if _get(cfg, "device") is not _ABSENT else "cpu")
+    check_schema(cfg)
+    cfg.num_steps = integer(cfg.num_steps, "num_steps")
     _check_rules(cfg)
     _check_missing(cfg)
     demonstrations = takes_demonstrations(cfg)
