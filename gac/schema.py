@@ -122,7 +122,7 @@ class ScoreSchema:
     batch_size: int = count()  # transitions per Eq. 4 / Eq. 5 step
     use_score_net: bool = given()
     num_indicators: int = count(0)
-    precision: str = given()  # float32 | bfloat16
+    precision: str = choice("float32", "bfloat16", "auto")  # g_psi's matmuls (gac.score.precision)
     reward_grad: str = given()  # auto | func | closed_form
     discount: float = rate(low_inclusive=True)  # gamma of Eq. 4
     guard: GuardSchema = section(GuardSchema)

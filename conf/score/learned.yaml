@@ -14,9 +14,10 @@ num_q_updates: 1          # N_psi, Eq. 4 steps per score-learning iteration
 batch_size: 256           # transitions per Eq. 4 / Eq. 5 step
 use_score_net: false      # GAC needs only g_psi; true also trains s_omega (Eq. 5, for Eq. 9)
 num_indicators: 0         # > 0: one g_psi with a learner/expert indicator input (2 for GAC)
-precision: float32        # float32 | bfloat16: g_psi's (and s_omega's) matmuls in bf16 under autocast,
+precision: float32        # float32 | bfloat16 | auto: g_psi's (and s_omega's) matmuls in bf16 under autocast,
                           # float32 weights and outputs; GAC's dim-theta output layer several x cheaper
-                          # on AVX512-BF16 CPUs and GPUs (bench/results/algos.md)
+                          # on AVX512-BF16 CPUs and GPUs, many x dearer on AVX2-only CPUs
+                          # (bench/results/algos.md); auto: bf16 only where it measures faster here
 reward_grad: auto         # per-sample grad_theta r: auto (closed form when possible) | func | closed_form
 # gamma of Eq. 4, inherited from the environment (tabular/KW `gamma`, else the RL preset's `discount`)
 discount: ${oc.select:env.gamma,${oc.select:rl.discount,0.99}}

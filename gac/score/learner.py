@@ -11,9 +11,8 @@ Next actions a' (Eq. 4) and contrast actions (Eq. 5) come from a `policy`: a cal
 
 from __future__ import annotations
 
-import contextlib
 import copy
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any
 
 import torch
@@ -31,32 +30,25 @@ from gac.score.losses import (
     soft_update,
 )
 from gac.score.networks import QGradientNet, ScoreNet
+from gac.score.precision import matmul_precision, resolve_precision
 from gac.score.reward_grad import GradMethod, per_sample_reward_grad
 
 ActionFn = Callable[[Tensor], "Tensor | DiscreteActionDist"]
-PRECISIONS = ("float32", "bfloat16")
-
-
-@contextlib.contextmanager
-def matmul_precision(device: torch.device, precision: str) -> Iterator[None]:
-    """Run the network passes inside in `precision`: "float32" as they are, "bfloat16" under
-    torch.autocast (bf16 matmuls with float32 accumulation and float32 master weights)."""
-    if precision == "float32":
-        yield
-        return
-    with torch.autocast(device_type=device.type, dtype=torch.bfloat16):
-        yield
+# rows of the Eq. 4 batch `precision: auto` times the output layer at (the cpu preset's 128 + 128)
+AUTO_PRECISION_ROWS = 256
 
 
 class ScoreLearner:
     """g_psi (with target bar g_psi, mixing rate alpha_g every `target_update_every` Eq. 4
     steps: the authors' GAC mixes 0.005 every 2) and the optional score network s_omega.
 
-    `precision`: "float32" (default) or "bfloat16": the networks' matmuls (forward, target and
-    backward passes) in bf16 under autocast, weights, optimizer state, losses and the returned
-    Q-gradients in float32. The dim-theta output layer is GAC's main cost, and bf16 makes it
-    several times cheaper on CPUs with AVX512-BF16/AMX and on GPUs (bench/bench_algos.py);
-    tests/score/test_ground_truth.py checks it converges to the exact Q-gradient as float32 does.
+    `precision`: "float32" (default), "bfloat16" or "auto" (`gac.score.precision`: bf16 only
+    where it measures faster here): the networks' matmuls (forward, target and backward passes)
+    in bf16 under autocast, weights, optimizer state, losses and the returned Q-gradients in
+    float32. The dim-theta output layer is GAC's main cost, and bf16 makes it several times
+    cheaper on CPUs with AVX512-BF16/AMX and on GPUs and many times dearer on CPUs without
+    (bench/bench_algos.py); tests/score/test_ground_truth.py checks it converges to the exact
+    Q-gradient as float32 does. `self.precision` is the one in use.
     """
 
     def __init__(
@@ -77,8 +69,6 @@ class ScoreLearner:
         seed: int = 0,
         precision: str = "float32",
     ) -> None:
-        if precision not in PRECISIONS:
-            raise SettingError(f"precision must be one of {PRECISIONS}; got {precision!r}")
         if target_update_every < 1:
             raise SettingError(f"target_update_every must be >= 1; got {target_update_every}")
         if not 0.0 <= gamma < 1.0:
@@ -88,7 +78,9 @@ class ScoreLearner:
         if lr_q_gradient <= 0 or lr_score <= 0:
             raise SettingError(f"learning rates must be positive; got {lr_q_gradient}, {lr_score}")
         self.device = torch.device(device)
-        self.precision = precision
+        self.precision = resolve_precision(
+            precision, self.device, AUTO_PRECISION_ROWS, hidden_dim, param_dim
+        )
         self.param_dim = param_dim
         self.alpha_g = alpha_g
         self.target_update_every = int(target_update_every)
