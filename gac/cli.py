@@ -336,7 +336,7 @@ def _pixel_demos(args: DictConfig, num_episodes: int) -> None:
     """`gac-demos pixels=true run=... | expert=...`: a state expert, pixels recorded."""
     from gac.data.demos import save_demonstrations
     from gac.data.pixel_demos import make_pixel_demonstrations
-    from gac.workspaces.dmc import pixel_demo_source
+    from gac.workspaces.demonstration_files import pixel_demo_source
 
     if args.ship:
         raise UserError("ship=true ships a state expert; it does not take pixels=true")

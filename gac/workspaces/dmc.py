@@ -20,24 +20,24 @@ when `rl.save_replay` (default), the replay buffer itself, stored inside `latest
 
 Preemption (SIGTERM / SIGUSR1 / SIGUSR2, gac.preemption) stops the loop at the next agent step
 boundary, at an episode end or in the middle of one. Mid-episode, `latest.pt` also holds the
-episode in progress (`episode_in_progress`, see `snapshot_episode`: the env chain's
+episode in progress (`episode_in_progress`, gac.workspaces.episode_snapshot: the env chain's
 `get_state()`, the current time step, the episode's return and length so far), and the resumed
 loop continues that episode, so the run's records and final checkpoint are those of an
 uninterrupted run, bit for bit (states and pixels alike: a pixel env's snapshot holds its stacked
 frames). Only a preemption checkpoints mid-episode; a checkpoint without the key (the regular
 cadence, earlier runs) resumes at an episode start.
+
+The learned reward's correlations logged at each evaluation are gac.workspaces.reward_diagnostics';
+`gac-demos` files are built by gac.workspaces.demonstration_files.
 """
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
-import dm_env
 import numpy as np
 import torch
 from hydra.errors import InstantiationException
@@ -48,43 +48,28 @@ from tqdm import tqdm
 from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
-from gac.data.pixel_demos import PixelProtocol, pixel_protocol
 from gac.data.replay import ReplayBuffer
 from gac.envs.dmc import action_dim, make_env, obs_shape, random_state
 from gac.envs.rollout import Episode, run_episode
 from gac.errors import UserError
 from gac.experts import (
-    ACTOR_FILE,
-    EXPERTS_DIR,
     describe_source,
-    expert_info,
-    load_expert_policy,
     run_demonstrations,
     shipped_demonstrations,
     shipped_demos_name,
 )
 from gac.guard import check_metrics
 from gac.logging import show_progress
-from gac.report.stats import correlation
 from gac.resolvers import steps_of
-from gac.run_dir import (
-    REWARD_FILE,
-    SOURCE_FILE,
-    checkpoint_path,
-    read_run_config,
-    reward_snapshot_path,
-)
-from gac.workspace import NotAvailableError, Workspace, make_workspace
+from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, reward_snapshot_path
+from gac.workspace import NotAvailableError, Workspace
+from gac.workspaces.demonstration_files import DEMO_SEED_OFFSET, demonstrations_of
+from gac.workspaces.episode_snapshot import EpisodeProgress, restore_episode, snapshot_episode
+from gac.workspaces.reward_diagnostics import demos_reward_correlation, reward_correlation
 
-# Seed offsets keep training, evaluation and demonstration episodes apart.
+# Seed offsets keep training, evaluation and demonstration episodes apart (DEMO_SEED_OFFSET:
+# gac.workspaces.demonstration_files).
 EVAL_SEED_OFFSET = 100_000
-DEMO_SEED_OFFSET = 200_000
-
-
-def defined(value: float) -> float | None:
-    """`value`, or None where it is undefined (NaN: a constant reward has no correlation), so
-    the metrics say null rather than tripping the divergence check."""
-    return None if math.isnan(value) else value
 
 
 class DMCWorkspace(Workspace):
@@ -234,7 +219,7 @@ class DMCWorkspace(Workspace):
         time_step = None  # episodes start at the top of the loop, so a run that stops at an
         episode_reward, episode_length = 0.0, 0  # episode end and one extended from there agree
         if self.episode_in_progress is not None:  # resumed from a mid-episode preemption
-            restored = self.restore_episode(self.episode_in_progress)
+            restored = restore_episode(self.env, self.episode_in_progress)
             time_step, episode_reward, episode_length, next_checkpoint, update_metrics = restored
             self.episode_in_progress = None
         if self.step == 0 and self.agent.learns and len(self.replay) == 0:
@@ -299,9 +284,10 @@ class DMCWorkspace(Workspace):
                     next_checkpoint = self.step + int(rl.checkpoint_every_steps)
                 self.preemption_point()
             elif self.guard.requested is not None:  # mid-episode: stop now, keep the episode
-                self.episode_in_progress = self.snapshot_episode(
+                progress = EpisodeProgress(
                     time_step, episode_reward, episode_length, next_checkpoint, update_metrics
                 )
+                self.episode_in_progress = snapshot_episode(self.env, progress)
                 self.preemption_point()
         bar.close()
 
@@ -342,54 +328,6 @@ class DMCWorkspace(Workspace):
             )
         print(f"replay: starts with {prefill.num_transitions} demonstration transitions")
 
-    def snapshot_episode(
-        self,
-        time_step: dm_env.TimeStep,
-        episode_reward: float,
-        episode_length: int,
-        next_checkpoint: int,
-        update_metrics: dict[str, float],
-    ) -> dict[str, Any]:
-        """The episode in progress and the loop's variables, as plain containers of numbers and
-        numeric arrays (a checkpoint entry): `env` (`self.env.get_state()`, see
-        gac.envs.wrappers), the current `time_step` (its observation `obs[D]` or
-        `[K*C, H, W]` as the agent sees it), the return and length so far, the step of the next
-        regular checkpoint and the latest update's metrics (logged at the next log step)."""
-        return {
-            "env": self.env.get_state(),
-            "time_step": {
-                "step_type": int(time_step.step_type),
-                "reward": float(time_step.reward),
-                "discount": float(time_step.discount),
-                "observation": np.array(time_step.observation),
-            },
-            "episode_reward": float(episode_reward),
-            "episode_length": int(episode_length),
-            "next_checkpoint": int(next_checkpoint),
-            "update_metrics": dict(update_metrics),
-        }
-
-    def restore_episode(
-        self, episode: dict[str, Any]
-    ) -> tuple[dm_env.TimeStep, float, int, int, dict[str, float]]:
-        """Put `snapshot_episode`'s env state back; returns the loop's variables (time_step,
-        episode_reward, episode_length, next_checkpoint, update_metrics)."""
-        self.env.set_state(episode["env"])
-        saved = episode["time_step"]
-        time_step = dm_env.TimeStep(
-            step_type=dm_env.StepType(int(saved["step_type"])),
-            reward=float(saved["reward"]),
-            discount=float(saved["discount"]),
-            observation=np.array(saved["observation"]),
-        )
-        return (
-            time_step,
-            float(episode["episode_reward"]),
-            int(episode["episode_length"]),
-            int(episode["next_checkpoint"]),
-            dict(episode["update_metrics"]),
-        )
-
     def num_eval_episodes(self, step: int) -> int:
         """Episodes of the evaluation at `step`: `rl.num_final_eval_episodes` at the last step
         (the number the final return is reported over), else `rl.num_eval_episodes`."""
@@ -406,7 +344,9 @@ class DMCWorkspace(Workspace):
 
     def run_eval(self, num_episodes: int, step: int) -> dict[str, float]:
         """`eval/episode_reward` (mean) and its std over fresh episodes seeded by `step`; for
-        learned-reward agents also `eval/reward_corr_replay` (see `reward_correlation`), and for
+        learned-reward agents also `eval/reward_corr_replay` and `eval/reward_corr_demos`
+        (gac.workspaces.reward_diagnostics: on 10k replay transitions drawn by `step`, and on
+        the demonstrations the reward was learned from), and for
         GAC with `rl.q_gradient_check_rollouts: k > 0` the Monte Carlo check of its Eq. 7
         direction on k sampled episodes (`eval/q_gradient_direction_cosine`, ...; their actions
         draw on torch's RNG, so a run with the check is not bit-identical to one without)."""
@@ -416,46 +356,20 @@ class DMCWorkspace(Workspace):
             "eval/episode_reward": float(np.mean(returns)),
             "eval/episode_reward_std": float(np.std(returns)),
         }
-        if self.agent.learned_reward() is not None and len(self.replay) > 1:
-            metrics["eval/reward_corr_replay"] = self.reward_correlation(step)
-        if self.agent.learned_reward() is not None:
+        if (reward := self.agent.learned_reward()) is not None:
+            if len(self.replay) > 1:
+                metrics["eval/reward_corr_replay"] = reward_correlation(
+                    reward, self.replay, self.device, seed=step
+                )
             if (demos := self.agent.reference_demonstrations()) is not None:
-                metrics["eval/reward_corr_demos"] = self.demos_reward_correlation(demos)
+                metrics["eval/reward_corr_demos"] = demos_reward_correlation(
+                    reward, demos, self.device
+                )
         num_check = int(self.cfg.rl.get("q_gradient_check_rollouts") or 0)
         if num_check > 0 and self.agent.has_q_gradients:
             check = self.agent.check_q_gradients(self.sampled_rollouts(env, num_check))
             metrics.update({f"eval/q_gradient_{k}": v for k, v in check.items()})
         return metrics
-
-    def reward_correlation(self, step: int, num: int = 10_000, chunk: int = 500) -> float | None:
-        """Pearson correlation of the learned r_theta(x, a) with the true reward on `num`
-        replay transitions (every policy the run has had; its own RNG, so training is
-        unaffected), scored `chunk` at a time (pixels: 500 stacks are 127 MB as float). A
-        diagnostic of reward recovery: a policy needs only the reward's ranking up to
-        shaping, so 1 is sufficient, not necessary."""
-        rng, reward = np.random.default_rng(step), self.agent.learned_reward()
-        learned, true = [], []
-        for start in range(0, min(num, len(self.replay)), chunk):
-            n = min(chunk, min(num, len(self.replay)) - start)
-            batch = self.replay.sample(n, rng, self.device)
-            with torch.no_grad():
-                learned.append(reward(batch.obs, batch.action).flatten().double().cpu())
-            true.append(batch.reward.flatten().double())
-        return defined(correlation(torch.cat(learned).numpy(), torch.cat(true).cpu().numpy()))
-
-    def demos_reward_correlation(self, demos: Demonstrations, chunk: int = 500) -> float | None:
-        """Pearson correlation of the learned r_theta(x, a) with the true reward recorded in
-        the demonstrations it was learned from (every step of every episode kept): how well
-        the reward ranks the expert's own steps."""
-        reward, learned = self.agent.learned_reward(), []
-        for start in range(0, demos.obs.shape[0], chunk):
-            obs = demos.obs[start : start + chunk].float().to(self.device)
-            action = demos.action[start : start + chunk].to(self.device)
-            with torch.no_grad():
-                learned.append(reward(obs, action).flatten().double().cpu())
-        return defined(
-            correlation(torch.cat(learned).numpy(), demos.reward.flatten().double().numpy())
-        )
 
     # ----- commands on a trained run --------------------------------------------------------
     def evaluate(self, num_episodes: int) -> dict[str, Any]:
@@ -515,84 +429,19 @@ class DMCWorkspace(Workspace):
 
     def make_demonstrations(self, num_episodes: int, path: Path) -> Path:
         """Roll the trained policy out (deterministic actions) into a demonstrations file."""
-        import torch
-
         if num_episodes < 1:
             raise ValueError(f"num_episodes must be >= 1, got {num_episodes}")
         step = self.load_policy()
         env = self.make_env(int(self.cfg.seed) + DEMO_SEED_OFFSET)
         episodes = self.rollout(env, num_episodes)
-        obs = np.concatenate([np.stack(ep.obs[:-1]) for ep in episodes])
-        next_obs = np.concatenate([np.stack(ep.obs[1:]) for ep in episodes])
-        action = np.concatenate([np.stack(ep.action) for ep in episodes])
-        next_action = np.concatenate(
-            [
-                np.stack([*ep.action[1:], self.agent.act(ep.obs[-1], eval_mode=True)])
-                for ep in episodes
-            ]
-        )
-        demos = Demonstrations(
-            env_name=str(self.cfg.env.name),
-            obs=torch.as_tensor(obs),
-            action=torch.as_tensor(action, dtype=torch.float32),
-            reward=torch.as_tensor(np.concatenate([ep.reward for ep in episodes])).float(),
-            next_obs=torch.as_tensor(next_obs),
-            next_action=torch.as_tensor(next_action, dtype=torch.float32),
-            discount=torch.as_tensor(np.concatenate([ep.discount for ep in episodes])).float(),
-            episode_lengths=torch.tensor([len(ep.action) for ep in episodes]),
-            episode_returns=torch.tensor([ep.total_reward for ep in episodes], dtype=torch.float64),
-            metadata={
-                "source_run": str(self.run_dir),
-                "checkpoint_step": step,
-                "algo": str(self.cfg.algo.name),
-                "seed": int(self.cfg.seed) + DEMO_SEED_OFFSET,
-                "from_pixels": bool(self.cfg.env.get("from_pixels", False)),
-                "action_repeat": int(self.cfg.env.get("action_repeat", 1)),
-            },
-        )
-        return save_demonstrations(path, demos)
-
-
-class PixelDemoSource(NamedTuple):
-    """A state expert whose episodes `gac-demos pixels=true` records as pixels."""
-
-    policy: Callable[[np.ndarray], np.ndarray]  # flattened state [D] -> action [A], deterministic
-    protocol: PixelProtocol  # the pixel env's (conf/env/<env>_pixels.yaml)
-    seed: int  # of the demonstrations: the expert's seed + DEMO_SEED_OFFSET
-    metadata: dict[str, Any]  # recorded in the demonstrations file
-
-
-def pixel_demo_source(run: str | None, expert: str | None, conf_dir: str | Path) -> PixelDemoSource:
-    """The state expert of `gac-demos pixels=true`: a DMC state run's own policy (`run`: its
-    directory; final, else latest checkpoint) or a shipped expert (`expert`: its env name), with
-    the pixel protocol of its env in `conf_dir`."""
-    if run:
-        cfg = read_run_config(run)
-        env = cfg.env
-        if env.get("family") != "dmc" or env.get("from_pixels", False):
-            kind = "pixel" if env.get("from_pixels", False) else f"{env.get('family')}"
-            raise UserError(
-                f"pixels=true takes a DMC state run; {run} is a {kind} run (env={env.name})"
-            )
-        protocol = pixel_protocol(str(env.name), conf_dir)
-        if (protocol.domain, protocol.task) != (env.domain, env.task):
-            raise UserError(
-                f"{protocol.env_name} is {protocol.domain}_{protocol.task}, but the run's "
-                f"env {env.name} is {env.domain}_{env.task}"
-            )
-        ws = make_workspace(cfg, run)
-        step = ws.load_policy()
         metadata = {
-            "source": str(ws.run_dir),
+            "source_run": str(self.run_dir),
             "checkpoint_step": step,
-            "algo": str(cfg.algo.name),
-            "state_env": str(env.name),
+            "algo": str(self.cfg.algo.name),
+            "seed": int(self.cfg.seed) + DEMO_SEED_OFFSET,
+            "from_pixels": bool(self.cfg.env.get("from_pixels", False)),
+            "action_repeat": int(self.cfg.env.get("action_repeat", 1)),
         }
-        policy = partial(ws.agent.act, eval_mode=True)
-        return PixelDemoSource(policy, protocol, int(cfg.seed) + DEMO_SEED_OFFSET, metadata)
-    state_env = str(expert)
-    info = expert_info(state_env)  # a clear error if none is shipped
-    protocol = pixel_protocol(state_env, conf_dir)
-    metadata = {"source": str(EXPERTS_DIR / state_env / ACTOR_FILE), "state_env": state_env}
-    seed = int(info["seed"]) + DEMO_SEED_OFFSET
-    return PixelDemoSource(load_expert_policy(state_env).act, protocol, seed, metadata)
+        act = partial(self.agent.act, eval_mode=True)
+        demos = demonstrations_of(episodes, act, str(self.cfg.env.name), metadata)
+        return save_demonstrations(path, demos)

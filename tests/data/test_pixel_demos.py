@@ -23,7 +23,7 @@ from gac.envs.dmc import make_env
 from gac.errors import UserError
 from gac.experts import load_expert_policy
 from gac.workspace import make_workspace
-from gac.workspaces.dmc import DEMO_SEED_OFFSET
+from gac.workspaces.demonstration_files import DEMO_SEED_OFFSET
 from tests.conftest import CONF_DIR, compose_train
 
 ENV, SEED, NUM_EPISODES, MAX_STEPS = "cartpole_swingup", 7, 2, 12

@@ -19,6 +19,7 @@ from gac.logging import read_metrics
 from gac.resolvers import steps_of
 from gac.run_dir import REWARD_FILE
 from gac.workspace import NotAvailableError, make_workspace
+from gac.workspaces.reward_diagnostics import reward_correlation
 from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -120,10 +121,9 @@ def test_reward_correlation_is_one_for_an_affine_copy_of_the_true_reward(
     for _ in range(500):
         obs = rng.standard_normal(2).astype(np.float32)
         ws.replay.add(obs, np.zeros(1, np.float32), float(obs[0]), obs, 1.0)
-    ws.agent.reward_net = lambda obs, action: 3.0 * obs[:, 0] - 1.0
-    assert ws.reward_correlation(step=0) == pytest.approx(1.0)
-    ws.agent.reward_net = lambda obs, action: -obs[:, 0]
-    assert ws.reward_correlation(step=0) == pytest.approx(-1.0)
+    for reward, expected in ((lambda obs, action: 3.0 * obs[:, 0] - 1.0, 1.0),
+                             (lambda obs, action: -obs[:, 0], -1.0)):  # fmt: skip
+        assert reward_correlation(reward, ws.replay, ws.device, seed=0) == pytest.approx(expected)
 
 
 def test_q_gradient_check_on_a_trained_gac_run_and_its_error_for_other_algos(
