@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 import torch
 
-from gac.algos.imitation import REWARD_FILE, load_reward_file
+from gac.algos.reward_file import load_reward_file
 from gac.checkpoint import load_checkpoint
+from gac.run_dir import REWARD_FILE
 from gac.workspace import make_workspace
 from tests.conftest import compose_train, pixel_demos
 from tests.workspaces.imitation_demos import save_reach_demonstrations

@@ -10,12 +10,8 @@ import numpy as np
 import pytest
 import torch
 
-from gac.algos.imitation import (
-    REWARD_FORMAT,
-    EncodedReward,
-    load_reward_file,
-    save_reward_file,
-)
+from gac.algos.encoded_reward import EncodedReward
+from gac.algos.reward_file import REWARD_FORMAT, load_reward_file, save_reward_file
 from gac.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError

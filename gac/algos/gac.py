@@ -43,7 +43,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from gac.algos.imitation import LearnedRewardImitation, policy_sample
+from gac.algos.imitation import LearnedRewardImitation, make_sac, policy_sample
+from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.errors import SettingError
 from gac.losses import maxent_irl_direction
@@ -53,6 +54,7 @@ from gac.score.monte_carlo import direction_agreement, discounted_grad_sum
 from gac.score.reward_grad import num_params, per_sample_reward_grad
 
 LEARNER, EXPERT = 0, 1  # indicator ids of the one-network form
+REWARD_OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD}
 _LEARNER_KEYS = (
     "hidden_dim",
     "hidden_depth",
@@ -98,6 +100,28 @@ class GAC(LearnedRewardImitation):
             Eq. 7 with the learner's occupancy replaced by that of all past learners: the reward
             is pushed down wherever any learner has been (on the floor, in a crouch) and not
             only where the current one goes. lambda = 1 weighs it as Eq. 7's own term.
+        reward_update_until_step: env step after which the reward is frozen (None: never; the
+            authors' GAC stops at 2e6 of 8e6 steps).
+        reward_lr_decay: "constant" or "linear" (the reward's lr falls linearly from
+            `reward_lr` at step 0 to 0 at `reward_update_until_step`).
+        warmup_updates: the first `warmup_updates` calls of `update` run only `update_models`
+            (the Q-gradient networks), no reward or SAC step (the authors' 100).
+        reward_normalization: "none" (SAC maximises `policy_reward`) or "standardize" (SAC
+            maximises it standardised by EMA batch statistics, gac.algos.reward_normalization,
+            with `reward_normalization_momentum`).
+        reward_optimizer: "adam" (each parameter steps ~`reward_lr` whatever the direction's
+            size) or "sgd" (theta + reward_lr * direction, Algorithm 3's own step, which
+            shrinks with the direction as the learner matches the expert).
+        sac_reset_every_steps: a variant, not the paper's: every this many env steps while the
+            reward still learns (before `reward_update_until_step`), SAC's actor, critic,
+            temperature and optimizers restart from fresh weights (a new seed) while the reward
+            and the other learned networks persist, so the reward keeps meeting a learner that
+            explores afresh (None: never). States only.
+        sac_reset_clears_replay: with `sac_reset_every_steps`, also empty the replay at each
+            restart and take the seed steps again (`restart_point`), so each restarted SAC
+            learns from scratch exactly as a re-optimisation of the reward would, and the
+            reward meets the states such a learner explores (False: the replay is kept, and the
+            fresh SAC learns from the old policy's transitions too).
     """
 
     name = "gac"
@@ -111,6 +135,14 @@ class GAC(LearnedRewardImitation):
         reward_states: str = "initial",
         learner_starts: str = "episodes",
         past_learner_weight: float = 0.0,
+        reward_update_until_step: int | None = None,
+        reward_lr_decay: str = "constant",
+        warmup_updates: int = 0,
+        reward_normalization: str = "none",
+        reward_normalization_momentum: float = 0.99,
+        reward_optimizer: str = "adam",
+        sac_reset_every_steps: int | None = None,
+        sac_reset_clears_replay: bool = False,
         **kwargs: Any,
     ) -> None:
         score = dict(score)
@@ -141,13 +173,62 @@ class GAC(LearnedRewardImitation):
         self.learner_starts = learner_starts
         if not float(past_learner_weight) >= 0:
             raise SettingError(f"past_learner_weight must be >= 0; got {past_learner_weight}")
-        if float(past_learner_weight) > 0 and kwargs.get("sac_reset_clears_replay"):
+        if float(past_learner_weight) > 0 and sac_reset_clears_replay:
             raise SettingError(
                 "past_learner_weight takes its negatives from the replay, which "
                 "sac_reset_clears_replay empties: use one or the other"
             )
         self.past_learner_weight = float(past_learner_weight)
+        self.check_schedule(reward_update_until_step, reward_lr_decay, warmup_updates)
+        self.reward_update_until_step = (
+            None if reward_update_until_step is None else int(reward_update_until_step)
+        )
+        self.reward_lr_decay = reward_lr_decay
+        self.warmup_updates = int(warmup_updates)
+        if reward_optimizer not in REWARD_OPTIMIZERS:
+            raise SettingError(
+                f"reward_optimizer must be one of {', '.join(REWARD_OPTIMIZERS)}; got "
+                f"{reward_optimizer!r}"
+            )
+        self.reward_optimizer = reward_optimizer
+        if sac_reset_every_steps is not None and int(sac_reset_every_steps) < 1:
+            raise SettingError(f"sac_reset_every_steps must be >= 1; got {sac_reset_every_steps}")
+        if sac_reset_clears_replay and sac_reset_every_steps is None:
+            raise SettingError("sac_reset_clears_replay needs sac_reset_every_steps (a restart)")
+        self.sac_reset_every_steps = (
+            None if sac_reset_every_steps is None else int(sac_reset_every_steps)
+        )
+        self.sac_reset_clears_replay = bool(sac_reset_clears_replay)
+        if reward_normalization not in NORMALIZATIONS:
+            raise SettingError(
+                f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
+                f"{reward_normalization!r}"
+            )
         super().__init__(*args, **kwargs)
+        if self.sac_reset_every_steps is not None and self.from_pixels:
+            raise SettingError(
+                "sac_reset_every_steps works on state observations: from pixels the reward reads "
+                "SAC's encoder, which a reset would replace"
+            )
+        self.reward_normalizer = (
+            RewardStandardizer(reward_normalization_momentum)
+            if reward_normalization == "standardize"
+            else None
+        )
+        if self.reward_normalizer is not None:
+            self.sac.reward_fn = self.sac_reward
+
+    @staticmethod
+    def check_schedule(until: int | None, decay: str, warmup_updates: int) -> None:
+        """Refuse a reward schedule that cannot run (SettingError naming the option)."""
+        if decay not in ("constant", "linear"):
+            raise SettingError(f"reward_lr_decay must be constant or linear; got {decay!r}")
+        if decay == "linear" and until is None:
+            raise SettingError("reward_lr_decay=linear needs reward_update_until_step")
+        if until is not None and until < 1:
+            raise SettingError(f"reward_update_until_step must be >= 1; got {until}")
+        if warmup_updates < 0:
+            raise SettingError(f"warmup_updates must be >= 0; got {warmup_updates}")
 
     def build(self, seed: int) -> None:
         cfg = self.score_cfg
@@ -173,6 +254,61 @@ class GAC(LearnedRewardImitation):
         obs_dtype = np.uint8 if self.from_pixels else np.float32  # pixels: as the env gives them
         self.initial_obs = np.zeros((self.initial_capacity, *self.obs_shape), obs_dtype)
         self.num_initial = 0
+
+    def make_reward_optimizer(self, lr: float) -> torch.optim.Optimizer:
+        """Adam or SGD (`reward_optimizer`) over the reward's parameters."""
+        return REWARD_OPTIMIZERS[self.reward_optimizer](self.reward_parameters(), lr=lr)
+
+    # ----- the reward's schedule and SAC's restarts -------------------------------------------
+    def reward_lr_at(self, step: int) -> float:
+        """The reward's step size at env step `step` (0 once the reward is frozen)."""
+        until = self.reward_update_until_step
+        if until is not None and step >= until:
+            return 0.0
+        if self.reward_lr_decay == "linear":
+            return self.reward_lr * (1.0 - step / until)
+        return self.reward_lr
+
+    def sac_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
+        """`policy_reward` standardised (reward_normalization=standardize) `[B, 1]`."""
+        assert self.reward_normalizer is not None
+        return self.reward_normalizer(self.policy_reward(obs, action, next_obs))
+
+    def resets_sac_at(self, step: int) -> bool:
+        """Whether SAC restarts at env step `step` (`sac_reset_every_steps`, while the reward
+        learns)."""
+        every, until = self.sac_reset_every_steps, self.reward_update_until_step
+        if every is None or step <= 0 or step % every != 0:
+            return False
+        return until is None or step < until
+
+    def restart_point(self, step: int) -> bool:
+        """With `sac_reset_clears_replay`: restart SAC at a reset step before it acts, and ask
+        the Workspace for an empty replay and fresh seed steps (True)."""
+        if not (self.sac_reset_clears_replay and self.resets_sac_at(step)):
+            return False
+        self.reset_sac(step)
+        return True
+
+    def reset_sac(self, step: int) -> None:
+        """A fresh SAC (new weights, temperature, optimizers and noise, seeded by `step`) on the
+        same reward; the reward and the other learned networks are kept, and the replay too
+        unless `sac_reset_clears_replay` (then the Workspace empties it, `restart_point`)."""
+        reward_fn = self.sac.reward_fn
+        seed = self.seed + 1_000_003 * step
+        self.sac = make_sac(self.obs_shape, self.action_dim, self.sac_kwargs, self.device, seed)
+        self.sac.reward_fn = reward_fn
+
+    def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        """The shared update (`LearnedRewardImitation.update`), after SAC's restart at a
+        `sac_reset_every_steps` step; during the first `warmup_updates` calls only
+        `update_models` (the Q-gradient networks)."""
+        if self.resets_sac_at(step) and not self.sac_reset_clears_replay:
+            self.reset_sac(step)  # (with an empty replay `restart_point` restarted it)
+        if self.num_updates < self.warmup_updates:
+            self.num_updates += 1
+            return self.update_models(batch, step)
+        return super().update(batch, step)
 
     # ----- Q-gradients ------------------------------------------------------------------------
     def q_gradient(self, obs: Tensor, action: Tensor, who: int) -> Tensor:
@@ -327,6 +463,9 @@ class GAC(LearnedRewardImitation):
             "initial_obs": self.initial_obs.copy(),
             "num_initial": self.num_initial,
             "q_gradient_guard": self.guard.state_dict(),
+            "reward_normalizer": (
+                None if self.reward_normalizer is None else self.reward_normalizer.state_dict()
+            ),
         }
 
     def load_extra_state(self, state: dict[str, Any]) -> None:
@@ -338,3 +477,5 @@ class GAC(LearnedRewardImitation):
         self.num_initial = int(state["num_initial"])
         if "q_gradient_guard" in state:  # (absent from checkpoints made before the guard)
             self.guard.load_state_dict(state["q_gradient_guard"])
+        if self.reward_normalizer is not None and state.get("reward_normalizer") is not None:
+            self.reward_normalizer.load_state_dict(state["reward_normalizer"])

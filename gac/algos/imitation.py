@@ -9,8 +9,10 @@ SAC's `reward_fn` for the learned reward. Its `update` is the shared skeleton:
     sac.update(batch, step)                 one SAC step on the learned reward
 
 Subclasses implement `update_reward` and `policy_reward` (the reward SAC maximises, `[B, 1]`),
-and may override `update_models`. The learned reward network (`self.reward_net`) is saved in
-`state_dict()` and, with its constructor arguments, by `save_reward(path)` as `reward.pt`.
+and may override `update_models`, `reward_lr_at` (the reward's step size at a step) and
+`make_reward_optimizer`; GAC's own schedule, reward standardisation and SAC restarts live in
+gac.algos.gac. The learned reward network (`self.reward_net`) is saved in `state_dict()` and,
+with its constructor arguments, by `save_reward(path)` as `reward.pt` (gac.algos.reward_file).
 
 Pixel observations `(C, H, W)`: the learned networks (r_theta, AIRL's h, GAC's g_psi) read
 `features(x)`, the detached output of SAC's *target* pixel encoder (trained by SAC's critic,
@@ -33,20 +35,15 @@ import torch
 from torch import Tensor, nn
 
 from gac.algos.agent import Agent
-from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
+from gac.algos.encoded_reward import EncodedReward
+from gac.algos.reward_file import save_reward_file
 from gac.algos.sac import SAC, squashed_gaussian_sample
 from gac.augment import random_shift
-from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
-from gac.errors import SettingError, UserError
+from gac.errors import SettingError
 from gac.losses import squashed_gaussian_log_prob
-from gac.nets import PixelEncoder
-from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.score.networks import RewardMLP
-
-REWARD_FORMAT = "gac.learned_reward"
-REWARD_OPTIMIZERS = {"adam": torch.optim.Adam, "sgd": torch.optim.SGD}
 
 
 def make_sac(
@@ -86,29 +83,6 @@ def policy_sample(sac: SAC, obs: Tensor) -> Tensor:
     return action
 
 
-class EncodedReward(nn.Module):
-    """r_theta(phi(x), a) on raw pixels x: a pixel encoder phi, then a `RewardMLP` on its
-    features; `forward(obs [B, C, H, W], action [B, A]) -> [B]`. Built from `obs_shape` and the
-    reward MLP's kwargs (so `reward.pt` can rebuild it), or with `of` as a view of existing
-    networks (no copy)."""
-
-    def __init__(self, obs_shape: list[int], reward: dict[str, Any]) -> None:
-        super().__init__()
-        self.encoder = PixelEncoder(tuple(int(n) for n in obs_shape))
-        self.reward = RewardMLP(**reward)
-
-    @classmethod
-    def of(cls, encoder: nn.Module, reward: nn.Module) -> EncodedReward:
-        """A view of `encoder` and `reward` (their parameters, not copies)."""
-        view = cls.__new__(cls)
-        nn.Module.__init__(view)
-        view.encoder, view.reward = encoder, reward
-        return view
-
-    def forward(self, obs: Tensor, action: Tensor) -> Tensor:
-        return self.reward(self.encoder(obs), action)
-
-
 def check_state_observations(obs_shape: tuple[int, ...] | list[int], algo: str) -> int:
     """The observation dim D of `(D,)` states; raises ValueError for pixels (not supported)."""
     shape = tuple(int(n) for n in obs_shape)
@@ -118,132 +92,6 @@ def check_state_observations(obs_shape: tuple[int, ...] | list[int], algo: str) 
             "is defined between state tasks)"
         )
     return shape[0]
-
-
-# The reward networks a `reward.pt` may name, by kind (never by an importable class path), and
-# the class paths that files written before kinds existed name, mapped to their kind.
-REWARD_KINDS: dict[str, type[nn.Module]] = {
-    "reward_mlp": RewardMLP,
-    "encoded_reward": EncodedReward,
-}
-LEGACY_REWARD_CLASSES = {
-    "gac.score.networks.RewardMLP": "reward_mlp",
-    "gac.algos.imitation.EncodedReward": "encoded_reward",
-}
-
-
-def _reward_kind(net: nn.Module) -> str:
-    for kind, cls in REWARD_KINDS.items():
-        if type(net) is cls:
-            return kind
-    raise TypeError(f"{type(net).__qualname__} is not a registered reward kind ({REWARD_KINDS})")
-
-
-def save_reward_file(path: str | Path, reward_net: nn.Module, kwargs: dict[str, Any]) -> Path:
-    """Write `reward.pt`: {format, kind, kwargs, state_dict} (atomic), for `gac-transfer`."""
-    state = {
-        "format": REWARD_FORMAT,
-        "kind": _reward_kind(reward_net),
-        "kwargs": dict(kwargs),
-        "state_dict": {k: v.detach().cpu() for k, v in reward_net.state_dict().items()},
-    }
-    path = Path(path)
-    save_checkpoint(path, state)
-    return path
-
-
-def _reward_mlp_kwargs(kwargs: Any, where: str) -> dict[str, Any]:
-    """RewardMLP's arguments from a file, checked: positive int sizes, a bool `sigmoid`."""
-    if not isinstance(kwargs, dict):
-        raise UserError(f"{where}: kwargs must be a dict; got {type(kwargs).__name__}")
-    sizes = {"obs_dim": 1, "action_dim": 1, "hidden_dim": 1, "hidden_depth": 0}
-    unknown = sorted(set(kwargs) - set(sizes) - {"sigmoid", "state_only"})
-    missing = sorted({"obs_dim", "action_dim"} - set(kwargs))
-    if unknown or missing:
-        raise UserError(
-            f"{where}: the reward's kwargs do not fit {RewardMLP.__name__} (unknown "
-            f"{unknown or 'none'}, missing {missing or 'none'})"
-        )
-    out: dict[str, Any] = {}
-    for key, least in sizes.items():
-        if key in kwargs:
-            value = kwargs[key]
-            if isinstance(value, bool) or not isinstance(value, int) or value < least:
-                raise UserError(
-                    f"{where}: kwargs.{key} must be an integer >= {least}; got {value!r}"
-                )
-            out[key] = value
-    for flag in ("sigmoid", "state_only"):
-        if flag in kwargs:
-            if not isinstance(kwargs[flag], bool):
-                raise UserError(f"{where}: kwargs.{flag} must be true or false")
-            out[flag] = kwargs[flag]
-    return out
-
-
-def _build_reward(kind: str, kwargs: Any, where: str) -> nn.Module:
-    if kind == "reward_mlp":
-        return RewardMLP(**_reward_mlp_kwargs(kwargs, where))
-    if not isinstance(kwargs, dict) or set(kwargs) != {"obs_shape", "reward"}:
-        raise UserError(f"{where}: an encoded_reward's kwargs are {{obs_shape, reward}}")
-    shape = kwargs["obs_shape"]
-    if not (
-        isinstance(shape, list | tuple)
-        and len(shape) == 3
-        and all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)
-    ):
-        raise UserError(f"{where}: kwargs.obs_shape must be 3 positive integers; got {shape!r}")
-    return EncodedReward(list(shape), _reward_mlp_kwargs(kwargs["reward"], where))
-
-
-def load_reward_file(path: str | Path) -> nn.Module:
-    """Rebuild the reward network saved by `save_reward_file`, from its registered kind (a
-    file of an older format names its class: only `LEGACY_REWARD_CLASSES` are accepted) with
-    checked sizes; every weight must fit the network's shape and be finite (else UserError)."""
-    state = load_checkpoint(path)  # tensors and plain containers only; finite
-    if state.get("format") != REWARD_FORMAT:
-        raise UserError(f"{path} is not a gac learned-reward file (no format={REWARD_FORMAT!r})")
-    kind = state.get("kind", LEGACY_REWARD_CLASSES.get(str(state.get("class"))))
-    if kind not in REWARD_KINDS:
-        named = state.get("kind", state.get("class"))
-        raise UserError(
-            f"{path} names the reward {named!r}; the kinds are {', '.join(REWARD_KINDS)}"
-        )
-    net = _build_reward(kind, state.get("kwargs"), str(path))
-    weights = state.get("state_dict")
-    if not isinstance(weights, dict) or not all(
-        isinstance(v, torch.Tensor) for v in weights.values()
-    ):
-        raise UserError(f"{path}: state_dict must map names to tensors")
-    expected = net.state_dict()
-    if set(weights) != set(expected):
-        raise UserError(
-            f"{path}: the weights do not fit a {kind} of these kwargs (missing "
-            f"{sorted(set(expected) - set(weights)) or 'none'}, unexpected "
-            f"{sorted(set(weights) - set(expected)) or 'none'})"
-        )
-    for key, value in weights.items():
-        if value.shape != expected[key].shape:
-            raise UserError(
-                f"{path}: {key} has shape {tuple(value.shape)}; the kwargs give "
-                f"{tuple(expected[key].shape)}"
-            )
-    net.load_state_dict(weights)
-    return net
-
-
-def export_reward(run_dir: str | Path) -> Path:
-    """Write `<run dir>/reward.pt` from the run's final (else latest) checkpoint."""
-    ckpt = checkpoint_path(run_dir)
-    if ckpt is None:
-        raise UserError(f"no checkpoint in {checkpoint_dir(run_dir)}")
-    agent = load_checkpoint(ckpt)["agent"]
-    if "reward" not in agent or "reward_kwargs" not in agent:
-        raise UserError(f"{ckpt} holds no learned reward (not an imitation run)")
-    kwargs = _reward_mlp_kwargs(agent["reward_kwargs"], str(ckpt))
-    net = RewardMLP(**kwargs)
-    net.load_state_dict(agent["reward"])
-    return save_reward_file(Path(run_dir) / REWARD_FILE, net, kwargs)
 
 
 class LearnedRewardImitation(Agent):
@@ -257,29 +105,7 @@ class LearnedRewardImitation(Agent):
             ([x, a] -> hidden -> 1, sigmoid output as the paper's authors);
         reward_state_only: the MLP reads x alone (`RewardMLP(state_only=True)`: r_theta(x)).
         reward_lr: Adam step size of the reward; reward_update_every_steps: N_theta.
-        reward_update_until_step: env step after which the reward is frozen (None: never; the
-            authors' GAC stops at 2e6 of 8e6 steps).
-        reward_lr_decay: "constant" or "linear" (the reward's lr falls linearly from
-            `reward_lr` at step 0 to 0 at `reward_update_until_step`).
-        warmup_updates: the first `warmup_updates` calls of `update` run only `update_models`
-            (GAC: the Q-gradient networks), no reward or SAC step (the authors' 100).
-        reward_normalization: "none" (SAC maximises `policy_reward`) or "standardize" (SAC
-            maximises it standardised by EMA batch statistics, gac.algos.reward_normalization,
-            with `reward_normalization_momentum`).
         expert_batch_size: demonstration transitions per reward step (None: the replay batch's).
-        reward_optimizer: "adam" (each parameter steps ~`reward_lr` whatever the direction's
-            size) or "sgd" (theta + reward_lr * direction, Algorithm 3's own step, which
-            shrinks with the direction as the learner matches the expert).
-        sac_reset_every_steps: a variant, not the paper's: every this many env steps while the
-            reward still learns (before `reward_update_until_step`), SAC's actor, critic,
-            temperature and optimizers restart from fresh weights (a new seed) while the reward
-            and the other learned networks persist, so the reward keeps meeting a learner that
-            explores afresh (None: never). States only.
-        sac_reset_clears_replay: with `sac_reset_every_steps`, also empty the replay at each
-            restart and take the seed steps again (`restart_point`), so each restarted SAC
-            learns from scratch exactly as a re-optimisation of the reward would, and the
-            reward meets the states such a learner explores (False: the replay is kept, and the
-            fresh SAC learns from the old policy's transitions too).
         device, seed: torch device; one seed for networks, SAC's noise and demo sampling.
     """
 
@@ -297,15 +123,7 @@ class LearnedRewardImitation(Agent):
         reward_state_only: bool = False,
         reward_lr: float = 3e-4,
         reward_update_every_steps: int = 1,
-        reward_update_until_step: int | None = None,
-        reward_lr_decay: str = "constant",
-        warmup_updates: int = 0,
-        reward_normalization: str = "none",
-        reward_normalization_momentum: float = 0.99,
         expert_batch_size: int | None = None,
-        reward_optimizer: str = "adam",
-        sac_reset_every_steps: int | None = None,
-        sac_reset_clears_replay: bool = False,
         device: str | torch.device = "cpu",
         seed: int = 0,
     ) -> None:
@@ -320,43 +138,7 @@ class LearnedRewardImitation(Agent):
             )
         if reward_lr <= 0:
             raise SettingError(f"reward_lr must be positive; got {reward_lr}")
-        if reward_lr_decay not in ("constant", "linear"):
-            raise SettingError(
-                f"reward_lr_decay must be constant or linear; got {reward_lr_decay!r}"
-            )
-        if reward_lr_decay == "linear" and reward_update_until_step is None:
-            raise SettingError("reward_lr_decay=linear needs reward_update_until_step")
-        if reward_update_until_step is not None and reward_update_until_step < 1:
-            raise SettingError(
-                f"reward_update_until_step must be >= 1; got {reward_update_until_step}"
-            )
-        if warmup_updates < 0:
-            raise SettingError(f"warmup_updates must be >= 0; got {warmup_updates}")
-        if reward_optimizer not in REWARD_OPTIMIZERS:
-            raise SettingError(
-                f"reward_optimizer must be one of {', '.join(REWARD_OPTIMIZERS)}; got "
-                f"{reward_optimizer!r}"
-            )
-        if sac_reset_every_steps is not None and int(sac_reset_every_steps) < 1:
-            raise SettingError(f"sac_reset_every_steps must be >= 1; got {sac_reset_every_steps}")
-        if sac_reset_every_steps is not None and len(obs_shape) != 1:
-            raise SettingError(
-                "sac_reset_every_steps works on state observations: from pixels the reward reads "
-                "SAC's encoder, which a reset would replace"
-            )
-        if sac_reset_clears_replay and sac_reset_every_steps is None:
-            raise SettingError("sac_reset_clears_replay needs sac_reset_every_steps (a restart)")
-        if reward_normalization not in NORMALIZATIONS:
-            raise SettingError(
-                f"reward_normalization must be one of {', '.join(NORMALIZATIONS)}; got "
-                f"{reward_normalization!r}"
-            )
         self.reward_lr = float(reward_lr)
-        self.reward_update_until_step = (
-            None if reward_update_until_step is None else int(reward_update_until_step)
-        )
-        self.reward_lr_decay = reward_lr_decay
-        self.warmup_updates = int(warmup_updates)
         self.num_updates = 0
         self.obs_shape = tuple(int(n) for n in obs_shape)
         if len(self.obs_shape) not in (1, 3):
@@ -372,22 +154,11 @@ class LearnedRewardImitation(Agent):
         self.demos = demonstrations
         self.reward_update_every_steps = int(reward_update_every_steps)
         self.expert_batch_size = None if expert_batch_size is None else int(expert_batch_size)
-        self.sac_args = (tuple(obs_shape), int(action_dim), dict(sac), int(seed))
-        self.sac_reset_every_steps = (
-            None if sac_reset_every_steps is None else int(sac_reset_every_steps)
-        )
-        self.sac_reset_clears_replay = bool(sac_reset_clears_replay)
+        self.sac_kwargs, self.seed = dict(sac), int(seed)  # what SAC is built from
         self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed)
         # what the learned networks read: the state, or the pixel encoder's features
         self.feature_dim = self.sac.encoder.feature_dim if self.from_pixels else self.obs_shape[0]
-        self.reward_normalizer = (
-            RewardStandardizer(reward_normalization_momentum)
-            if reward_normalization == "standardize"
-            else None
-        )
-        self.sac.reward_fn = (
-            self.policy_reward if self.reward_normalizer is None else self.sac_reward
-        )
+        self.sac.reward_fn = self.policy_reward
         self.rng = np.random.default_rng(seed + 1)  # demo sampling, apart from the Workspace's
         self.reward_kwargs = {
             "obs_dim": self.feature_dim,
@@ -402,9 +173,7 @@ class LearnedRewardImitation(Agent):
             torch.manual_seed(seed + 2)
             self.reward_net = RewardMLP(**self.reward_kwargs).to(self.device)
             self.build(seed)
-        self.reward_opt = REWARD_OPTIMIZERS[reward_optimizer](
-            self.reward_parameters(), lr=reward_lr
-        )
+        self.reward_opt = self.make_reward_optimizer(reward_lr)
         self.last_reward_metrics: dict[str, float] = {}
 
     # ----- hooks for subclasses ---------------------------------------------------------------
@@ -414,6 +183,14 @@ class LearnedRewardImitation(Agent):
     def reward_parameters(self) -> list[nn.Parameter]:
         """Parameters the reward optimizer steps (AIRL adds its shaping network h)."""
         return list(self.reward_net.parameters())
+
+    def make_reward_optimizer(self, lr: float) -> torch.optim.Optimizer:
+        """The reward's one optimizer over `reward_parameters()`: Adam (GAC may take SGD)."""
+        return torch.optim.Adam(self.reward_parameters(), lr=lr)
+
+    def reward_lr_at(self, step: int) -> float:
+        """The reward's step size at env step `step`, 0 for none (GAC: its schedule)."""
+        return self.reward_lr
 
     def policy_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
         """The reward `[B, 1]` SAC maximises (default: r_theta(x, a), no grad)."""
@@ -446,11 +223,6 @@ class LearnedRewardImitation(Agent):
             obs=self.features(batch.obs, augment), next_obs=self.features(batch.next_obs, augment)
         )
 
-    def sac_reward(self, obs: Tensor, action: Tensor, next_obs: Tensor) -> Tensor:
-        """`policy_reward` standardised (reward_normalization=standardize) `[B, 1]`."""
-        assert self.reward_normalizer is not None
-        return self.reward_normalizer(self.policy_reward(obs, action, next_obs))
-
     def learned_reward(self) -> nn.Module:
         """r_theta as a module of (obs, action): the reward net, or (pixels) encoder + head."""
         if self.from_pixels:
@@ -459,15 +231,6 @@ class LearnedRewardImitation(Agent):
 
     def reference_demonstrations(self) -> Demonstrations:
         return self.demos
-
-    def reward_lr_at(self, step: int) -> float:
-        """The reward's step size at env step `step` (0 once the reward is frozen)."""
-        until = self.reward_update_until_step
-        if until is not None and step >= until:
-            return 0.0
-        if self.reward_lr_decay == "linear":
-            return self.reward_lr * (1.0 - step / until)
-        return self.reward_lr
 
     def sample_expert(self, batch_size: int) -> TransitionBatch:
         """`batch_size` demonstration transitions, uniformly with replacement."""
@@ -492,41 +255,11 @@ class LearnedRewardImitation(Agent):
     def act(self, obs: np.ndarray, eval_mode: bool) -> np.ndarray:
         return self.sac.act(obs, eval_mode)
 
-    def resets_sac_at(self, step: int) -> bool:
-        """Whether SAC restarts at env step `step` (`sac_reset_every_steps`, while the reward
-        learns)."""
-        every, until = self.sac_reset_every_steps, self.reward_update_until_step
-        if every is None or step <= 0 or step % every != 0:
-            return False
-        return until is None or step < until
-
-    def restart_point(self, step: int) -> bool:
-        """With `sac_reset_clears_replay`: restart SAC at a reset step before it acts, and ask
-        the Workspace for an empty replay and fresh seed steps (True)."""
-        if not (self.sac_reset_clears_replay and self.resets_sac_at(step)):
-            return False
-        self.reset_sac(step)
-        return True
-
-    def reset_sac(self, step: int) -> None:
-        """A fresh SAC (new weights, temperature, optimizers and noise, seeded by `step`) on the
-        same reward; the reward and the other learned networks are kept, and the replay too
-        unless `sac_reset_clears_replay` (then the Workspace empties it, `restart_point`)."""
-        obs_shape, action_dim, sac, seed = self.sac_args
-        reward_fn = self.sac.reward_fn
-        self.sac = make_sac(obs_shape, action_dim, sac, self.device, seed + 1_000_003 * step)
-        self.sac.reward_fn = reward_fn
-
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """update_models, then update_reward every N_theta steps (while its lr is > 0), then one
-        SAC step; during the first `warmup_updates` calls only update_models. At a
-        `sac_reset_every_steps` step SAC first restarts from fresh weights."""
-        if self.resets_sac_at(step) and not self.sac_reset_clears_replay:
-            self.reset_sac(step)  # (with an empty replay `restart_point` restarted it)
+        """update_models, then update_reward every N_theta steps (while `reward_lr_at(step)` is
+        > 0), then one SAC step."""
         self.num_updates += 1
         metrics = self.update_models(batch, step)
-        if self.num_updates <= self.warmup_updates:
-            return metrics
         lr = self.reward_lr_at(step)
         if step % self.reward_update_every_steps == 0 and lr > 0:
             for group in self.reward_opt.param_groups:
@@ -559,9 +292,6 @@ class LearnedRewardImitation(Agent):
             "reward_opt": self.reward_opt.state_dict(),
             "rng": self.rng.bit_generator.state,
             "num_updates": self.num_updates,
-            "reward_normalizer": (
-                None if self.reward_normalizer is None else self.reward_normalizer.state_dict()
-            ),
             **self.extra_state(),
         }
 
@@ -571,6 +301,4 @@ class LearnedRewardImitation(Agent):
         self.reward_opt.load_state_dict(state["reward_opt"])
         self.rng.bit_generator.state = state["rng"]
         self.num_updates = int(state.get("num_updates", 0))
-        if self.reward_normalizer is not None and state.get("reward_normalizer") is not None:
-            self.reward_normalizer.load_state_dict(state["reward_normalizer"])
         self.load_extra_state(state)

@@ -29,12 +29,8 @@ import torch
 from torch import Tensor, nn
 
 from gac.algos.agent import Agent
-from gac.algos.imitation import (
-    check_state_observations,
-    load_reward_file,
-    make_sac,
-    reward_for_critic,
-)
+from gac.algos.imitation import check_state_observations, make_sac, reward_for_critic
+from gac.algos.reward_file import load_reward_file
 from gac.algos.reward_transforms import AffineReward, RewardEnsemble
 from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch

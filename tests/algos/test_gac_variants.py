@@ -129,7 +129,7 @@ def test_bad_variant_settings_are_refused(kwargs: dict, message: str) -> None:
 def test_a_state_only_reward_learns_and_saves_as_one(tmp_path) -> None:
     """`reward_state_only`: r_theta(x) with dim theta of the state's MLP, stepped by Eq. 7 like
     r_theta(x, a), written to reward.pt with its flag and re-read as the same function."""
-    from gac.algos.imitation import load_reward_file
+    from gac.algos.reward_file import load_reward_file
 
     agent = make_gac(reward_state_only=True, initial_batch_size=8)
     full = make_gac(initial_batch_size=8)

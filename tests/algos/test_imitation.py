@@ -13,7 +13,8 @@ import torch
 from torch.distributions import Normal, TanhTransform, TransformedDistribution
 
 from gac.algos.gcl import GCL
-from gac.algos.imitation import export_reward, load_reward_file, policy_log_prob
+from gac.algos.imitation import policy_log_prob
+from gac.algos.reward_file import export_reward, load_reward_file
 from gac.checkpoint import save_checkpoint
 from gac.errors import UserError
 from gac.losses import (

@@ -15,9 +15,10 @@ import torch.nn.functional as F
 from gac.algos.airl import AIRL
 from gac.algos.bc import BC
 from gac.algos.dac import DAC
+from gac.algos.encoded_reward import EncodedReward
 from gac.algos.gac import GAC
 from gac.algos.gcl import GCL
-from gac.algos.imitation import EncodedReward, load_reward_file
+from gac.algos.reward_file import load_reward_file
 from gac.algos.sac import SAC
 from gac.augment import random_shift
 from gac.data.batches import TransitionBatch

@@ -1,6 +1,6 @@
-"""The learned-reward schedule shared by DAC, AIRL, GCL and GAC: the reward's lr (constant or
-linear decay), freezing it after `reward_update_until_step`, and g_psi-only warm-up updates;
-and ScoreLearner's target-mixing cadence."""
+"""GAC's learned-reward schedule (gac.algos.gac.GAC; DAC, AIRL and GCL keep a constant lr):
+the reward's lr (constant or linear decay), freezing it after `reward_update_until_step`, and
+g_psi-only warm-up updates; and ScoreLearner's target-mixing cadence."""
 
 from __future__ import annotations
 

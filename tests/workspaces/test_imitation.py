@@ -12,7 +12,7 @@ import pytest
 import torch
 from hydra.errors import InstantiationException
 
-from gac.algos.imitation import export_reward, load_reward_file
+from gac.algos.reward_file import export_reward, load_reward_file
 from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
 from gac.logging import read_metrics

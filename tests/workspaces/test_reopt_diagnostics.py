@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from gac.algos.imitation import load_reward_file
+from gac.algos.reward_file import load_reward_file
 from gac.algos.reward_transforms import AffineReward, RewardEnsemble
 from gac.errors import UserError
 from gac.workspace import make_workspace

@@ -11,7 +11,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from gac.algos.imitation import load_reward_file
+from gac.algos.reward_file import load_reward_file
 from gac.errors import UserError
 from gac.experts import describe_source
 from gac.logging import read_metrics
