@@ -1,4 +1,4 @@
-# gac-counterfactual (gac.cli.counterfactual): Figure 1, first-order (Eq. 9)
+# gac-counterfactual (gac.commands.cli.counterfactual): Figure 1, first-order (Eq. 9)
 # prediction of the policy under subsidies vs the exact re-solve.
 defaults:
   - env: kw

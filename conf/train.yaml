@@ -1,6 +1,6 @@
 # gac-train: one entry point for every environment family and algorithm.
 #   gac-train env=<name> algo=<name> score=<exact|learned> [seed=..] [num_steps=..]
-# Types and ranges of the keys below and of rl, score, env and algo.dmc: gac/schema.py.
+# Types and ranges of the keys below and of rl, score, env and algo.dmc: gac/settings/schema.py.
 defaults:
   - score: exact          # how Q-gradients are obtained: exact (tabular) | learned (score-learning);
                           # DMC env configs override it to learned (before env, so they can)
@@ -28,9 +28,9 @@ hydra:
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}_${run_id:}
     subdir: ${env.name}__${algo.name}__seed${seed}__${hydra.job.num}
-  output_subdir: null   # gac.cli writes .hydra/ itself, after checking the run directory
+  output_subdir: null   # gac.commands.cli writes .hydra/ itself, after checking the run directory
   callbacks:            # a sweep whose jobs ran in other processes still reports its failures
     failed_jobs:
-      _target_: gac.cli.FailedJobsCallback
+      _target_: gac.commands.cli.FailedJobsCallback
   job:
     chdir: false

@@ -1,5 +1,5 @@
 """gac: Bellman score estimation."""
 
-from gac.resolvers import register as _register_resolvers
+from gac.settings.resolvers import register as _register_resolvers
 
 _register_resolvers()

@@ -2,10 +2,10 @@
 
 Each environment family (tabular MDPs, Keane-Wolpin, DeepMind Control) has one Workspace subclass;
 the env config names it in `workspace:` so adding a family never edits this file. Only this module,
-its subclasses and `gac.cli` know Hydra/OmegaConf; algorithms take plain typed arguments.
+its subclasses and `gac.commands.cli` know Hydra/OmegaConf; algorithms take plain typed arguments.
 
 The base class owns everything about a run directory, once for all families:
-  - `prepare()`: takes the run directory's exclusive lock (gac.run_lock: a second process on the
+  - `prepare()`: takes the run directory's exclusive lock (gac.run.run_lock: a second process on the
     same directory is refused, writing nothing; held until `train()` ends or `release()`);
     if `checkpoints/latest.pt` exists, compare its recorded config with the
     requested one (only the `RESUMABLE_KEYS` may differ; else `ConfigMismatchError` naming the
@@ -17,7 +17,7 @@ The base class owns everything about a run directory, once for all families:
   - `log(metrics, step)`: the guard on every record, then the logger;
   - `train()`: the template around the family's `train_loop()`; `metrics.json` gets
     `status: finished`, or on divergence `status: diverged` with the step and the quantity;
-  - `preemption_point()`: on SIGTERM / SIGUSR1 / SIGUSR2 (gac.preemption) the loop checkpoints
+  - `preemption_point()`: on SIGTERM / SIGUSR1 / SIGUSR2 (gac.run.preemption) the loop checkpoints
     at its next such point (the next step: a DMC loop mid-episode first puts the episode in
     progress into its state) and stops (`status: preempted`); a rerun or requeued job resumes.
 Subclasses supply `state_dict()` / `load_state_dict()` (their own state, with `self.step`
@@ -39,16 +39,16 @@ import torch
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
-from gac.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
 from gac.errors import ConfigMismatchError, DivergenceError, UserError
 from gac.experts import resolve_recorded_file
-from gac.guard import check_metrics, check_state
-from gac.logging import MetricsLogger
-from gac.preemption import Preempted, PreemptionGuard
-from gac.provenance import record_start
-from gac.resolvers import steps_of
-from gac.run_dir import FINAL, LATEST, RESOLVED_CONFIG, checkpoint_dir, read_run_config
-from gac.run_lock import RunLock
+from gac.run.checkpoint import atomic_write_text, load_checkpoint, save_checkpoint
+from gac.run.guard import check_metrics, check_state
+from gac.run.logging import MetricsLogger
+from gac.run.preemption import Preempted, PreemptionGuard
+from gac.run.provenance import record_start
+from gac.run.run_dir import FINAL, LATEST, RESOLVED_CONFIG, checkpoint_dir, read_run_config
+from gac.run.run_lock import RunLock
+from gac.settings.resolvers import steps_of
 
 # metrics.json's status after an environment fault (a read-only or full disk): resumable.
 INTERRUPTED = "interrupted"
@@ -222,7 +222,7 @@ class Workspace(ABC):
     # ----- the run directory ------------------------------------------------------------------
     def prepare(self) -> None:
         """Check and load `latest.pt` if present, then write `config.yaml` and append this
-        start to `environment.json` (`gac.provenance`: the step and the library versions);
+        start to `environment.json` (`gac.run.provenance`: the step and the library versions);
         idempotent.
 
         Raises ConfigMismatchError (nothing written) when the checkpoint's config differs from

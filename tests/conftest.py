@@ -30,7 +30,7 @@ from omegaconf import DictConfig, OmegaConf
 import gac  # noqa: F401  (registers the config resolvers, as gac-train does)
 from gac.data.demos import Demonstrations
 from gac.data.replay import ReplayBuffer
-from gac.logging import read_metrics
+from gac.run.logging import read_metrics
 
 REPO = Path(__file__).resolve().parent.parent
 CONF_DIR = str(REPO / "conf")
@@ -42,7 +42,7 @@ SMOKE = ["env=mock_reach", "algo=sac", "experiment=smoke", "num_steps=300", "pro
 # a tiny Keane-Wolpin problem (3 periods, 30 agents) for the resume and preemption tests
 KW = ["env=kw_edu", "env.horizon=3", "env.num_demos=30", "env.eval_every_steps=2", "progress=false"]
 # The KW estimators whose optimizer is scipy's (L-BFGS, least squares, Powell), paused by
-# gac.optim.stepwise.
+# gac.estimation.optim.stepwise.
 KW_SCIPY = {
     "mle": ["algo=mle", "algo.kw.std_errors=false", "env.free=nonpec"],
     "msm": ["algo=msm", "algo.kw.evals_per_step=5", "algo.kw.num_boot=20"],

@@ -3,8 +3,8 @@ import json
 import pytest
 import torch
 
-from gac.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from gac.logging import MetricsLogger, read_metrics
+from gac.run.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from gac.run.logging import MetricsLogger, read_metrics
 
 
 def test_checkpoint_round_trip_and_atomic_overwrite(tmp_path):
@@ -46,7 +46,7 @@ def test_truncated_last_line_is_skipped(tmp_path):
 
 
 def test_json_files_are_standard_json_with_null_for_non_finite_numbers(tmp_path) -> None:
-    from gac.checkpoint import atomic_write_json, strict_json
+    from gac.run.checkpoint import atomic_write_json, strict_json
 
     value = {"a": [1.0, float("nan"), float("inf")], "b": (2, {"c": -float("inf")}), "d": "x"}
     assert strict_json(value) == {"a": [1.0, None, None], "b": [2, {"c": None}], "d": "x"}

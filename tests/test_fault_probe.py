@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.demos import load_demonstrations
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint, save_checkpoint
+from gac.run.logging import read_metrics
 from tests.conftest import REPO
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
@@ -147,15 +147,15 @@ def test_3_a_full_disk_is_one_line_with_a_resumable_status(tmp_path) -> None:
     run = tmp_path / "run"
     code = f"""
 import errno, sys
-import gac.cli, gac.logging
-real = gac.logging.MetricsLogger.log
+import gac.commands.cli, gac.run.logging
+real = gac.run.logging.MetricsLogger.log
 def log(self, metrics, step):
     if step >= 70:
         raise OSError(errno.ENOSPC, "No space left on device", str(self.jsonl_path))
     real(self, metrics, step)
-gac.logging.MetricsLogger.log = log
+gac.run.logging.MetricsLogger.log = log
 sys.argv = ["gac-train", "progress=false", "num_steps=120", "hydra.run.dir={run}"]
-gac.cli.train()
+gac.commands.cli.train()
 """
     assert "No space left on device" in _one_line(_python(code))
     assert json.loads((run / "metrics.json").read_text())["status"] == "interrupted"
@@ -169,7 +169,7 @@ def test_3_a_read_only_run_dir_is_one_line(tmp_path) -> None:
     if os.geteuid() == 0:  # root writes through mode bits: fake the file system's answer
         code = f"""
 import errno, os, sys
-import gac.cli
+import gac.commands.cli
 real = os.open
 def ro(path, flags, *a, **k):
     if str(path).startswith("{run}") and flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT):
@@ -177,7 +177,7 @@ def ro(path, flags, *a, **k):
     return real(path, flags, *a, **k)
 os.open = ro
 sys.argv = ["gac-train", "progress=false", "num_steps=100", "hydra.run.dir={run}"]
-gac.cli.train()
+gac.commands.cli.train()
 """
         out = _python(code)
     else:
@@ -248,12 +248,12 @@ def test_6_a_bug_during_setup_keeps_its_traceback(tmp_path) -> None:
     run = tmp_path / "run"
     code = f"""
 import sys
-import gac.cli
+import gac.commands.cli
 def broken(*args, **kwargs):
     raise ValueError("a bug in our code")
-gac.cli.make_workspace = broken
+gac.commands.cli.make_workspace = broken
 sys.argv = ["gac-train", "progress=false", "hydra.run.dir={run}"]
-gac.cli.train()
+gac.commands.cli.train()
 """
     out = _python(code)
     assert out.returncode == 1 and "Traceback" in out.stderr and "error: a bug" not in out.stderr

@@ -8,8 +8,8 @@ import pytest
 import torch
 
 from gac.algos.reward_file import load_reward_file
-from gac.checkpoint import load_checkpoint
-from gac.run_dir import REWARD_FILE
+from gac.run.checkpoint import load_checkpoint
+from gac.run.run_dir import REWARD_FILE
 from gac.workspace import make_workspace
 from tests.conftest import compose_train, pixel_demos
 from tests.workspaces.imitation_demos import save_reach_demonstrations

@@ -1,7 +1,9 @@
-"""Package layout, read from the modules' import statements: nothing under gac/envs imports the
-Workspaces or the CLI (environments are used by them, never the other way round); gac's import
-graph has no cycle, between modules or between its top-level packages (a lazy import inside a
-function is an edge too); no run-directory file name is written outside gac.run_dir."""
+"""Package layout, read from the modules' import statements: gac's root holds its packages, each
+of one kind, and a short list of modules (`ROOT_MODULES`); nothing under gac/envs imports the
+Workspaces or the commands (environments are used by them, never the other way round); gac's
+import graph has no cycle, between modules or between its top-level packages (a lazy import
+inside a function is an edge too); no run-directory file name is written outside
+gac.run.run_dir."""
 
 from __future__ import annotations
 
@@ -11,7 +13,33 @@ from pathlib import Path
 
 import gac
 
-FORBIDDEN = ("gac.workspaces", "gac.workspace", "gac.cli")
+FORBIDDEN = ("gac.workspaces", "gac.workspace", "gac.commands")
+
+# gac's root: packages by kind, and the modules every layer shares or that tie them together.
+ROOT_PACKAGES = {
+    "algos",  # one algorithm per file
+    "commands",  # the gac-* entry points and what only they use
+    "data",  # typed batches, replay, demonstrations
+    "envs",  # environments (dmc, perturbations, kw, gridworld), their episodes and videos
+    "estimation",  # the tabular and Keane-Wolpin estimators' shared optimizers, standard errors
+    "examples",  # shipped example problems
+    "experts",  # shipped SAC experts and demonstrations
+    "nn",  # network builders, losses, augmentation
+    "report",  # gac-report
+    "run",  # a run directory's life: files, lock, checkpoints, guard, preemption, logging
+    "score",  # score-learning
+    "settings",  # the settings a user types: schemas, validation, resolvers, pre-flight
+    "tabular",  # exact theory
+    "workspaces",  # one Workspace per env family
+}
+ROOT_MODULES = {"__init__.py", "errors.py", "workspace.py"}
+
+
+def test_the_root_holds_the_grouped_packages_and_a_short_list_of_modules() -> None:
+    root = Path(gac.__file__).parent
+    packages = {p.name for p in root.iterdir() if (p / "__init__.py").is_file()}
+    modules = {p.name for p in root.glob("*.py")}
+    assert (packages, modules) == (ROOT_PACKAGES, ROOT_MODULES)
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -37,7 +65,7 @@ def test_envs_import_no_workspace_and_no_cli() -> None:
 
 
 def test_the_report_reads_run_directories_without_algorithms() -> None:
-    """gac.report reads what runs wrote (gac.run_dir); it builds no algorithm, Workspace or CLI."""
+    """gac.report reads what runs wrote (gac.run.run_dir); it builds no algorithm, Workspace or CLI."""
     report = Path(gac.__file__).parent / "report"
     forbidden = ("gac.algos", *FORBIDDEN)
     offenders = {
@@ -49,8 +77,8 @@ def test_the_report_reads_run_directories_without_algorithms() -> None:
 
 def test_the_check_sees_function_level_imports(tmp_path) -> None:
     probe = tmp_path / "probe.py"
-    probe.write_text("def f():\n    from gac.cli import CONF_DIR\n")
-    assert "gac.cli" in imported_modules(probe)
+    probe.write_text("def f():\n    from gac.commands.cli import CONF_DIR\n")
+    assert "gac.commands.cli" in imported_modules(probe)
 
 
 def gac_modules() -> dict[str, Path]:
@@ -130,22 +158,22 @@ def test_gac_modules_import_no_cycle() -> None:
 
 
 def test_gac_packages_import_no_cycle() -> None:
-    """The layers (gac.algos, gac.experts, gac.report, gac.cli, ...) form a hierarchy: a lower
+    """The layers (gac.algos, gac.experts, gac.report, gac.commands, ...) form a hierarchy: a lower
     one never imports a higher, not even lazily."""
     assert " -> ".join(find_cycle(import_graph(top_package))) == ""
 
 
 def test_the_cycle_check_finds_a_lazy_cycle(tmp_path) -> None:
     probe = tmp_path / "probe.py"
-    probe.write_text("import gac.nets\n\ndef f():\n    from gac.algos.sac import SAC\n")
-    modules = {"gac.nets": probe, "gac.algos": probe, "gac.algos.sac": probe}
-    assert gac_imports(probe, modules) == {"gac.nets", "gac.algos.sac"}
-    graph = {"gac.experts": {"gac.algos"}, "gac.algos": {"gac.nets", "gac.experts"}}
+    probe.write_text("import gac.nn.nets\n\ndef f():\n    from gac.algos.sac import SAC\n")
+    modules = {"gac.nn.nets": probe, "gac.algos": probe, "gac.algos.sac": probe}
+    assert gac_imports(probe, modules) == {"gac.nn.nets", "gac.algos.sac"}
+    graph = {"gac.experts": {"gac.algos"}, "gac.algos": {"gac.nn.nets", "gac.experts"}}
     assert find_cycle(graph) == ["gac.algos", "gac.experts", "gac.algos"]
     assert find_cycle({"a": {"b"}, "b": set()}) == []
 
 
-# Run-directory file names: only gac.run_dir may write them as string literals.
+# Run-directory file names: only gac.run.run_dir may write them as string literals.
 RUN_DIR_NAMES = (
     "config.yaml",
     "metrics.json",
@@ -179,7 +207,7 @@ def test_run_dir_file_names_are_written_only_in_gac_run_dir() -> None:
     offenders = {
         str(path.relative_to(root)): hits
         for path in sorted(root.rglob("*.py"))
-        if path != root / "run_dir.py" and (hits := file_name_literals(path))
+        if path != root / "run" / "run_dir.py" and (hits := file_name_literals(path))
     }
     assert offenders == {}
 

@@ -1,4 +1,4 @@
-"""`gac.optim.stepwise`: a run-to-completion optimizer as a generator that waits at each item,
+"""`gac.estimation.optim.stepwise`: a run-to-completion optimizer as a generator that waits at each item,
 raises the optimizer's errors to the consumer and stops the optimizer when the consumer does."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
-from gac.optim import stepwise
+from gac.estimation.optim import stepwise
 
 
 def test_items_arrive_in_order_and_the_worker_waits_for_each() -> None:

@@ -10,9 +10,9 @@ import subprocess
 
 import pytest
 
-from gac.checkpoint import load_checkpoint
-from gac.logging import read_metrics
-from gac.preemption import PREEMPTED_EXIT, Preempted, PreemptionGuard
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
+from gac.run.preemption import PREEMPTED_EXIT, Preempted, PreemptionGuard
 from gac.workspace import make_workspace
 from tests.conftest import KW, KW_SCIPY, REPO, SMOKE, compose_train, records, signal_real_run
 

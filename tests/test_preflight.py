@@ -1,4 +1,4 @@
-"""gac-train refuses a bad request before Hydra starts (gac.preflight, issue 41): a bad override,
+"""gac-train refuses a bad request before Hydra starts (gac.settings.preflight, issue 41): a bad override,
 an unknown group choice, a value of the wrong type, a missing required value, an algorithm that
 does not run on the env's family, a bad value inside a command-line sweep, an option's old path:
 each is one `error:` line (exit 2) naming the key or listing the choices, and no run directory
@@ -10,8 +10,8 @@ import sys
 
 import pytest
 
-import gac.cli
-from gac.preflight import combinations, moved_key_hint
+import gac.commands.cli
+from gac.settings.preflight import combinations, moved_key_hint
 
 
 def _refused(monkeypatch, capsys, tmp_path, args: list[str]) -> str:
@@ -20,7 +20,7 @@ def _refused(monkeypatch, capsys, tmp_path, args: list[str]) -> str:
     argv = ["gac-train", *args, f"hydra.run.dir={run}", f"hydra.sweep.dir={sweep}"]
     monkeypatch.setattr(sys, "argv", argv)
     with pytest.raises(SystemExit) as info:
-        gac.cli.train()
+        gac.commands.cli.train()
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.strip()]
     assert info.value.code == 2, err

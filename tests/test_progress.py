@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import io
 
-from gac.logging import show_progress
+from gac.run.logging import show_progress
 from gac.workspace import make_workspace
 from tests.conftest import compose_train
 

@@ -7,8 +7,8 @@ import subprocess
 
 import torch
 
-from gac.provenance import git_state, record_start
-from gac.run_dir import ENVIRONMENT_FILE
+from gac.run.provenance import git_state, record_start
+from gac.run.run_dir import ENVIRONMENT_FILE
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train
 

@@ -88,7 +88,7 @@ def test_gac_columns_name_the_score_learner_and_a_non_default_reward_state() -> 
 
 
 def test_columns_name_gacs_variants_and_a_transfer_its_sources(tmp_path) -> None:
-    """Each non-default GAC option (gac.variants) is in the column name, and a re-optimised
+    """Each non-default GAC option (gac.run.variants) is in the column name, and a re-optimised
     reward is labelled by its source's options: from source.json, else the source's config."""
     from gac.experts import describe_source
 

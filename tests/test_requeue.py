@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from gac.checkpoint import load_checkpoint
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train, records
 

@@ -1,4 +1,4 @@
-"""The learned-reward probe (gac.reward_probe) on a smoke GAC run of the mock task."""
+"""The learned-reward probe (gac.commands.reward_probe) on a smoke GAC run of the mock task."""
 
 from __future__ import annotations
 
@@ -8,9 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gac.checkpoint import load_checkpoint
-from gac.errors import UserError
-from gac.reward_probe import (
+from gac.commands.reward_probe import (
     average_ranks,
     discounted_weight_by_true_band,
     learned_by_true_band,
@@ -20,6 +18,8 @@ from gac.reward_probe import (
     replay_transitions,
     summary,
 )
+from gac.errors import UserError
+from gac.run.checkpoint import load_checkpoint
 from gac.workspace import make_workspace
 from tests.conftest import compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
@@ -98,7 +98,7 @@ def test_eq7_weight_by_band_is_gamma_to_the_t_from_each_episode_start() -> None:
 
 def test_a_snapshot_on_whole_replays_and_their_pool(gac_run, tmp_path) -> None:
     from gac.algos.transfer import load_source_reward
-    from gac.run_dir import reward_snapshot_path
+    from gac.run.run_dir import reward_snapshot_path
 
     doc = probe(gac_run, [gac_run, gac_run], num_steps=20, last=0, reward="150")
     assert doc["reward_file"] == str(reward_snapshot_path(gac_run, 150).resolve())

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import torch
 
-from gac.checkpoint import load_checkpoint
 from gac.errors import ConfigMismatchError, DivergenceError
-from gac.guard import first_non_finite
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint
+from gac.run.guard import first_non_finite
+from gac.run.logging import read_metrics
 from gac.workspace import config_differences, make_workspace, wandb_run_id
 from tests.conftest import KW, KW_SCIPY, SMOKE, compose_train, one_error_line
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import pytest
 
-import gac.cli
-from gac.run_dir import LOCK_FILE
-from gac.run_lock import RunLock, RunLockedError
+import gac.commands.cli
+from gac.run.run_dir import LOCK_FILE
+from gac.run.run_lock import RunLock, RunLockedError
 from gac.workspace import make_workspace
 from tests.conftest import compose_train
 
@@ -41,7 +41,7 @@ def test_a_second_lock_on_a_run_dir_is_refused_naming_the_holder(tmp_path) -> No
 def test_the_lock_of_a_killed_process_is_taken_over(tmp_path) -> None:
     run = tmp_path / "run"
     code = (
-        "import sys, time; from gac.run_lock import RunLock; "
+        "import sys, time; from gac.run.run_lock import RunLock; "
         f"RunLock({str(run)!r}).acquire(); print('held', flush=True); time.sleep(60)"
     )
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
@@ -92,12 +92,12 @@ def test_gac_train_on_a_locked_run_dir_is_one_line_exit_2(tmp_path, monkeypatch,
     with RunLock(run):
         monkeypatch.setattr(sys, "argv", argv)
         with pytest.raises(SystemExit) as exc:
-            gac.cli.train()
+            gac.commands.cli.train()
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and "is in use by process" in err[0]
     # nothing but Hydra's own job log, which it opens before gac's code runs (left empty)
     assert [(name, size) for name, (size, _) in _snapshot(run).items()] in ([], [("cli.log", 0)])
     monkeypatch.setattr(sys, "argv", argv)
-    gac.cli.train()  # once released, the same command runs
+    gac.commands.cli.train()  # once released, the same command runs
     assert (run / "metrics.json").is_file() and not (run / LOCK_FILE).exists()

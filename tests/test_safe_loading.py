@@ -12,9 +12,9 @@ import torch
 
 from gac.algos.encoded_reward import EncodedReward
 from gac.algos.reward_file import REWARD_FORMAT, load_reward_file, save_reward_file
-from gac.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
+from gac.run.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from gac.score.networks import RewardMLP
 
 SHIPPED = sorted((Path(__file__).resolve().parent.parent / "gac" / "experts").glob("*/*.pt"))
@@ -170,7 +170,7 @@ def test_a_copied_run_naming_a_class_outside_gac_is_refused_and_imports_nothing(
 
     from omegaconf import OmegaConf
 
-    import gac.cli
+    import gac.commands.cli
     from gac.workspace import make_workspace
     from tests.conftest import compose_train
 
@@ -182,7 +182,7 @@ def test_a_copied_run_naming_a_class_outside_gac_is_refused_and_imports_nothing(
     monkeypatch.delitem(sys.modules, "this", raising=False)
     monkeypatch.setattr(sys, "argv", ["gac-evaluate", f"run={run}"])
     with pytest.raises(SystemExit) as exit_info:
-        gac.cli.evaluate()
+        gac.commands.cli.evaluate()
     lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
     assert exit_info.value.code == 2 and len(lines) == 1, lines
     assert f"{key}={value}" in lines[0] and "outside gac" in lines[0]

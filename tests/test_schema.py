@@ -1,6 +1,6 @@
-"""The typed schemas (gac.schema) that validation walks: Hydra's ConfigStore holds them, a wrong
+"""The typed schemas (gac.settings.schema) that validation walks: Hydra's ConfigStore holds them, a wrong
 type or range of a key of each is one line naming it, every field names a key the shipped
-configs hold, and gac/validation.py keeps no hand list of keys."""
+configs hold, and gac/settings/validation.py keeps no hand list of keys."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
-import gac.validation
+import gac.settings.validation
 from gac.errors import UserError
-from gac.schema import SCHEMAS, TrainSchema
-from gac.validation import check_schema, validate_config
+from gac.settings.schema import SCHEMAS, TrainSchema
+from gac.settings.validation import check_schema, validate_config
 from tests.conftest import CONF_DIR, compose_train
 
 REACH_SAC = ["env=mock_reach", "algo=sac"]
@@ -144,11 +144,11 @@ def test_the_shipped_run_configs_pass_the_schema() -> None:
 
 
 def test_validation_keeps_no_hand_list_of_keys() -> None:
-    """No literal dict, tuple, list or set of config keys in gac/validation.py: the keys, their
+    """No literal dict, tuple, list or set of config keys in gac/settings/validation.py: the keys, their
     types and ranges are the schemas' fields."""
     keys = set(schema_keys())
     dotted = re.compile(r"^[a-z_]+(\.[a-z_]+)+$")
-    tree = ast.parse(Path(gac.validation.__file__).read_text())
+    tree = ast.parse(Path(gac.settings.validation.__file__).read_text())
     for node in tree.body:  # module level: no collection naming schema keys
         if isinstance(node, ast.Assign | ast.AnnAssign) and isinstance(
             node.value, ast.Dict | ast.Tuple | ast.List | ast.Set

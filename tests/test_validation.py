@@ -12,12 +12,12 @@ from pathlib import Path
 import pytest
 import torch
 
-import gac.cli
-import gac.logging
-from gac.checkpoint import load_checkpoint, save_checkpoint
+import gac.commands.cli
+import gac.run.logging
 from gac.data.demos import DemonstrationsError, load_demonstrations
 from gac.errors import UserError
-from gac.validation import check_device, integer
+from gac.run.checkpoint import load_checkpoint, save_checkpoint
+from gac.settings.validation import check_device, integer
 from tests.workspaces.imitation_demos import save_reach_demonstrations
 
 GRID = ["num_steps=20", "progress=false"]
@@ -29,7 +29,7 @@ def _train(monkeypatch, capsys, args: list[str], run: Path) -> tuple[int | None,
     monkeypatch.setattr(sys, "argv", ["gac-train", *args, f"hydra.run.dir={run}"])
     code = None
     try:
-        gac.cli.train()
+        gac.commands.cli.train()
     except SystemExit as exc:
         code = exc.code
     err = capsys.readouterr().err
@@ -133,7 +133,7 @@ def test_a_bug_during_setup_keeps_its_traceback(tmp_path, monkeypatch, cli) -> N
     def broken(*args, **kwargs):
         raise ValueError("a bug in our code")
 
-    monkeypatch.setattr(gac.cli, "make_workspace", broken)
+    monkeypatch.setattr(gac.commands.cli, "make_workspace", broken)
     # Hydra prints the traceback and exits 1 (under a tracer such as coverage it re-raises;
     # the cli fixture then does what the interpreter would)
     out = cli("gac-train", [*GRID, f"hydra.run.dir={tmp_path / 'r'}"])
@@ -179,21 +179,21 @@ def test_demonstrations_with_nan_returns_or_actions_outside_the_spec_are_refused
 def test_a_full_disk_mid_run_is_one_line_and_the_run_resumes(tmp_path, monkeypatch, capsys):
     run = tmp_path / "r"
     args = ["num_steps=120", "progress=false"]
-    real_log = gac.logging.MetricsLogger.log
+    real_log = gac.run.logging.MetricsLogger.log
 
     def log(self, metrics, step):
         if step >= 70:
             raise OSError(errno.ENOSPC, "No space left on device", str(self.jsonl_path))
         real_log(self, metrics, step)
 
-    monkeypatch.setattr(gac.logging.MetricsLogger, "log", log)
+    monkeypatch.setattr(gac.run.logging.MetricsLogger, "log", log)
     code, lines = _train(monkeypatch, capsys, args, run)
     assert code == 2 and len(lines) == 1 and "No space left on device" in lines[0], lines
     final = (run / "metrics.json").read_text()
     assert '"status": "interrupted"' in final
     assert not list(run.rglob("*.tmp")) and not list(run.rglob(".*.tmp"))
     assert load_checkpoint(run / "checkpoints" / "latest.pt")["step"] == 50  # the last good one
-    monkeypatch.setattr(gac.logging.MetricsLogger, "log", real_log)
+    monkeypatch.setattr(gac.run.logging.MetricsLogger, "log", real_log)
     code, lines = _train(monkeypatch, capsys, args, run)
     assert code is None and lines == []
     assert '"status": "finished"' in (run / "metrics.json").read_text()
@@ -237,12 +237,12 @@ def test_gac_report_skips_an_unreadable_run_and_lists_it(tmp_path, monkeypatch, 
 def test_help_prints_usage(monkeypatch, capsys, command) -> None:
     monkeypatch.setattr(sys, "argv", [f"gac-{command}", "--help"])
     with pytest.raises(SystemExit) as exc:
-        getattr(gac.cli, command)()
+        getattr(gac.commands.cli, command)()
     out = capsys.readouterr()
     assert exc.value.code == 0 and out.out.startswith(f"usage: `gac-{command}") and not out.err
 
 
 def test_gac_transfer_refuses_unknown_extra_keys_in_one_line(monkeypatch) -> None:
     with pytest.raises(UserError, match="Could not override 'no_such_key'"):
-        gac.cli.check_overrides(["env=mock_reach", "algo=transfer", "no_such_key=1"])
-    gac.cli.check_overrides(["env=mock_reach", "algo=transfer", "hydra.run.dir=x"])
+        gac.commands.cli.check_overrides(["env=mock_reach", "algo=transfer", "no_such_key=1"])
+    gac.commands.cli.check_overrides(["env=mock_reach", "algo=transfer", "hydra.run.dir=x"])

@@ -3,7 +3,7 @@
 # On DMC every GAC option is algo.dmc.<key> (one path, declared below); the values that depend on
 # the budget come from the rl preset's file in gac_presets/ and an experiment's GAC part from
 # gac_protocols/<experiment>.yaml, both merged over these. Types and ranges of algo.dmc.*:
-# gac.schema.GACDMCSchema.
+# gac.settings.schema.GACDMCSchema.
 defaults:
   - base/dmc_agent@dmc      # obs_shape, action_dim, device, seed
   - base/sac_learner@dmc.sac  # the shared SAC learner, sized by the rl preset

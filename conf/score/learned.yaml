@@ -1,7 +1,7 @@
 # Learned Q-gradients by score-learning (Algorithm 2, gac.score): g_psi regressed by Eq. 4
 # against a softly mixed target, optionally the score network s_omega by Eq. 5.
 # Read by gac.score.ScoreLearner(obs_dim, action_dim, dim_theta, discount, **these fields).
-# Types and ranges: gac.schema.ScoreSchema.
+# Types and ranges: gac.settings.schema.ScoreSchema.
 name: learned
 preset: null              # the generic values; on DMC the env picks learned_cpu / learned_paper (preset: cpu | paper)
 hidden_dim: 1024          # width of g_psi and s_omega (the paper's 1024 x 2 MLPs)

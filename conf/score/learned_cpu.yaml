@@ -3,7 +3,7 @@
 defaults:
   - learned
   - _self_
-preset: cpu               # which rl preset these values are for (gac.validation refuses the generic one on DMC)
+preset: cpu               # which rl preset these values are for (gac.settings.validation refuses the generic one on DMC)
 hidden_dim: 256           # g_psi as wide as SAC's critic at this preset
 batch_size: 128           # learner rows (the replay batch's first) + as many expert rows per Eq. 4 step: SAC's batch in halves
 alpha_g: 0.2              # target mixing; 0.005 propagates only ~35 steps of horizon in 7000 updates (docs/imitation.md)

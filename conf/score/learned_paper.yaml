@@ -3,7 +3,7 @@
 defaults:
   - learned
   - _self_
-preset: paper               # which rl preset these values are for (gac.validation refuses the generic one on DMC)
+preset: paper               # which rl preset these values are for (gac.settings.validation refuses the generic one on DMC)
 hidden_dim: 1024          # the authors' g_psi, as wide as their critic
 batch_size: 512           # learner + expert rows per Eq. 4 step: the authors' 1024-row SAC batch in halves
 alpha_g: 0.005            # the authors' irl_grad_tau

@@ -17,7 +17,7 @@ from torch import Tensor
 from gac.algos.imitation import LearnedRewardImitation
 from gac.data.batches import TransitionBatch
 from gac.errors import SettingError
-from gac.losses import discriminator_loss, gradient_penalty
+from gac.nn.losses import discriminator_loss, gradient_penalty
 
 
 class AdversarialImitation(LearnedRewardImitation):

@@ -19,8 +19,8 @@ from torch import Tensor, nn
 from gac.algos.adversarial import AdversarialImitation
 from gac.algos.imitation import policy_log_prob
 from gac.data.batches import TransitionBatch
-from gac.losses import airl_f, airl_logit
-from gac.nets import mlp
+from gac.nn.losses import airl_f, airl_logit
+from gac.nn.nets import mlp
 
 
 class AIRL(AdversarialImitation):

@@ -8,7 +8,7 @@ of a BC run buy nothing but evaluation, so `num_steps` is its number of gradient
 the Workspace's `seed_steps`).
 
 From pixels `(C, H, W)` the actor reads a `PixelEncoder` (SAC's) trained with it by the same
-loss, on randomly shifted demonstration images when `augment_pad > 0` (`gac.augment`).
+loss, on randomly shifted demonstration images when `augment_pad > 0` (`gac.nn.augment`).
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ import torch
 
 from gac.algos.agent import Agent
 from gac.algos.sac import squashed_gaussian_sample
-from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.errors import SettingError
-from gac.losses import bc_loss, squashed_gaussian_log_prob
-from gac.nets import Actor, PixelEncoder
+from gac.nn.augment import random_shift
+from gac.nn.losses import bc_loss, squashed_gaussian_log_prob
+from gac.nn.nets import Actor, PixelEncoder
 
 
 class BC(Agent):

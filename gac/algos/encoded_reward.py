@@ -11,7 +11,7 @@ from typing import Any
 
 from torch import Tensor, nn
 
-from gac.nets import PixelEncoder
+from gac.nn.nets import PixelEncoder
 from gac.score.networks import RewardMLP
 
 

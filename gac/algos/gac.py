@@ -47,7 +47,7 @@ from gac.algos.imitation import LearnedRewardImitation, make_sac, policy_sample
 from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.errors import SettingError
-from gac.losses import maxent_irl_direction
+from gac.nn.losses import maxent_irl_direction
 from gac.score.guard import QGradientGuard
 from gac.score.learner import ScoreLearner
 from gac.score.monte_carlo import direction_agreement, discounted_grad_sum

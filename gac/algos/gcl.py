@@ -16,7 +16,7 @@ import torch
 
 from gac.algos.imitation import LearnedRewardImitation, policy_log_prob
 from gac.data.batches import TransitionBatch
-from gac.losses import maxent_irl_direction, self_normalized_weights
+from gac.nn.losses import maxent_irl_direction, self_normalized_weights
 from gac.score.reward_grad import per_sample_reward_grad
 
 

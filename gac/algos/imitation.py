@@ -38,11 +38,11 @@ from gac.algos.agent import Agent
 from gac.algos.encoded_reward import EncodedReward
 from gac.algos.reward_file import save_reward_file
 from gac.algos.sac import SAC, squashed_gaussian_sample
-from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.errors import SettingError
-from gac.losses import squashed_gaussian_log_prob
+from gac.nn.augment import random_shift
+from gac.nn.losses import squashed_gaussian_log_prob
 from gac.score.networks import RewardMLP
 
 

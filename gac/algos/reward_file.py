@@ -16,9 +16,9 @@ import torch
 from torch import nn
 
 from gac.algos.encoded_reward import EncodedReward
-from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.errors import UserError
-from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
+from gac.run.checkpoint import load_checkpoint, save_checkpoint
+from gac.run.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 from gac.score.networks import RewardMLP
 
 REWARD_FORMAT = "gac.learned_reward"

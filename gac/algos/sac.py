@@ -9,7 +9,7 @@ default it is the batch's environment reward. An imitation/IRL algorithm wraps a
 `reward_fn` to its learned reward. Pixel observations `(C, H, W)` go through a `PixelEncoder`
 trained by the critic loss (the actor sees detached features), each update on randomly
 shifted images when `augment_pad > 0` (DrQ: obs and next_obs shifted independently, the
-actor on the critic's shifted obs; `gac.augment`); state observations `(D,)` are used as
+actor on the critic's shifted obs; `gac.nn.augment`); state observations `(D,)` are used as
 they are.
 """
 
@@ -26,10 +26,10 @@ import torch.nn.functional as F
 from torch import nn
 
 from gac.algos.agent import Agent
-from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.errors import SettingError
-from gac.nets import Actor, DoubleQ, PixelEncoder, adam
+from gac.nn.augment import random_shift
+from gac.nn.nets import Actor, DoubleQ, PixelEncoder, adam
 
 RewardFn = Callable[[torch.Tensor, torch.Tensor, torch.Tensor], torch.Tensor]
 

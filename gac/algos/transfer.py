@@ -32,7 +32,6 @@ from gac.algos.agent import Agent
 from gac.algos.imitation import check_state_observations, make_sac, reward_for_critic
 from gac.algos.reward_file import load_reward_file
 from gac.algos.reward_transforms import AffineReward, RewardEnsemble
-from gac.checkpoint import load_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.errors import UserError, warn
@@ -42,8 +41,9 @@ from gac.experts import (
     resolve_recorded_file,
     run_demonstrations,
 )
-from gac.nets import Actor, mean_action
-from gac.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
+from gac.nn.nets import Actor, mean_action
+from gac.run.checkpoint import load_checkpoint
+from gac.run.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")

@@ -28,9 +28,9 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch
 
-from gac.checkpoint import save_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.errors import UserError
+from gac.run.checkpoint import save_checkpoint
 
 FORMAT = "gac.demonstrations"
 VERSION = 1

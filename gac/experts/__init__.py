@@ -14,7 +14,7 @@ are written from a trained run by `gac-demos run=<expert run> ship=true`.
 
 A transfer or DIRECT run's source is a run directory or `expert:<env>`; `describe_source` says
 what either is (the run's `source.json`). This module sits below the algorithms: it builds the
-actor from `gac.nets`, never from `gac.algos`.
+actor from `gac.nn.nets`, never from `gac.algos`.
 """
 
 from __future__ import annotations
@@ -27,7 +27,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from gac.checkpoint import (
+from gac.errors import UserError
+from gac.nn.nets import Actor, mean_action
+from gac.run.checkpoint import (
     CheckpointError,
     atomic_write_text,
     load_checkpoint,
@@ -35,10 +37,8 @@ from gac.checkpoint import (
     save_checkpoint,
     tensors_digest,
 )
-from gac.errors import UserError
-from gac.logging import read_metrics
-from gac.nets import Actor, mean_action
-from gac.run_dir import (
+from gac.run.logging import read_metrics
+from gac.run.run_dir import (
     METRICS_FINAL,
     METRICS_JSONL,
     RESOLVED_CONFIG,
@@ -46,7 +46,7 @@ from gac.run_dir import (
     reward_snapshot_path,
     run_config_dict,
 )
-from gac.variants import gac_variant
+from gac.run.variants import gac_variant
 
 EXPERTS_DIR = Path(__file__).resolve().parent
 ACTOR_FILE, DEMOS_FILE, INFO_FILE = "actor.pt", "demos_10.pt", "expert.json"
@@ -163,7 +163,7 @@ def reward_digest(path: str | Path) -> str | None:
 def describe_source(source: str, reward_file: str | None = None) -> dict[str, Any]:
     """What a transfer or DIRECT run is built from (its `source.json`): `{"run", "env", "algo",
     "variant", "num_demos", "return"}` of a source run directory (`variant`: its GAC options,
-    `gac.variants`; `return`: its own final `eval/episode_reward`; null fields when
+    `gac.run.variants`; `return`: its own final `eval/episode_reward`; null fields when
     unreadable), or of a shipped expert (`expert:<env>`) its env, `<algo> (shipped expert)` and
     return; `reward_sha256`: `reward_digest` of the reward it hands on (its `reward.pt`, or
     `reward_file`). With `reward_file` (a reward other than the run's `reward.pt`) also `reward_file`,
@@ -213,7 +213,7 @@ def is_inside(file: str | Path, run_dir: str | Path) -> bool:
 
 
 def load_expert_actor(env_name: str) -> torch.nn.Module:
-    """The env's shipped SAC actor (`gac.nets.Actor`), in eval mode."""
+    """The env's shipped SAC actor (`gac.nn.nets.Actor`), in eval mode."""
     expert_info(env_name)  # a clear error if there is none
     state = load_checkpoint(EXPERTS_DIR / env_name / ACTOR_FILE)
     if state.get("format") != ACTOR_FORMAT:

@@ -1,7 +1,7 @@
 """The report's estimates section: standard errors checked against the truth and the seeds.
 
 Runs whose `theta.json` carries standard errors (tabular and Keane-Wolpin `mle`, exact `gac`;
-`gac.inference`) say how precise their estimate is; a report over several seeds can check that
+`gac.estimation.inference`) say how precise their estimate is; a report over several seeds can check that
 claim two ways, as a simulation study in econometrics would:
 - *coverage*: the share of the free parameters whose 95% interval theta_hat +- 1.96 se covers the
   true value (a run knows its truth when it simulated its own data);
@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from gac.checkpoint import read_json_object
-from gac.inference import Z_95
+from gac.estimation.inference import Z_95
 from gac.report.formatting import number
-from gac.run_dir import THETA_FILE
+from gac.run.checkpoint import read_json_object
+from gac.run.run_dir import THETA_FILE
 
 
 @dataclass(frozen=True)

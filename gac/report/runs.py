@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gac.checkpoint import read_json_object
 from gac.data.demos import DemonstrationsError
 from gac.errors import UserError, warn
 from gac.experts import (
@@ -23,10 +22,11 @@ from gac.experts import (
     run_demonstrations,
     snapshot_step,
 )
-from gac.logging import read_metrics
 from gac.report.estimates import estimates_doc
 from gac.report.plots import Curve
-from gac.run_dir import (
+from gac.run.checkpoint import read_json_object
+from gac.run.logging import read_metrics
+from gac.run.run_dir import (
     HYDRA_DIR,
     METRICS_FINAL,
     METRICS_JSONL,
@@ -36,7 +36,7 @@ from gac.run_dir import (
     WANDB_DIR,
     read_run_config,
 )
-from gac.variants import gac_variant, step_label
+from gac.run.variants import gac_variant, step_label
 
 DEFAULT_METRIC = {
     "tabular": "eval/reward_mse",
@@ -352,7 +352,7 @@ def column_label(
     reward_step: int | None = None,
 ) -> str:
     """Column name: the algo, GAC with its score learner and its non-default options
-    (`gac.variants`); a transfer run (Table 3) by the algorithm whose reward it re-optimised,
+    (`gac.run.variants`); a transfer run (Table 3) by the algorithm whose reward it re-optimised,
     `<algo> reward`, with that source's GAC options (`source_algo`, `source_variant`: from the
     run's source.json, else read from the source run) and, for a reward snapshot of the
     source (`gac-transfer reward=<step>`), `at step <step>`, and a re-optimiser's own initial

@@ -98,7 +98,6 @@ from typing import Any
 
 import numpy as np
 
-from gac.checkpoint import atomic_write_text
 from gac.errors import UserError
 from gac.report.aggregate import (
     improvement_markdown,
@@ -129,7 +128,8 @@ from gac.report.runs import (
     ordered_columns,
     start_key,
 )
-from gac.variants import step_label
+from gac.run.checkpoint import atomic_write_text
+from gac.run.variants import step_label
 
 EXPERT_LABEL = "expert (demos)"
 

@@ -19,7 +19,7 @@ import torch
 from torch import Tensor, nn
 
 from gac.errors import SettingError
-from gac.nets import adam
+from gac.nn.nets import adam
 from gac.score.batch import DiscreteActionDist, TransitionBatch, check_batch
 from gac.score.losses import (
     expected_over_actions,
@@ -96,7 +96,7 @@ class ScoreLearner:
                     obs_dim, action_dim, param_dim, hidden_dim, hidden_depth
                 ).to(self.device)
         self.q_gradient_target = copy.deepcopy(self.q_gradient_net).requires_grad_(False)
-        # fused Adam (gac.nets.adam): on CPU 7x faster than the default for the 6M-parameter
+        # fused Adam (gac.nn.nets.adam): on CPU 7x faster than the default for the 6M-parameter
         # g_psi of quadruped (bench/bench_score.py)
         self.q_gradient_opt = adam(self.q_gradient_net.parameters(), lr_q_gradient, self.device)
         self.score_opt: torch.optim.Optimizer | None = None
@@ -220,7 +220,7 @@ class ScoreLearner:
 
     # ----- checkpoints ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        """Networks, optimizers and counters, for gac.checkpoint.save_checkpoint."""
+        """Networks, optimizers and counters, for gac.run.checkpoint.save_checkpoint."""
         state: dict[str, Any] = {
             "q_gradient": self.q_gradient_net.state_dict(),
             "q_gradient_target": self.q_gradient_target.state_dict(),

@@ -2,7 +2,7 @@
 
 g_psi, s_omega: X x A -> R^{dim theta} (Sec. 4, first paragraph). Inputs are concatenated
 `[obs, action(, indicator one-hot)]`; discrete actions are passed as one-hot vectors. The MLPs
-come from the shared builder `gac.nets.mlp` (orthogonal init, zero biases).
+come from the shared builder `gac.nn.nets.mlp` (orthogonal init, zero biases).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-from gac.nets import mlp
+from gac.nn.nets import mlp
 
 
 def _check_inputs(obs: Tensor, action: Tensor, obs_dim: int, action_dim: int) -> None:

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from gac.checkpoint import atomic_write_json
-from gac.inference import Z_95, central_difference_jacobian
+from gac.estimation.inference import Z_95, central_difference_jacobian
+from gac.run.checkpoint import atomic_write_json
 from gac.tabular.demonstrations import Demonstrations, sample_demonstrations
 from gac.tabular.inference import std_errors, trajectory_scores
 from gac.tabular.mdp import TabularMDP

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gac.checkpoint import atomic_write, atomic_write_text
+from gac.run.checkpoint import atomic_write, atomic_write_text
 from gac.tabular.mdp import TabularMDP
 
 CSV_COLUMNS = ("trajectory", "step", "state", "action")  # one row per decision

@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from gac.inference import (
+from gac.estimation.inference import (
     central_difference_jacobian,
     contrast_std_error,
     covariances,

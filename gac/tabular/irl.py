@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gac.optim import adam_ascent_step
+from gac.estimation.optim import adam_ascent_step
 from gac.tabular.demonstrations import (
     Demonstrations,
     along_demonstrations,

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from gac.checkpoint import atomic_write
+from gac.run.checkpoint import atomic_write
 from gac.tabular.mdp import TabularMDP
 from gac.tabular.rewards import LinearReward
 

@@ -17,7 +17,7 @@ from gac.data.pixel_demos import PixelProtocol, pixel_protocol
 from gac.envs.rollout import Episode
 from gac.errors import UserError
 from gac.experts import ACTOR_FILE, EXPERTS_DIR, expert_info, load_expert_policy
-from gac.run_dir import read_run_config
+from gac.run.run_dir import read_run_config
 from gac.workspace import make_workspace
 
 # Demonstration episodes are seeded apart from training and evaluation (the run's seed + this).

@@ -18,7 +18,7 @@ quality can be measured along the run (`gac-transfer reward=<step>`). An agent w
 agent (networks, optimizers, its generator), the NumPy generator, the env's RandomState and,
 when `rl.save_replay` (default), the replay buffer itself, stored inside `latest.pt`.
 
-Preemption (SIGTERM / SIGUSR1 / SIGUSR2, gac.preemption) stops the loop at the next agent step
+Preemption (SIGTERM / SIGUSR1 / SIGUSR2, gac.run.preemption) stops the loop at the next agent step
 boundary, at an episode end or in the middle of one. Mid-episode, `latest.pt` also holds the
 episode in progress (`episode_in_progress`, gac.workspaces.episode_snapshot: the env chain's
 `get_state()`, the current time step, the episode's return and length so far), and the resumed
@@ -45,7 +45,6 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
-from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
 from gac.data.demos import Demonstrations, save_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.data.replay import ReplayBuffer
@@ -58,10 +57,11 @@ from gac.experts import (
     shipped_demonstrations,
     shipped_demos_name,
 )
-from gac.guard import check_metrics
-from gac.logging import show_progress
-from gac.resolvers import steps_of
-from gac.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, reward_snapshot_path
+from gac.run.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
+from gac.run.guard import check_metrics
+from gac.run.logging import show_progress
+from gac.run.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, reward_snapshot_path
+from gac.settings.resolvers import steps_of
 from gac.workspace import NotAvailableError, Workspace
 from gac.workspaces.demonstration_files import DEMO_SEED_OFFSET, demonstrations_of
 from gac.workspaces.episode_snapshot import EpisodeProgress, restore_episode, snapshot_episode
@@ -389,8 +389,8 @@ class DMCWorkspace(Workspace):
 
     def record_video(self, num_episodes: int = 1, max_frames: int | None = None) -> dict[str, Any]:
         """MP4 + GIF of deterministic evaluation episodes of the trained policy, named by their
-        mean return (`video_return<R>.mp4`); see gac.video."""
-        from gac.video import record_episodes, write_video
+        mean return (`video_return<R>.mp4`); see gac.envs.video."""
+        from gac.envs.video import record_episodes, write_video
 
         step = self.load_policy()
         env = self.make_env(int(self.cfg.seed) + EVAL_SEED_OFFSET)

@@ -1,7 +1,7 @@
 """The episode a preemption interrupted, as a checkpoint entry (`latest.pt`'s
 `episode_in_progress`), and its way back into the DMC loop.
 
-A DMC loop stopped mid-episode (gac.preemption) snapshots the env chain's `get_state()` (see
+A DMC loop stopped mid-episode (gac.run.preemption) snapshots the env chain's `get_state()` (see
 gac.envs.wrappers), the current time step and the loop's variables as plain containers of numbers
 and numeric arrays; the resumed loop restores them and continues that episode, so the run's
 records and final checkpoint are those of an uninterrupted run, bit for bit.

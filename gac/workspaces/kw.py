@@ -25,7 +25,6 @@ from tqdm import tqdm
 
 from gac.algos.kw.build import EstimatorContext
 from gac.algos.kw.estimators import AdamState, KWProblem
-from gac.checkpoint import atomic_write_json, atomic_write_text
 from gac.envs.kw.inference import std_errors
 from gac.envs.kw.metrics import evaluate_estimate
 from gac.envs.kw.params import edit_theta, parameter_scale
@@ -33,8 +32,9 @@ from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import Demos, save_demos, simulate
 from gac.envs.kw.solve import KWModel, make_model, solve
 from gac.errors import UserError
-from gac.logging import show_progress
-from gac.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
+from gac.run.checkpoint import atomic_write_json, atomic_write_text
+from gac.run.logging import show_progress
+from gac.run.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
 from gac.workspace import NotAvailableError, Workspace
 
 
@@ -246,7 +246,7 @@ class KWWorkspace(Workspace):
             self.log(metrics, step=step)  # the final step once, with its evaluation
             if step % eval_every == 0:
                 self.save()
-            self.preemption_point()  # L-BFGS and MSM wait between steps (gac.optim.stepwise)
+            self.preemption_point()  # L-BFGS and MSM wait between steps (gac.estimation.optim.stepwise)
         bar.close()
         if final_eval is None:  # no step was run (a finished run resumed)
             final_eval = self._evaluate(self.theta)

@@ -19,10 +19,10 @@ from omegaconf import DictConfig, OmegaConf
 from tqdm import tqdm
 
 from gac import tabular as gt
-from gac.checkpoint import atomic_write_json
-from gac.guard import check_metrics
-from gac.logging import show_progress
-from gac.run_dir import REWARD_ARRAYS, THETA_FILE
+from gac.run.checkpoint import atomic_write_json
+from gac.run.guard import check_metrics
+from gac.run.logging import show_progress
+from gac.run.run_dir import REWARD_ARRAYS, THETA_FILE
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
 from gac.tabular.problem import TabularProblem

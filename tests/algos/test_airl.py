@@ -9,7 +9,7 @@ import torch
 
 from gac.algos.airl import AIRL
 from gac.algos.imitation import policy_log_prob, policy_sample
-from gac.losses import discriminator_loss
+from gac.nn.losses import discriminator_loss
 from tests.conftest import SAC_SMALL, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
 

@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from gac.algos.dac import DAC
-from gac.losses import discriminator_loss
+from gac.nn.losses import discriminator_loss
 from tests.conftest import SAC_SMALL, random_replay
 from tests.workspaces.imitation_demos import reach_demonstrations
 

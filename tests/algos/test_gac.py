@@ -13,7 +13,7 @@ import torch
 
 from gac.algos.gac import EXPERT, GAC, LEARNER, episode_starts
 from gac.algos.imitation import policy_sample
-from gac.losses import maxent_irl_direction
+from gac.nn.losses import maxent_irl_direction
 from gac.score.networks import RewardMLP
 from gac.score.reward_grad import func_per_sample_grad, num_params, per_sample_reward_grad
 from tests.conftest import SAC_SMALL, SCORE, random_replay

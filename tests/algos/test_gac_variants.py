@@ -157,7 +157,7 @@ def test_past_learner_negatives_add_lambda_over_one_minus_gamma_times_demos_minu
     reproduced by hand with the same random draws (SGD, so theta moves by lr x direction)."""
     from gac.algos.gac import EXPERT, LEARNER
     from gac.algos.imitation import policy_sample
-    from gac.losses import maxent_irl_direction
+    from gac.nn.losses import maxent_irl_direction
     from gac.score.reward_grad import per_sample_reward_grad
 
     weight, lr = 0.5, 1e-2

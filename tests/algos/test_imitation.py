@@ -1,4 +1,4 @@
-"""The imitation losses (gac.losses) against closed forms and autograd, and the shared base
+"""The imitation losses (gac.nn.losses) against closed forms and autograd, and the shared base
 (gac.algos.imitation): the reward step, the update skeleton, reward files, checkpoints, errors."""
 
 from __future__ import annotations
@@ -15,9 +15,8 @@ from torch.distributions import Normal, TanhTransform, TransformedDistribution
 from gac.algos.gcl import GCL
 from gac.algos.imitation import policy_log_prob
 from gac.algos.reward_file import export_reward, load_reward_file
-from gac.checkpoint import save_checkpoint
 from gac.errors import UserError
-from gac.losses import (
+from gac.nn.losses import (
     airl_f,
     airl_logit,
     discriminator_loss,
@@ -26,6 +25,7 @@ from gac.losses import (
     self_normalized_weights,
     squashed_gaussian_log_prob,
 )
+from gac.run.checkpoint import save_checkpoint
 from gac.score.networks import RewardMLP
 from gac.score.reward_grad import per_sample_reward_grad
 from tests.conftest import SAC_SMALL, random_replay

@@ -20,9 +20,9 @@ from gac.algos.gac import GAC
 from gac.algos.gcl import GCL
 from gac.algos.reward_file import load_reward_file
 from gac.algos.sac import SAC
-from gac.augment import random_shift
 from gac.data.batches import TransitionBatch
 from gac.data.demos import save_demonstrations
+from gac.nn.augment import random_shift
 from gac.score.reward_grad import num_params
 from gac.workspace import make_workspace
 from tests.conftest import SCORE, compose_train, pixel_demos

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from gac.cli import load_run
+from gac.commands.cli import load_run
 from gac.data.demos import load_demonstrations, save_demonstrations
 from gac.data.pixel_demos import (
     PixelProtocol,

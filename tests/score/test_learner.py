@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.data.batches import TransitionBatch
 from gac.data.replay import ReplayBuffer
+from gac.run.checkpoint import load_checkpoint, save_checkpoint
 from gac.score import DiscreteActionDist, RewardMLP, ScoreLearner, num_params, score_learning
 from gac.score.reward_grad import per_sample_reward_grad
 

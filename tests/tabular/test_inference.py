@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gac.envs.gridworld import make_gridworld
-from gac.inference import central_difference_jacobian
+from gac.estimation.inference import central_difference_jacobian
 from gac.tabular import (
     Demonstrations,
     LinearReward,

@@ -13,11 +13,11 @@ import torch
 from hydra.errors import InstantiationException
 
 from gac.algos.reward_file import export_reward, load_reward_file
-from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
-from gac.logging import read_metrics
-from gac.resolvers import steps_of
-from gac.run_dir import REWARD_FILE
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
+from gac.run.run_dir import REWARD_FILE
+from gac.settings.resolvers import steps_of
 from gac.workspace import NotAvailableError, make_workspace
 from gac.workspaces.reward_diagnostics import reward_correlation
 from tests.conftest import compose_train

@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 import torch
 
-from gac.checkpoint import load_checkpoint, save_checkpoint
 from gac.envs.dmc import make_env
-from gac.preemption import PREEMPTED_EXIT, Preempted
+from gac.run.checkpoint import load_checkpoint, save_checkpoint
+from gac.run.preemption import PREEMPTED_EXIT, Preempted
 from gac.workspace import make_workspace
 from tests.conftest import REPO, SMOKE, compose_train, records, signal_real_run
 

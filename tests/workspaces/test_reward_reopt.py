@@ -13,7 +13,7 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from gac.transfer_run import transfer_overrides
+from gac.commands.transfer_run import transfer_overrides
 from gac.workspace import make_workspace
 from tests.conftest import CONF_DIR, compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations
@@ -85,8 +85,8 @@ def test_reward_correlation_on_the_source_demonstrations_is_pearson(tmp_path, ga
 
 
 def test_a_constant_reward_has_no_correlation_and_it_is_logged_as_null() -> None:
-    from gac.logging import _plain
     from gac.report.stats import correlation
+    from gac.run.logging import _plain
 
     assert math.isnan(correlation(np.ones(5), np.arange(5.0)))
     assert _plain(correlation(np.ones(5), np.arange(5.0))) is None

@@ -12,11 +12,11 @@ import torch
 from omegaconf import OmegaConf
 
 from gac.algos.reward_file import load_reward_file
+from gac.commands.transfer_run import transfer_overrides
 from gac.errors import UserError
 from gac.experts import describe_source
-from gac.logging import read_metrics
-from gac.run_dir import reward_snapshot_path, reward_snapshot_steps
-from gac.transfer_run import transfer_overrides
+from gac.run.logging import read_metrics
+from gac.run.run_dir import reward_snapshot_path, reward_snapshot_steps
 from gac.workspace import config_differences, make_workspace
 from tests.conftest import CONF_DIR, compose_train
 from tests.workspaces.imitation_demos import save_reach_demonstrations

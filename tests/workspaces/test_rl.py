@@ -11,11 +11,11 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from gac.checkpoint import load_checkpoint
 from gac.data.demos import Demonstrations, load_demonstrations
 from gac.data.frame_replay import FrameStackReplay
 from gac.errors import UserError
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
 from gac.workspace import make_workspace
 from gac.workspaces.dmc import DMCWorkspace
 from tests.conftest import SMOKE, compose_train, eval_returns_by_hand, records

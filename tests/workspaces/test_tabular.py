@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from gac.checkpoint import load_checkpoint
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
 from gac.workspace import NotAvailableError, make_workspace
 from tests.conftest import REPO, compose_train
 

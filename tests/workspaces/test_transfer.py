@@ -11,9 +11,9 @@ import pytest
 import torch
 from omegaconf import OmegaConf
 
-from gac.checkpoint import load_checkpoint
 from gac.errors import UserError
-from gac.logging import read_metrics
+from gac.run.checkpoint import load_checkpoint
+from gac.run.logging import read_metrics
 from gac.workspace import make_workspace
 from tests.conftest import compose_train, eval_returns_by_hand
 from tests.workspaces.imitation_demos import save_reach_demonstrations
@@ -267,7 +267,7 @@ def test_finetune_starts_from_the_source_sac_and_keeps_the_reward_frozen(tmp_pat
 def test_gac_transfer_modes_pick_their_algo(sources) -> None:
     from omegaconf import OmegaConf
 
-    from gac.transfer_run import transfer_overrides
+    from gac.commands.transfer_run import transfer_overrides
     from tests.conftest import CONF_DIR
 
     for mode, algo in (("reward", "transfer"), ("finetune", "transfer_finetune")):

@@ -1,7 +1,7 @@
 # What the rl presets (cpu, paper) share: SAC's constants, the RL loop's cadences and GAC's
 # options that are not budget-bound. A preset composes this and sets only its own values
 # (network widths, batch, rates, seed steps, GAC's rates and schedule).
-# Types and ranges: gac.schema.RLSchema.
+# Types and ranges: gac.settings.schema.RLSchema.
 hidden_depth: 2
 tau: 0.005
 target_update_every_steps: 2

@@ -34,7 +34,7 @@ from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos, simulate
 from gac.envs.kw.solve import KWModel, backward_pass, solve
 from gac.errors import SettingError
-from gac.optim import adam_ascent_step, stepwise
+from gac.estimation.optim import adam_ascent_step, stepwise
 
 
 class KWProblem(NamedTuple):
@@ -222,7 +222,7 @@ class AdamState(NamedTuple):
 def adam_update(
     u: np.ndarray, grad_u: np.ndarray, state: AdamState, lr: float
 ) -> tuple[np.ndarray, AdamState]:
-    """One Adam *ascent* step on u with its state as an `AdamState` (gac.optim's step)."""
+    """One Adam *ascent* step on u with its state as an `AdamState` (gac.estimation.optim's step)."""
     u, m, v, step = adam_ascent_step(u, grad_u, state.m, state.v, state.step, lr)
     return u, AdamState(m, v, step)
 
@@ -242,7 +242,7 @@ def ascend(
 
     Yields (step, theta, metrics, adam_state) after every step (`adam`) or every L-BFGS iteration
     (`lbfgs`, which stops early at convergence; scipy's L-BFGS-B, paused at each iterate by
-    `gac.optim.stepwise`). `theta_start` / `adam_state` resume a run. The metrics: the
+    `gac.estimation.optim.stepwise`). `theta_start` / `adam_state` resume a run. The metrics: the
     objective's own (e.g. the log-likelihood), `train/objective` (the maximised one, penalty
     included) and `train/grad_norm` (its gradient in u).
     """
@@ -294,7 +294,7 @@ def ascend(
             options={"maxiter": num_steps, "gtol": 1e-8, "ftol": 1e-12},
         )
 
-    # One item per L-BFGS iteration, handed over before the next begins (gac.optim.stepwise),
+    # One item per L-BFGS iteration, handed over before the next begins (gac.estimation.optim.stepwise),
     # so the Workspace logs and checkpoints while L-BFGS runs.
     for i, x in enumerate(stepwise(run)):
         metrics = next((m for hu, m in reversed(recent) if np.array_equal(hu, x)), {})

@@ -28,7 +28,7 @@ from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, solve
 from gac.envs.kw.states import LAG, SCHOOLING
 from gac.errors import SettingError
-from gac.optim import stepwise
+from gac.estimation.optim import stepwise
 
 
 def _band_of(horizon: int, bands: tuple[int, ...]) -> np.ndarray:
@@ -167,7 +167,7 @@ class MSM:
         the finite-difference Jacobian included, inside the box |u| <= bound (least_squares and
         Powell; weakly identified directions otherwise run off). Yields (step, theta, metrics)
         after every `evals_per_step` evaluations (and after the last), theta the best point
-        evaluated so far, while the optimizer waits (`gac.optim.stepwise`): a run logs and
+        evaluated so far, while the optimizer waits (`gac.estimation.optim.stepwise`): a run logs and
         checkpoints between steps, and a resumed one restarts the optimizer from that point."""
         if method not in METHODS:
             raise SettingError(f"MSM optimizer must be one of {', '.join(METHODS)}, got {method!r}")

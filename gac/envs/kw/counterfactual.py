@@ -10,7 +10,7 @@ admissible actions (a softmax of Eq. 9's right-hand side). The truth re-solves t
 Outcomes from the exact forward occupancy: share of each action by age, mean years of schooling
 at the end of the horizon, mean years of military service, high-school and college shares.
 
-Run: `gac-counterfactual [env.horizon=..] [theta=<run dir>|true]` (its entry point is in gac.cli).
+Run: `gac-counterfactual [env.horizon=..] [theta=<run dir>|true]` (its entry point is in gac.commands.cli).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from gac.envs.kw.params import ACTIONS, MILITARY, SCHOOL, param_index
 from gac.envs.kw.simulate import action_shares, initial_distribution
 from gac.envs.kw.solve import KWModel, Solution, directional_scores, solve
 from gac.envs.kw.states import E_MIL, SCHOOLING
-from gac.run_dir import COUNTERFACTUAL_FILE
+from gac.run.run_dir import COUNTERFACTUAL_FILE
 
 SCENARIOS = {
     "tuition": "nonpec_school.hs_graduate",
@@ -213,7 +213,7 @@ def run(
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = sorted(set(float(a) for a in list(amounts) + list(sweep)))
     results = [compare(model, theta, s, sizes, theta_true) for s in scenarios]
-    from gac.checkpoint import atomic_write_text
+    from gac.run.checkpoint import atomic_write_text
 
     doc = {"protocol": protocol or {}, "results": results}
     atomic_write_text(out_dir / COUNTERFACTUAL_FILE, json.dumps(doc, indent=1) + "\n")

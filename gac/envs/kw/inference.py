@@ -6,7 +6,7 @@ with Q-gradients at the demonstrated state-actions). At the MLE theta-hat:
 - BHHH (outer product of the scores): Cov = (S^T S)^{-1}, S the (N, p) matrix of the s_i;
 - sandwich: Cov = H^{-1} (S^T S) H^{-1}, H the Hessian of the total log-likelihood, by central
   differences of its analytic gradient (the occupancy route, `gac.envs.kw.occupancy`) over the
-  free coordinates in scaled units u = theta / scale (the covariance algebra: `gac.inference`).
+  free coordinates in scaled units u = theta / scale (the covariance algebra: `gac.estimation.inference`).
 Exact GAC (`discounted=True`) maximises the discounted log-likelihood sum_k delta^k log pi_k, an
 M-estimator but not a likelihood: its per-agent scores are sum_k delta^k s_k(s_ik, a_ik), H is the
 Hessian of the total discounted log-likelihood, and only the sandwich applies (no BHHH).
@@ -34,7 +34,7 @@ from gac.envs.kw.params import param_index, parameter_scale
 from gac.envs.kw.paths import PathRewards, discount_weights
 from gac.envs.kw.simulate import Demos
 from gac.envs.kw.solve import KWModel, backward_pass
-from gac.inference import central_difference_jacobian, contrast_std_error, covariances
+from gac.estimation.inference import central_difference_jacobian, contrast_std_error, covariances
 
 CONTRASTS: dict[str, dict[str, float]] = {
     "school_minus_home_at_16": {

@@ -13,7 +13,7 @@ from gac.envs.kw.params import parameter_scale
 from gac.envs.kw.paths import PathRewards
 from gac.envs.kw.simulate import simulate
 from gac.envs.kw.solve import ScoreQuery, backward_pass, make_model, solve
-from gac.logging import read_metrics
+from gac.run.logging import read_metrics
 from gac.workspaces.kw import KWWorkspace
 from tests.conftest import compose_train
 
@@ -162,7 +162,7 @@ def test_learned_q_gradient_settings_have_one_path_on_kw(tmp_path):
     score.<key> override reaches both ScoreLearners, and the generic score=learned is refused
     with a line naming score=learned_kw."""
     from gac.errors import UserError
-    from gac.validation import validate_config
+    from gac.settings.validation import validate_config
 
     cfg = _cfg("gac", "score=learned_kw")
     assert (cfg.score.hidden_dim, cfg.score.alpha_g, cfg.score.preset) == (256, 0.02, "kw")

@@ -19,7 +19,7 @@ from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
 from gac.errors import UserError
-from gac.validation import validate_config
+from gac.settings.validation import validate_config
 
 # More combinations than this in a command-line sweep: only the first this many are checked
 # (each job is still validated when it starts).

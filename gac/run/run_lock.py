@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 
 from gac.errors import UserError
-from gac.run_dir import LOCK_FILE
+from gac.run.run_dir import LOCK_FILE
 
 
 class RunLockedError(UserError):

@@ -3,4 +3,4 @@ the commands, the pre-flight check and the validation of algorithm/family pairs 
 
 from pathlib import Path
 
-CONF_DIR = str(Path(__file__).resolve().parent / "conf")
+CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")

@@ -27,7 +27,7 @@ import torch
 from numpy._core import multiarray as _np_multiarray
 
 from gac.errors import UserError
-from gac.guard import first_non_finite
+from gac.run.guard import first_non_finite
 
 
 class CheckpointError(UserError):

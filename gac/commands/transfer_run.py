@@ -1,7 +1,7 @@
 """How `gac-transfer` builds its run: the `gac-train` overrides of a transfer or DIRECT run from
 a source run directory (or a shipped expert, `expert:<env>`) and the target env.
 
-`gac.cli.transfer` parses its own `key=value` arguments (`TRANSFER_ARGS`), hands the rest to
+`gac.commands.cli.transfer` parses its own `key=value` arguments (`TRANSFER_ARGS`), hands the rest to
 `gac-train` unchanged (`split_argv`), and runs `gac-train` with `transfer_overrides`. The agents
 themselves are `gac.algos.transfer`'s.
 """
@@ -15,7 +15,7 @@ from typing import Any
 from gac.envs.configs import load_env_config
 from gac.errors import UserError
 from gac.experts import expert_info, expert_source_env
-from gac.run_dir import reward_snapshot_path, reward_snapshot_steps, run_config_dict
+from gac.run.run_dir import reward_snapshot_path, reward_snapshot_steps, run_config_dict
 
 # gac-transfer's modes and the algo config each runs: the reward re-optimised from scratch, the
 # same from the source's own SAC, or DIRECT (the source's policy, no training).
@@ -69,7 +69,7 @@ def source_reward_file(source: Path, reward: Any) -> Path:
 def transfer_overrides(
     args: Mapping[str, Any], extra: list[str], conf_dir: str | Path
 ) -> list[str]:
-    """The `gac-train` overrides of a transfer run (see `gac.cli.transfer`): `args` holds
+    """The `gac-train` overrides of a transfer run (see `gac.commands.cli.transfer`): `args` holds
     `TRANSFER_ARGS` (`env` filled in here when not given: the source's own), `extra` the user's
     gac-train overrides (kept, last), `conf_dir` the configs (conf/env/<target>.yaml)."""
     if args["mode"] not in TRANSFER_MODES:

@@ -19,8 +19,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from gac.checkpoint import atomic_write_json, read_json_object
-from gac.run_dir import ENVIRONMENT_FILE
+from gac.run.checkpoint import atomic_write_json, read_json_object
+from gac.run.run_dir import ENVIRONMENT_FILE
 
 # The distributions whose builds decide a run's numbers.
 PACKAGES = ("gac", "torch", "numpy", "mujoco", "dm-control", "hydra-core", "omegaconf")
@@ -59,7 +59,7 @@ def git_state(repo: Path) -> tuple[str | None, bool | None]:
 
 def environment_entry(step: int) -> dict[str, Any]:
     """One `starts` entry: the step the run (re)starts at and the software it runs on."""
-    commit, dirty = git_state(Path(__file__).resolve().parents[1])  # the checkout holding gac/
+    commit, dirty = git_state(Path(__file__).resolve().parents[2])  # the checkout holding gac/
     return {
         "step": int(step),
         "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

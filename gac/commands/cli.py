@@ -27,12 +27,10 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
-from gac.checkpoint import atomic_write_text
-from gac.conf_dir import CONF_DIR
 from gac.errors import DivergenceError, UserError
-from gac.preemption import PREEMPTED_EXIT, Preempted
-from gac.preflight import check_request, override_keys
-from gac.run_dir import (
+from gac.run.checkpoint import atomic_write_text
+from gac.run.preemption import PREEMPTED_EXIT, Preempted
+from gac.run.run_dir import (
     EVALUATION_FILE,
     HYDRA_CONFIG,
     HYDRA_DIR,
@@ -42,8 +40,10 @@ from gac.run_dir import (
     STATE_DEMOS_FILE,
     read_run_config,
 )
-from gac.run_lock import RunLock
-from gac.validation import integer, validate_config
+from gac.run.run_lock import RunLock
+from gac.settings.conf_dir import CONF_DIR
+from gac.settings.preflight import check_request, override_keys
+from gac.settings.validation import integer, validate_config
 from gac.workspace import ENVIRONMENT_ERRNOS, Workspace, make_workspace
 
 # gac/conf: the repo's conf/, shipped in the package
@@ -198,7 +198,7 @@ def _train(cfg: DictConfig) -> dict[str, Any] | None:
 
 def train() -> None:
     """`gac-train [overrides]`: compose the config and run the job (or the sweep with -m); a bad
-    request is refused in one line before Hydra starts (`gac.preflight`)."""
+    request is refused in one line before Hydra starts (`gac.settings.preflight`)."""
     FailedJobsCallback.failures = []
     argv = sys.argv[1:]
     if not any(a.startswith("-") and a not in ("-m", "--multirun") for a in argv):
@@ -388,7 +388,7 @@ def transfer() -> None:
     (`rewards/reward_<step>.pt`, `rl.reward_snapshot_every_steps`), `reward=<file>` any saved
     reward file, instead of its final `reward.pt`. Its `eval/episode_reward` is the target
     env's true return; resume, gac-evaluate and gac-report treat it as any run."""
-    from gac.transfer_run import TRANSFER_ARGS, split_argv, transfer_overrides
+    from gac.commands.transfer_run import TRANSFER_ARGS, split_argv, transfer_overrides
 
     print_usage_on_help(transfer)
     mine, extra = split_argv(sys.argv[1:])

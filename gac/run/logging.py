@@ -13,8 +13,8 @@ import os
 from pathlib import Path
 from typing import Any
 
-from gac.checkpoint import atomic_write_text
-from gac.run_dir import METRICS_CSV, METRICS_FINAL, METRICS_JSONL
+from gac.run.checkpoint import atomic_write_text
+from gac.run.run_dir import METRICS_CSV, METRICS_FINAL, METRICS_JSONL
 
 
 def _plain(value: Any) -> Any:

@@ -5,7 +5,7 @@ the SAC preset `rl` (conf/rl/), the Q-gradient config `score` (conf/score/), the
 shares (conf/env/) and the DMC agents' options `algo.dmc` (GAC's, conf/algo/gac.yaml and
 gac_presets/). A field's type is its declaration; its range sits beside it, written by the
 helpers below into the field's metadata (`{"ge": 1}`, `{"gt": 0.0, "le": 1.0}`, `{"choices":
-...}`). `gac.validation.check_schema` walks the fields, so a wrong type or range is one
+...}`). `gac.settings.validation.check_schema` walks the fields, so a wrong type or range is one
 `UserError` naming the dotted key. The values themselves live in the YAML files only (every
 default here is `???`), and a key no field names is not checked: an env's or an algorithm's
 own keys compose as before.
@@ -199,7 +199,7 @@ class TrainSchema:
 
     seed: int = count(0)
     num_steps: int = count()  # the run's budget (1e5 is accepted: 100000)
-    device: str = given()  # cpu | cuda | cuda:<n> | mps (gac.validation.check_device)
+    device: str = given()  # cpu | cuda | cuda:<n> | mps (gac.settings.validation.check_device)
     num_threads: int | None = count()  # null: torch's default
     progress: bool | str | None = choice(True, False, "auto")
     demos: str | None = given()

@@ -2,9 +2,9 @@
 behaviours: the expert's demonstrations, rollouts of a random and a do-nothing policy (and the
 shipped expert where there is one), and the replay buffers of runs that optimised it.
 
-    python -m gac.reward_probe --source <run with reward.pt> [--replay <run dir> ...] --out <json>
+    python -m gac.commands.reward_probe --source <run with reward.pt> [--replay <run dir> ...] --out <json>
 
-    python -m gac.reward_probe --source <run> --reward 60000 210000 --replay <re-optimisations ...> \
+    python -m gac.commands.reward_probe --source <run> --reward 60000 210000 --replay <re-optimisations ...> \
         --replay-last 0 --out <json>     # two of the run's snapshots, on whole replays, pooled
 
 A reward that gives a run's replay (what SAC found by maximising it) as much as the demonstrations
@@ -31,15 +31,15 @@ import torch
 from torch import nn
 
 from gac.algos.transfer import load_source_reward, source_config
-from gac.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
+from gac.commands.transfer_run import source_reward_file
 from gac.data.demos import load_demonstrations
 from gac.envs.dmc import action_dim, make_env, obs_shape
 from gac.envs.rollout import run_episode
 from gac.errors import UserError
 from gac.experts import load_expert_policy, resolve_recorded_file
 from gac.report.stats import correlation
-from gac.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
-from gac.transfer_run import source_reward_file
+from gac.run.checkpoint import CheckpointError, atomic_write_json, load_checkpoint
+from gac.run.run_dir import REWARD_FILE, checkpoint_dir, checkpoint_path
 
 Policy = Callable[[np.ndarray], np.ndarray]
 # Bands of the true per-step reward in which the learned one is averaged (DMC rewards are in [0, 1]).

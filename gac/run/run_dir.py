@@ -5,16 +5,16 @@ or stopped run is read from, and its resolved config.
       config.yaml          the resolved config (Workspace.prepare; every reader goes through
                            `read_run_config`)
       .hydra/              Hydra's record: config.yaml (unresolved), overrides.yaml, hydra.yaml
-      .lock                held while a process runs it (gac.run_lock)
-      environment.json     the software of each start (gac.provenance)
-      metrics.jsonl        one record per log call; metrics.csv at close (gac.logging)
+      .lock                held while a process runs it (gac.run.run_lock)
+      environment.json     the software of each start (gac.run.provenance)
+      metrics.jsonl        one record per log call; metrics.csv at close (gac.run.logging)
       metrics.json         the final metrics and the run's status
       checkpoints/         latest.pt (overwritten, resumed from) and final.pt (at the end)
       reward.pt            a DMC imitation run's learned reward (for gac-transfer)
       rewards/reward_<step>.pt   its reward along the run (rl.reward_snapshot_every_steps;
                            gac-transfer reward=<step>)
       reward.npz           a tabular run's estimated reward weights
-      theta.json           a Keane-Wolpin or tabular run's estimate (gac.inference)
+      theta.json           a Keane-Wolpin or tabular run's estimate (gac.estimation.inference)
       demos.npz            a Keane-Wolpin run's demonstrations
       source.json          what a transfer or DIRECT run was built from
       evaluation.json      gac-evaluate's result
@@ -22,7 +22,7 @@ or stopped run is read from, and its resolved config.
       wandb/               wandb's own folder, when the logger enables it
 
 These names are read back by later commands (resume, gac-evaluate, gac-transfer, gac-report,
-`python -m gac.reward_probe`), so runs written earlier stay readable only while they stay.
+`python -m gac.commands.reward_probe`), so runs written earlier stay readable only while they stay.
 """
 
 from __future__ import annotations

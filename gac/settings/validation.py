@@ -1,6 +1,6 @@
 """The settings a user types, checked before a run builds or writes anything.
 
-`validate_config(cfg, explicit)` checks the config against the typed schemas of `gac.schema`
+`validate_config(cfg, explicit)` checks the config against the typed schemas of `gac.settings.schema`
 (dataclasses held by Hydra's ConfigStore): `check_schema` walks their fields, so integers are
 integers (`seed=1.5` and `rl.batch_size=abc` are refused, not truncated or met 100 steps in),
 counts and sizes are positive, rates lie in their ranges and choices are among theirs; then the
@@ -21,11 +21,11 @@ from typing import Any
 import torch
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-from gac.conf_dir import CONF_DIR
 from gac.errors import UserError
 from gac.experts import resolve_recorded_file
-from gac.resolvers import steps_of
-from gac.schema import TrainSchema
+from gac.settings.conf_dir import CONF_DIR
+from gac.settings.resolvers import steps_of
+from gac.settings.schema import TrainSchema
 
 _ABSENT = object()
 DEVICE_TYPES = ("cpu", "cuda", "mps")
@@ -106,7 +106,7 @@ def check_value(value: Any, name: str, kind: Any, bounds: typing.Mapping[str, An
 
 
 def check_schema(cfg: DictConfig, schema: type = TrainSchema, prefix: str = "") -> None:
-    """Check each key a field of `schema` (a `gac.schema` dataclass, its sections recursively)
+    """Check each key a field of `schema` (a `gac.settings.schema` dataclass, its sections recursively)
     names in `cfg`: its type and the range beside it. A key the config lacks or leaves `???`
     is not checked here (`_check_missing` names a required one); an integral float given to an
     int field (`1e5`) becomes the int."""
