@@ -29,6 +29,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from gac.run.provenance import cpu_info
+
 RESULTS = Path(__file__).resolve().parent / "results"
 SAC_CPU = {"hidden_dim": 256, "hidden_depth": 2, "lr": 3e-4}
 SAC_WIDE = {**SAC_CPU, "hidden_dim": 1024}  # the paper's 1024x2 actor and critic
@@ -279,6 +281,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     spots = hot_spots()
     result = {
         "machine": platform.processor() or platform.machine(),
+        "cpu": cpu_info(),
         "torch": torch.__version__,
         "updates": args.updates,
         "seconds_per_step": per_step,

@@ -209,9 +209,12 @@ def main(horizon: int | list[int] = 50, dtype: str = "float64") -> list[dict]:
             print(r)
         print(summaries[-1])
         rows += part_rows
+    from gac.run import provenance  # here: the parts' processes measure their own memory
+
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / "kw.json").write_text(
-        json.dumps({"parts": rows, "summary": summaries}, indent=2) + "\n"
+        json.dumps({"cpu": provenance.cpu_info(), "parts": rows, "summary": summaries}, indent=2)
+        + "\n"
     )
     (RESULTS / "kw.md").write_text(_markdown(rows, summaries))
     return rows

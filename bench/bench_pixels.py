@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from gac.run.provenance import cpu_info
+
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -168,6 +170,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     result = {
         "task": args.task,
         "protocol": _protocol(args.task),
+        "cpu": cpu_info(),
         "machine": {
             "platform": platform.platform(),
             "cpus": os.cpu_count(),

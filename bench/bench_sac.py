@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from gac.run.provenance import cpu_info
+
 RESULTS = Path(__file__).resolve().parent / "results"
 PRESETS = {
     "cpu": {"hidden_dim": 256, "batch_size": 256, "lr": 3e-4, "num_updates": 300},
@@ -206,6 +208,7 @@ def run(task: str, repeats: int, loop_steps: int) -> dict[str, Any]:
         "torch_threads": 1,
         "repeats": repeats,
         "machine": platform.processor() or platform.machine(),
+        "cpu": cpu_info(),
     }
     try:
         import stable_baselines3

@@ -30,6 +30,8 @@ from typing import Any
 
 import torch
 
+from gac.run.provenance import cpu_info
+
 RESULTS = Path(__file__).resolve().parent / "results"
 TASKS = {"cartpole_swingup": (5, 1), "quadruped_run": (78, 12)}  # (obs dim, action dim)
 HIDDEN_DIM, HIDDEN_DEPTH = 1024, 2
@@ -168,6 +170,7 @@ def run(batch_size: int, repeats: int, device: str, threads: int) -> dict[str, A
         "torch_threads": threads,
         "torch_version": torch.__version__,
         "machine": platform.processor() or platform.machine(),
+        "cpu": cpu_info(),
         "repeats": repeats,
         "tasks": {task: measure_task(task, batch_size, repeats, dev) for task in TASKS},
     }

@@ -249,7 +249,13 @@ def main(argv: list[str] | None = None) -> None:
     if args.one:
         print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
         return
-    rows = run(args.sizes, args.methods, args.full_max, args.autograd_full_max)
+    from gac.run.provenance import cpu_info  # here: the measured processes stay lean
+
+    cpu = cpu_info()
+    rows = [
+        {**r, "cpu": cpu}
+        for r in run(args.sizes, args.methods, args.full_max, args.autograd_full_max)
+    ]
     existing = RESULTS / "tabular.json"
     if args.merge and existing.exists():
         new = {(r["size"], r["method"]) for r in rows}

@@ -7,7 +7,7 @@ import subprocess
 
 import torch
 
-from gac.run.provenance import git_state, record_start
+from gac.run.provenance import CPU_FLAGS, git_state, record_start
 from gac.run.run_dir import ENVIRONMENT_FILE
 from gac.workspace import make_workspace
 from tests.conftest import REPO, compose_train
@@ -26,6 +26,10 @@ def test_each_start_of_a_run_appends_its_step_and_versions(tmp_path) -> None:
         ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True
     ).stdout.strip()
     assert starts[0]["gac_commit"] == head and isinstance(starts[0]["gac_dirty"], bool)
+    cpu = starts[0]["cpu"]  # what a speed choice (precision, threads) depends on
+    assert cpu["native_bf16"] == bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    assert cpu["torch_capability"] == torch.backends.cpu.get_cpu_capability() and cpu["cores"] >= 1
+    assert cpu["flags"] is None or set(cpu["flags"]) <= set(CPU_FLAGS)
 
 
 def test_an_unreadable_environment_file_is_replaced_not_fatal(tmp_path) -> None:

@@ -3,14 +3,16 @@
 Two runs of one config on one seed give the same metrics only with the same builds of the
 libraries under them (a MuJoCo or torch release changes the floating-point path, and with it
 every later step of an RL run). So each time a run starts or resumes, the Workspace appends an
-entry to `environment.json`: `{"starts": [{"step", "time", "python", "platform", "packages":
-{name: version or null}, "gac_commit", "gac_dirty"}]}` (`step`: 0 for a fresh start, else the
+entry to `environment.json`: `{"starts": [{"step", "time", "python", "platform", "cpu",
+"packages": {name: version or null}, "gac_commit", "gac_dirty"}]}` (`cpu`: `cpu_info()`, the
+model and the instruction sets a speed choice depends on) (`step`: 0 for a fresh start, else the
 checkpoint's step; the git fields null outside a git checkout). A run resumed under other
 versions shows it there; gac-report does not read it.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 import sys
@@ -35,6 +37,36 @@ def package_versions(names: tuple[str, ...] = PACKAGES) -> dict[str, str | None]
         except metadata.PackageNotFoundError:
             versions[name] = None
     return versions
+
+
+# CPU flags that decide which kernels (and which precision) are fast here
+CPU_FLAGS = ("avx2", "fma", "avx512f", "avx512_bf16", "amx_bf16", "amx_tile", "avx512_vnni")
+
+
+def cpu_info() -> dict[str, Any]:
+    """`{"model", "cores", "flags": [the CPU_FLAGS it has], "torch_capability", "native_bf16"}`
+    (model and flags from /proc/cpuinfo on Linux, else the platform's processor and null)."""
+    import torch
+
+    model, flags = None, None
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        text = ""
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() == "model name" and model is None:
+            model = value.strip()
+        if key.strip() == "flags" and flags is None:
+            have = set(value.split())
+            flags = [f for f in CPU_FLAGS if f in have]
+    return {
+        "model": model or platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "flags": flags,
+        "torch_capability": torch.backends.cpu.get_cpu_capability(),
+        "native_bf16": bool(torch.ops.mkldnn._is_mkldnn_bf16_supported()),
+    }
 
 
 def _git(repo: Path, *args: str) -> str:
@@ -65,6 +97,7 @@ def environment_entry(step: int) -> dict[str, Any]:
         "time": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "python": sys.version.split()[0],
         "platform": platform.platform(),
+        "cpu": cpu_info(),
         "packages": package_versions(),
         "gac_commit": commit,
         "gac_dirty": dirty,
