@@ -110,7 +110,7 @@ def run_counterfactual(cfg: DictConfig, out_dir: Path, command: str) -> None:
     }
     out = run(
         model, theta, list(cfg.scenarios), list(cfg.amounts), list(cfg.sweep), out_dir, truth,
-        protocol=protocol,
+        protocol=protocol, progress=show_progress(cfg.get("progress")),
     )  # fmt: skip
     for res in out["results"]:
         for r in res["subsidies"]:

@@ -16,10 +16,12 @@ Run: `gac-counterfactual [env.horizon=..] [theta=<run dir>|true]` (its entry poi
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
+from tqdm import tqdm
 
 from gac.envs.kw.occupancy import state_occupancy
 from gac.envs.kw.params import ACTIONS, MILITARY, SCHOOL, param_index
@@ -89,6 +91,7 @@ def compare(
     scenario: str,
     amounts: list[float],
     theta_true: np.ndarray | None = None,
+    on_solve: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
     """Baseline, first-order prediction and exact re-solve for each subsidy in `amounts` (dollars).
 
@@ -96,22 +99,27 @@ def compare(
     (default: `theta`), so with an estimate the errors include the estimation error.
     Returns a JSON-ready dict: per amount the predicted and re-solved outcomes and their errors
     (max absolute share error over ages and actions; schooling / military year errors).
+    `on_solve` is called after each model solve (`solves_per_scenario` of them), for progress.
     """
+    solved = on_solve or (lambda: None)
     truth = theta if theta_true is None else np.asarray(theta_true)
     base = solve(model, theta)
+    solved()
     init = initial_distribution(model)
     direction = scenario_direction(model, scenario)
     scores = directional_scores(model, theta, direction, base)
     admissible = [p.admissible for p in model.space.periods]
     none = outcomes(model, base.log_policy, init)
-    none_true = (
-        none if theta_true is None else outcomes(model, solve(model, truth).log_policy, init)
-    )
+    none_true = none
+    if theta_true is not None:
+        none_true = outcomes(model, solve(model, truth).log_policy, init)
+        solved()
     rows = []
     for amount in amounts:
         step = float(amount) / 1000.0
         pred = outcomes(model, first_order_log_policy(base, scores, step, admissible), init)
         true = outcomes(model, solve(model, truth + step * direction).log_policy, init)
+        solved()
         rows.append(
             {
                 "amount": float(amount),
@@ -198,6 +206,12 @@ def plot_breakdown(results: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
+def solves_per_scenario(num_amounts: int, separate_truth: bool) -> int:
+    """Model solves `compare` makes: the baseline, the truth's baseline when it differs, and one
+    re-solve per amount."""
+    return 1 + int(separate_truth) + num_amounts
+
+
 def run(
     model: KWModel,
     theta: np.ndarray,
@@ -207,12 +221,18 @@ def run(
     out_dir: Path,
     theta_true: np.ndarray | None = None,
     protocol: dict[str, Any] | None = None,
+    progress: bool = False,
 ) -> dict[str, Any]:
     """Compare the scenarios at `amounts` and over `sweep`; write counterfactual.json
-    (`{"protocol": ..., "results": [per scenario]}`) and PNGs."""
+    (`{"protocol": ..., "results": [per scenario]}`) and PNGs. `progress`: a tqdm bar of solves."""
     out_dir.mkdir(parents=True, exist_ok=True)
     sizes = sorted(set(float(a) for a in list(amounts) + list(sweep)))
-    results = [compare(model, theta, s, sizes, theta_true) for s in scenarios]
+    total = len(scenarios) * solves_per_scenario(len(sizes), theta_true is not None)
+    with tqdm(total=total, desc="counterfactual solves", disable=not progress) as bar:
+        results = [
+            compare(model, theta, s, sizes, theta_true, on_solve=lambda: bar.update(1))
+            for s in scenarios
+        ]
     from gac.run.checkpoint import atomic_write_text
 
     doc = {"protocol": protocol or {}, "results": results}

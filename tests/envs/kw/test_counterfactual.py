@@ -7,7 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from gac.envs.kw.counterfactual import compare, first_order_log_policy, scenario_direction
+from gac.envs.kw.counterfactual import (
+    compare,
+    first_order_log_policy,
+    scenario_direction,
+    solves_per_scenario,
+)
 from gac.envs.kw.solve import directional_scores, make_model, solve
 
 
@@ -42,14 +47,27 @@ def test_first_order_policy_matches_finite_difference(model8):
         scenario_direction(model8, "housing")
 
 
+def test_progress_counts_every_solve(model8):
+    calls = []
+    theta = model8.params.theta
+    compare(
+        model8, theta, "tuition", [1000, 2000], theta_true=theta, on_solve=lambda: calls.append(1)
+    )
+    assert len(calls) == solves_per_scenario(2, separate_truth=True) == 4
+
+
 def test_counterfactual_command_writes_json_and_plots(tmp_path, command):
     out = tmp_path / "cf"
-    proc = command("gac-counterfactual", ["env.horizon=5", "sweep=[1000]", f"hydra.run.dir={out}"])
+    proc = command(
+        "gac-counterfactual",
+        ["env.horizon=5", "sweep=[1000]", "progress=true", f"hydra.run.dir={out}"],
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "counterfactual.json").read_text())
     assert {d["scenario"] for d in doc["results"]} == {"tuition", "military"}
     assert doc["protocol"]["env"]["horizon"] == 5 and "sweep=[1000]" in doc["protocol"]["command"]
     assert (out / "figure1.png").stat().st_size > 0 and (out / "breakdown.png").is_file()
+    assert "counterfactual solves: 100%" in proc.stderr  # 2 scenarios x (1 + 1 + 3 sizes)
     bad = command(
         "gac-counterfactual",
         ["env.horizon=5", f"theta={tmp_path}", f"hydra.run.dir={tmp_path / 'bad'}"],
