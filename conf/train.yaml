@@ -32,5 +32,9 @@ hydra:
   callbacks:            # a sweep whose jobs ran in other processes still reports its failures
     failed_jobs:
       _target_: gac.commands.cli.FailedJobsCallback
+  job_logging:          # Hydra's default, less the INFO lines dm_control's imports print
+    loggers:
+      absl: {level: WARNING}
+      OpenGL: {level: WARNING}
   job:
     chdir: false
