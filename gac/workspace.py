@@ -72,6 +72,21 @@ class NotAvailableError(UserError):
     """A command asked for something this environment family does not provide (yet)."""
 
 
+def algo_section(cfg: DictConfig, family: str) -> DictConfig:
+    """What `algo=<name>` runs on an env of `family`: the `tabular:`, `kw:` or `dmc:` section of
+    conf/algo/<name>.yaml (the one dispatch rule of every family; README's Layout). An
+    algorithm without one does not run there: NotAvailableError listing those that do."""
+    section = cfg.algo.get(family)
+    if section is None:
+        from gac.settings.validation import algorithms_for
+
+        raise NotAvailableError(
+            f"algo={cfg.algo.name} does not run on {family} envs; the algorithms for {family} "
+            f"envs are {', '.join(algorithms_for(family))}"
+        )
+    return section
+
+
 def _flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
     if isinstance(tree, Mapping) and tree:
         out: dict[str, Any] = {}

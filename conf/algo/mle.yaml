@@ -8,6 +8,7 @@ kw:                       # Keane-Wolpin (gac.algos.kw.estimators.mle_objective)
   optimizer: lbfgs        # lbfgs (num_steps = iterations) | adam
   l2: 0.0
 tabular:                  # tabular MDPs: gradient ascent on the sampled demonstrations' likelihood
+  form: likelihood        # the exact gradient of the (discounted) log-likelihood (gac.tabular.irl)
   lr: 0.1
   optimizer: adam
   l2: 0.0

@@ -62,7 +62,7 @@ from gac.run.guard import check_metrics
 from gac.run.logging import show_progress
 from gac.run.run_dir import REWARD_FILE, SOURCE_FILE, checkpoint_path, reward_snapshot_path
 from gac.settings.resolvers import steps_of
-from gac.workspace import NotAvailableError, Workspace
+from gac.workspace import NotAvailableError, Workspace, algo_section
 from gac.workspaces.demonstration_files import DEMO_SEED_OFFSET, demonstrations_of
 from gac.workspaces.episode_snapshot import EpisodeProgress, restore_episode, snapshot_episode
 from gac.workspaces.reward_diagnostics import demos_reward_correlation, reward_correlation
@@ -124,9 +124,7 @@ class DMCWorkspace(Workspace):
 
     def make_agent(self) -> Any:
         """Instantiate `cfg.algo.dmc` with runtime shapes (and demonstrations if it asks)."""
-        agent_cfg = self.cfg.algo.get("dmc")
-        if agent_cfg is None:
-            raise ValueError(f"algo {self.cfg.algo.name!r} has no `dmc:` section")
+        agent_cfg = algo_section(self.cfg, "dmc")
         agent_kwargs = OmegaConf.to_container(agent_cfg, resolve=True)  # `???` stay as strings
         agent_kwargs["obs_shape"] = list(self.obs_shape)
         agent_kwargs["action_dim"] = self.action_dim

@@ -35,7 +35,7 @@ from gac.errors import UserError
 from gac.run.checkpoint import atomic_write_json, atomic_write_text
 from gac.run.logging import show_progress
 from gac.run.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
-from gac.workspace import NotAvailableError, Workspace
+from gac.workspace import NotAvailableError, Workspace, algo_section
 
 
 def mark_last(items: Iterable[Any], last_step: int | None) -> Iterator[tuple[Any, bool]]:
@@ -140,9 +140,7 @@ class KWWorkspace(Workspace):
         super().__init__(cfg, run_dir)
         env = cfg.env
         self.algo_name = str(cfg.algo.name)
-        if "kw" not in cfg.algo:
-            raise ValueError(f"conf/algo/{self.algo_name}.yaml has no `kw:` section")
-        self.algo_cfg = cfg.algo.kw
+        self.algo_cfg = algo_section(cfg, "kw")
         self.model = model_from_cfg(env)
         self.theta_true = true_theta(self.model, env)
         seed = int(cfg.seed)

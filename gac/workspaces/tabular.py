@@ -26,12 +26,7 @@ from gac.run.run_dir import REWARD_ARRAYS, THETA_FILE
 from gac.tabular.inference import fixed_mask, std_errors
 from gac.tabular.irl import irl_step, make_optimizer, theta_error_after_shift
 from gac.tabular.problem import TabularProblem
-from gac.workspace import NotAvailableError, Workspace
-
-# Which form of Theorem 2 each algorithm ascends (override with algo.tabular.form):
-# gac: Eq. 7 (exact learner Q-gradients, Monte Carlo expert Q-gradients from the demonstrations);
-# mle: the exact gradient of the sampled demonstrations' (discounted) log-likelihood.
-FORMS = {"gac": "q_gradient", "mle": "likelihood"}
+from gac.workspace import NotAvailableError, Workspace, algo_section
 
 
 class TabularWorkspace(Workspace):
@@ -40,10 +35,9 @@ class TabularWorkspace(Workspace):
     def __init__(self, cfg: DictConfig, run_dir: str | Path) -> None:
         super().__init__(cfg, run_dir)
         env = cfg.env
-        if cfg.algo.name not in FORMS:
-            raise NotAvailableError(
-                f"algo={cfg.algo.name} is not available for tabular envs; choose from {sorted(FORMS)}"
-            )
+        # The algorithm's `tabular:` section names the gradient it ascends (`form`): gac's Eq. 7,
+        # mle's exact gradient of the demonstrations' (discounted) log-likelihood.
+        self.algo_cfg = algo_section(cfg, "tabular")
         if cfg.score.name != "exact":
             raise NotAvailableError(
                 "tabular envs use score=exact (score=learned runs on DMC and KW environments)"
@@ -52,8 +46,7 @@ class TabularWorkspace(Workspace):
         if missing:
             raise ValueError(f"env={env.name} needs {', '.join(k + '=<value>' for k in missing)}")
         self.problem: TabularProblem = instantiate(env.problem)
-        self.algo_cfg = cfg.algo.tabular
-        self.form = self.algo_cfg.get("form", FORMS[cfg.algo.name])
+        self.form = str(self.algo_cfg.form)
         self.discounted = bool(self.algo_cfg.get("discounted", True))
         self.fixed = list(env.get("fixed_params") or [])
         self.free = ~fixed_mask(self.problem.feature_names, self.fixed)

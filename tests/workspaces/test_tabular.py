@@ -7,7 +7,7 @@ import pytest
 
 from gac.run.checkpoint import load_checkpoint
 from gac.run.logging import read_metrics
-from gac.workspace import NotAvailableError, make_workspace
+from gac.workspace import NotAvailableError, algo_section, make_workspace
 from tests.conftest import REPO, compose_train
 
 
@@ -61,6 +61,19 @@ def test_exact_expert_reaches_machine_precision(tmp_path):
 def test_learned_score_is_refused_on_tabular_envs(tmp_path):
     with pytest.raises(NotAvailableError, match="score=exact"):
         make_workspace(compose_train(["score=learned"]), tmp_path)
+
+
+def test_algo_runs_what_its_family_section_declares(tmp_path):
+    assert make_workspace(compose_train(["algo=gac"]), tmp_path / "gac").form == "q_gradient"
+    assert make_workspace(compose_train(["algo=mle"]), tmp_path / "mle").form == "likelihood"
+    # one rule on every family: no `tabular:` section, not run, and the choices listed
+    cfg = compose_train(["algo=sac"])
+    with pytest.raises(
+        NotAvailableError, match="algo=sac does not run on tabular envs; .* gac, mle$"
+    ):
+        algo_section(cfg, "tabular")
+    with pytest.raises(NotAvailableError, match="algo=sac does not run on tabular envs"):
+        make_workspace(cfg, tmp_path / "sac")
 
 
 def test_gac_train_console_script(tmp_path, cli):
