@@ -40,6 +40,7 @@ def schema_keys(schema: type = TrainSchema, prefix: str = "") -> list[str]:
 def test_the_config_store_holds_the_schemas_and_hydra_finds_them() -> None:
     assert set(SCHEMAS) == {
         "train_schema",
+        "counterfactual_schema",
         "env_schema",
         "rl_schema",
         "score_schema",

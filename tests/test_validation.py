@@ -90,6 +90,34 @@ def test_a_bad_setting_is_one_line_naming_the_key_before_anything_is_written(
 @pytest.mark.parametrize(
     "args, message",
     [
+        (["env=gridworld"], "env=gridworld is a tabular env: choose env=kw, kw_edu or kw_mil"),
+        (["amounts=abc"], "amounts must be a list; got 'abc'"),
+        (["amounts=[1000,x]"], "amounts[1] must be a number"),
+        (
+            ["scenarios=[housing]"],
+            "scenarios: unknown housing; the scenarios are tuition, military",
+        ),
+        (["env.horizon=ten"], "env.horizon must be a positive integer; got 'ten'"),
+        (["theta=/no/such/run"], "theta=/no/such/run: no theta.json there (use theta=true)"),
+        (["progress=maybe"], "progress must be true, false or auto"),
+        (["scenario=tuition"], "scenario: no such setting"),
+    ],
+)
+def test_a_bad_counterfactual_request_is_one_line_and_writes_nothing(
+    tmp_path, monkeypatch, capsys, args, message
+) -> None:
+    run = tmp_path / "cf"
+    monkeypatch.setattr(sys, "argv", ["gac-counterfactual", *args, f"hydra.run.dir={run}"])
+    with pytest.raises(SystemExit) as exit_:
+        gac.commands.cli.counterfactual()
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
+    assert exit_.value.code == 2 and len(lines) == 1 and message in lines[0], lines
+    assert not run.exists()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
         (
             [
                 "env=cartpole_swingup",

@@ -42,7 +42,7 @@ from gac.run.run_dir import (
 )
 from gac.run.run_lock import RunLock
 from gac.settings.conf_dir import CONF_DIR
-from gac.settings.preflight import check_request, override_keys
+from gac.settings.preflight import check_counterfactual_request, check_request, override_keys
 from gac.settings.validation import integer, validate_config
 from gac.workspace import ENVIRONMENT_ERRNOS, Workspace, make_workspace
 
@@ -441,5 +441,9 @@ def _counterfactual(cfg: DictConfig) -> None:
 
 def counterfactual() -> None:
     """`gac-counterfactual [overrides]`: first-order (Eq. 9) vs re-solved KW subsidy
-    counterfactuals (conf/counterfactual.yaml; docs/kw.md)."""
+    counterfactuals (conf/counterfactual.yaml; docs/kw.md); a bad request is refused in one line
+    before Hydra starts."""
+    argv = sys.argv[1:]
+    if not any(a.startswith("-") for a in argv):
+        run_reporting_errors(lambda: check_counterfactual_request(CONF_DIR, argv))
     _counterfactual()

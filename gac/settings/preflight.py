@@ -1,4 +1,4 @@
-"""`gac-train`'s check before Hydra starts: compose the requested config (each combination of a
+"""`gac-train`'s and `gac-counterfactual`'s check before Hydra starts: compose the requested config (each combination of a
 command-line sweep) and validate it, so that a bad override, an unknown group choice or a bad
 value is one `error:` line (exit 2) and Hydra creates nothing: no run directory, no log.
 
@@ -19,7 +19,9 @@ from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
 from gac.errors import UserError
-from gac.settings.validation import validate_config
+from gac.run.run_dir import THETA_FILE
+from gac.settings.schema import CounterfactualSchema
+from gac.settings.validation import check_schema, validate_config
 
 # More combinations than this in a command-line sweep: only the first this many are checked
 # (each job is still validated when it starts).
@@ -62,9 +64,7 @@ def describe_composition_error(exc: BaseException) -> str:
         if moved:
             return f"{key} is now {moved} (GAC's options live under its algorithm): set {moved}=..."
         if "not in struct" in text or "To append to your config" in text:
-            return (
-                f"{key}: no such setting (gac-train --help lists the groups; docs/runs.md the keys)"
-            )
+            return f"{key}: no such setting (the command's --help lists the groups; docs/runs.md the keys)"
         return f"{key}: {text.splitlines()[-1].strip()}"
     if "full_key:" in text:
         key = re.search(r"full_key:\s*(\S+)", text).group(1)
@@ -108,3 +108,31 @@ def check_request(conf_dir: str | Path, overrides: list[str]) -> None:
                 validate_config(cfg, override_keys(job))
             except OmegaConfBaseException as exc:
                 raise UserError(describe_composition_error(exc)) from None
+
+
+def check_counterfactual_request(conf_dir: str | Path, overrides: list[str]) -> None:
+    """Compose `gac-counterfactual`'s config and check it: the schema's types, a Keane-Wolpin
+    env, known scenarios; UserError (one line) otherwise."""
+    from gac.envs.kw.counterfactual import SCENARIOS
+
+    with initialize_config_dir(config_dir=str(conf_dir), version_base="1.3"):
+        try:
+            cfg = compose("counterfactual", overrides)
+        except (HydraException, OmegaConfBaseException) as exc:
+            raise UserError(describe_composition_error(exc)) from None
+    check_schema(cfg, CounterfactualSchema)
+    if cfg.env.get("family") != "kw":
+        raise UserError(
+            f"gac-counterfactual predicts Keane-Wolpin subsidies; env={cfg.env.get('name')} is a "
+            f"{cfg.env.get('family')} env: choose env=kw, kw_edu or kw_mil"
+        )
+    theta = cfg.theta
+    if not (theta is True or str(theta).lower() == "true"):
+        if not (Path(str(theta)) / THETA_FILE).is_file():
+            raise UserError(f"theta={theta}: no {THETA_FILE} there (use theta=true)")
+    unknown = [s for s in cfg.scenarios if s not in SCENARIOS]
+    if unknown:
+        raise UserError(
+            f"scenarios: unknown {', '.join(map(str, unknown))}; the scenarios are "
+            f"{', '.join(SCENARIOS)}"
+        )

@@ -211,9 +211,23 @@ class TrainSchema:
     score: ScoreSchema = section(ScoreSchema)
 
 
+@dataclass
+class CounterfactualSchema:
+    """The `gac-counterfactual` config (conf/counterfactual.yaml); its env is a KW env
+    (`gac.settings.preflight.check_counterfactual_request` checks the family and scenarios)."""
+
+    theta: bool | str = given()  # true | <run dir> with a theta.json
+    scenarios: list[str] = given()  # tuition | military (gac.envs.kw.counterfactual.SCENARIOS)
+    amounts: list[float] = given()  # dollars per year
+    sweep: list[float] = given()
+    progress: bool | str | None = choice(True, False, "auto")
+    env: EnvSchema = section(EnvSchema)
+
+
 # ConfigStore names: one per section (none in a config group, so no group gains a choice).
 SCHEMAS: dict[str, type] = {
     "train_schema": TrainSchema,
+    "counterfactual_schema": CounterfactualSchema,
     "env_schema": EnvSchema,
     "rl_schema": RLSchema,
     "score_schema": ScoreSchema,
