@@ -13,6 +13,15 @@ env:
   horizon: 30               # ages 16-45 (env.horizon=50 for the full model: about 20 re-solves)
 
 hydra:
+  help:
+    app_name: gac-counterfactual
+    template: |-
+      gac-counterfactual: Figure 1, Eq. 9's first-order policy under a subsidy against the re-solve.
+
+      Usage: gac-counterfactual [env=kw|kw_edu|kw_mil] [env.horizon=T] [theta=true|<KW run dir>]
+                                [scenarios=[tuition,military]] [amounts=[2000,8000]] [sweep=[...]]
+
+      The composed config: gac-counterfactual [overrides] --cfg job; docs/kw.md.
   run:
     dir: outputs/counterfactual/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
   job:

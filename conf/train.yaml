@@ -32,6 +32,19 @@ hydra:
   callbacks:            # a sweep whose jobs ran in other processes still reports its failures
     failed_jobs:
       _target_: gac.commands.cli.FailedJobsCallback
+  help:                 # `gac-train --help`: the usage and the groups (Hydra's default prints the whole config)
+    app_name: gac-train
+    template: |-
+      gac-train: train one run (or a sweep) for any environment family and algorithm.
+
+      Usage: gac-train [group=option ...] [key=value ...]
+             gac-train -m seed=0,1,2 env=walker_walk algo=gac     (a sweep; gac-report <sweep dir>)
+
+      == Groups (group=option) ==
+      $APP_CONFIG_GROUPS
+
+      The composed config: gac-train [overrides] --cfg job. Keys and run files: docs/runs.md;
+      the README's first commands; Hydra's own flags: gac-train --hydra-help.
   job_logging:          # Hydra's default, less the INFO lines dm_control's imports print
     loggers:
       absl: {level: WARNING}

@@ -270,6 +270,14 @@ def test_help_prints_usage(monkeypatch, capsys, command) -> None:
     assert exc.value.code == 0 and out.out.startswith(f"usage: `gac-{command}") and not out.err
 
 
+@pytest.mark.parametrize("command", ["train", "counterfactual"])
+def test_the_hydra_commands_help_is_a_page_naming_the_command(cli, command) -> None:
+    out = cli(f"gac-{command}", ["--help"])
+    assert out.returncode == 0 and out.stdout.startswith(f"gac-{command}: "), out.stdout[:200]
+    assert "Usage: gac-" in out.stdout and "powered by Hydra" not in out.stdout
+    assert len(out.stdout.splitlines()) <= 30
+
+
 def test_gac_transfer_refuses_unknown_extra_keys_in_one_line(monkeypatch) -> None:
     with pytest.raises(UserError, match="Could not override 'no_such_key'"):
         gac.commands.cli.check_overrides(["env=mock_reach", "algo=transfer", "no_such_key=1"])
