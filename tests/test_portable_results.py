@@ -31,6 +31,16 @@ def test_nothing_committed_under_docs_results_holds_an_absolute_path() -> None:
     assert not offenders, offenders
 
 
+def test_committed_reports_show_no_std_of_one_value_and_no_scientific_deviations() -> None:
+    unreadable = re.compile(r"± 0 \(n=1\)|± -?[0-9.]+e[-+][0-9]+")
+    offenders = [
+        str(p.relative_to(ROOT))
+        for p in (ROOT / "docs" / "results").rglob("*.md")
+        if unreadable.search(p.read_text())
+    ]
+    assert not offenders, offenders
+
+
 def test_shipped_demonstrations_are_recorded_by_name(tmp_path) -> None:
     cfg = compose_train(["env=cartpole_swingup", "algo=bc", "experiment=smoke", "num_steps=20"])
     ws = make_workspace(cfg, tmp_path / "run")
