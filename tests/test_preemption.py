@@ -108,14 +108,14 @@ def test_an_lbfgs_or_msm_run_checkpoints_while_it_runs_and_resumes(tmp_path, alg
     with pytest.raises(Preempted) as exc:
         ws.train()
     assert seen["step"] >= 2 and exc.value.step in (seen["step"], seen["step"] + 1)
-    assert exc.value.step < full["train/steps"]  # stopped at the next iterate, not the end
+    assert exc.value.step < full["step"]  # stopped at the next iterate, not the end
     assert load_checkpoint(run / "checkpoints" / "latest.pt")["step"] == exc.value.step
     assert json.loads((run / "metrics.json").read_text())["status"] == "preempted"
     resumed = make_workspace(cfg, run).train()  # the optimizer restarts from the checkpoint
     steps = [r["step"] for r in read_metrics(run / "metrics.jsonl")]
-    assert steps == sorted(set(steps)) and steps[-1] == resumed["train/steps"]
+    assert steps == sorted(set(steps)) and steps[-1] == resumed["step"]
     assert json.loads((run / "metrics.json").read_text())["status"] == "finished"
     if algo == "mle":  # the restarted L-BFGS reaches the same optimum
         assert resumed["eval/log_likelihood"] == pytest.approx(full["eval/log_likelihood"], 1e-4)
     else:
-        assert resumed["train/steps"] == full["train/steps"] == 40  # the budget, in steps
+        assert resumed["step"] == full["step"] == 40  # the budget, in steps

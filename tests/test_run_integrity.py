@@ -278,10 +278,10 @@ def test_a_finished_lbfgs_or_msm_run_rerun_changes_nothing_and_extends(tmp_path,
     theta = (tmp_path / "theta.json").read_text()
     again = make_workspace(cfg, tmp_path).train()
     assert again == first and (tmp_path / "theta.json").read_text() == theta
-    assert [r["step"] for r in read_metrics(tmp_path / "metrics.jsonl")][-1] == first["train/steps"]
+    assert [r["step"] for r in read_metrics(tmp_path / "metrics.jsonl")][-1] == first["step"]
     longer = make_workspace(compose_train([*KW, "num_steps=12", *algo]), tmp_path).train()
     steps = [r["step"] for r in read_metrics(tmp_path / "metrics.jsonl")]
-    assert steps == sorted(set(steps)) and first["train/steps"] < longer["train/steps"] <= 12
+    assert steps == sorted(set(steps)) and first["step"] < longer["step"] <= 12
 
 
 def test_orphaned_tmp_files_are_removed_on_start(tmp_path) -> None:

@@ -251,7 +251,7 @@ class KWWorkspace(Workspace):
         self.finished_budget = num_steps
         self.save_final()  # latest.pt too: the end is where a rerun resumes, with no step to run
         self._write_theta(self.theta)
-        return {**init_metrics, **final_eval, "train/steps": self.step}
+        return {**init_metrics, **final_eval, "step": self.step}
 
     def _write_theta(self, theta: np.ndarray) -> None:
         """theta.json: the estimate beside the truth and the start; with `algo.kw.std_errors`

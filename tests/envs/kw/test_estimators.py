@@ -243,7 +243,7 @@ def test_same_seed_same_metrics_and_resume(tmp_path):
     longer = _cfg("gac", "num_steps=30", "env.eval_every_steps=10")
     resumed = KWWorkspace(longer, tmp_path / "a").train()
     fresh = KWWorkspace(longer, tmp_path / "c").train()
-    assert resumed["train/steps"] == 30
+    assert resumed["step"] == 30
     assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-9)
 
 
@@ -255,7 +255,7 @@ def test_gac_train_console_script_on_kw(tmp_path, cli):
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert metrics["train/steps"] == 3 and metrics["eval/reward_mse"] >= 0.0
+    assert metrics["step"] == 3 and metrics["eval/reward_mse"] >= 0.0
     assert (tmp_path / "config.yaml").is_file() and (tmp_path / "demos.npz").is_file()
     theta = json.loads((tmp_path / "theta.json").read_text())  # three steps moved the estimate
     assert len(theta["theta_hat"]) == 63 and theta["theta_hat"] != theta["theta_init"]

@@ -115,7 +115,7 @@ def test_learned_gac_through_the_real_configs_reduces_the_reward_mse(tmp_path):
     assert len(cosines) == 60
     assert cosines[:5].min() > 0.9
     assert np.median(cosines[:40]) > 0.7
-    assert metrics["train/steps"] == 60 and np.isfinite(metrics["eval/log_likelihood"])
+    assert metrics["step"] == 60 and np.isfinite(metrics["eval/log_likelihood"])
     assert (tmp_path / "metrics.json").is_file() and (tmp_path / "theta.json").is_file()
 
 
@@ -134,7 +134,7 @@ def test_resumed_run_equals_an_uninterrupted_one(tmp_path, algo, overrides):
     KWWorkspace(short, tmp_path / "a").train()
     resumed = KWWorkspace(longer, tmp_path / "a").train()
     fresh = KWWorkspace(longer, tmp_path / "b").train()
-    assert resumed["train/steps"] == 16
+    assert resumed["step"] == 16
     assert resumed["eval/reward_mse"] == pytest.approx(fresh["eval/reward_mse"], rel=1e-12)
     assert resumed["eval/param_mse"] == pytest.approx(fresh["eval/param_mse"], rel=1e-12)
 
