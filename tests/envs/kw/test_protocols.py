@@ -30,6 +30,8 @@ def test_table1_t10_composes_the_committed_protocol(results: str, overrides: lis
             committed = json.loads(json.dumps(protocol[algo][env]))
             for key in MOVED_TO_SCORE:  # unread by these score=exact runs; now score=learned_kw's
                 committed.get("learned", {}).pop(key, None)
-            assert OmegaConf.to_container(cfg.algo.kw, resolve=True) == committed, algo
+            composed = OmegaConf.to_container(cfg.algo.kw, resolve=True)
+            composed.pop("_target_")  # a class path, not a setting: reports leave it out
+            assert composed == committed, algo
             for key in ("env.table", "env.sigma", "env.num_demos", "env.init_noise"):
                 assert OmegaConf.select(cfg, key) == protocol[key], key
