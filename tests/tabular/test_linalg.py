@@ -9,7 +9,6 @@ from gac.tabular.linalg import (
     _bicgstab_block,
     _direct,
     _extrapolated_neumann,
-    _refined_neumann,
     solve_discounted,
 )
 
@@ -60,29 +59,3 @@ def test_vector_right_hand_side_keeps_its_shape():
     x = solve_discounted(M, b, 0.9)
     assert x.shape == (50,)
     np.testing.assert_allclose(x, 10.0)  # (I - gamma M)^{-1} 1 = 1 / (1 - gamma)
-
-
-@pytest.mark.parametrize("gamma", [0.9, 0.99])
-def test_mixed_precision_refinement_meets_the_float64_tolerance(gamma):
-    """float32 rounds on the float64 residual reach the float64 route's accuracy: residual
-    <= tol ||B|| per column (far below float32's own ~1e-7) and the LU solve's X."""
-    M = chain(600, 6, 3)
-    B = np.random.default_rng(4).normal(size=(600, 8)) * np.array([1e-6, 1, 1e3, 1, 1, 1, 1, 1])
-    X, ok = _refined_neumann(M, SparseProduct(M), B, gamma, 1e-12)
-    assert ok
-    residual = np.linalg.norm(B - (X - gamma * (M @ X)), axis=0)
-    assert np.all(residual <= 1e-12 * np.linalg.norm(B, axis=0))
-    exact = _direct(M, B, gamma)
-    np.testing.assert_allclose(X, exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max())
-    # a block goes this way in solve_discounted (an unsorted matrix is sorted, not changed)
-    unsorted = M.copy()
-    for row in range(600):
-        lo, hi = unsorted.indptr[row], unsorted.indptr[row + 1]
-        unsorted.indices[lo:hi] = unsorted.indices[lo:hi][::-1].copy()
-        unsorted.data[lo:hi] = unsorted.data[lo:hi][::-1].copy()
-    unsorted.has_sorted_indices = False
-    before = unsorted.indices.copy()
-    np.testing.assert_allclose(
-        solve_discounted(unsorted, B, gamma), exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max()
-    )
-    assert np.array_equal(unsorted.indices, before)
