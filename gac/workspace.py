@@ -106,6 +106,7 @@ FAMILY_SECTIONS = ("tabular", "kw", "dmc")
 ADDED_OPTIONS: dict[str, Any] = {
     "demo_selection": "first",
     "algo.dmc.past_learner_weight": 0.0,
+    "algo.dmc.reward_gradient_penalty": 0.0,
     "algo.dmc.reward_ensemble_combine": "mean",
     "algo.dmc.reward_scale": 1.0,
     "algo.dmc.reward_shift": 0.0,

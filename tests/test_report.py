@@ -95,6 +95,11 @@ def test_columns_name_gacs_variants_and_a_transfer_its_sources(tmp_path) -> None
     dmc = {"reward_optimizer": "sgd", "sac_reset_every_steps": 60000, "learner_starts": "episodes"}
     gac = OmegaConf.create({"algo": {"name": "gac", "dmc": dmc}, "score": {"name": "learned"}})
     assert column_label(gac) == "gac (learned, sgd reward steps, SAC reset every 60k)"
+    beyond = {"past_learner_weight": 1.0, "reward_gradient_penalty": 0.5}
+    both = OmegaConf.create({"algo": {"name": "gac", "dmc": beyond}, "score": {"name": "learned"}})
+    assert column_label(both) == (
+        "gac (learned, past-learner negatives x 1.0, gradient penalty x 0.5)"
+    )
     source = tmp_path / "source"
     source.mkdir()
     (source / "config.yaml").write_text(

@@ -59,4 +59,5 @@ dmc:                          # DeepMind Control (gac.algos.gac.GAC): Algorithm 
   reward_optimizer: adam      # adam (the authors') | sgd: theta + eta_r * direction (Algorithm 3's step)
   sac_reset_every_steps: null # null (the paper) | k: SAC restarts every k env steps while the reward learns (a variant)
   past_learner_weight: 0.0    # 0 (the paper) | lambda: Eq. 7 plus lambda/(1-gamma) (E_demos - E_replay)[grad r], negatives from every past learner (a variant)
+  reward_gradient_penalty: 0.0  # 0 (the paper) | lambda_gp: minus lambda_gp/(1-gamma) grad of DAC's WGAN-GP at demo-replay interpolates of the reward's logit (a variant)
   sac_reset_clears_replay: false  # false: the replay is kept across restarts | true: emptied, seed steps again (each restart learns from scratch)

@@ -17,7 +17,7 @@ from torch import Tensor
 from gac.algos.imitation import LearnedRewardImitation
 from gac.data.batches import TransitionBatch
 from gac.errors import SettingError
-from gac.nn.losses import discriminator_loss, gradient_penalty
+from gac.nn.losses import discriminator_loss, interpolation_penalty
 
 
 class AdversarialImitation(LearnedRewardImitation):
@@ -34,9 +34,6 @@ class AdversarialImitation(LearnedRewardImitation):
             raise SettingError(f"gradient_penalty must be >= 0; got {gradient_penalty}")
         self.gradient_penalty = float(gradient_penalty)
         super().__init__(*args, **kwargs)
-        seed = int(kwargs.get("seed", 0))
-        self.generator = torch.Generator(device=self.device)
-        self.generator.manual_seed(seed + 3)
 
     def logits(self, batch: TransitionBatch, feats: TransitionBatch | None = None) -> Tensor:
         """Discriminator logit `[B, 1]`, positive for expert-like transitions, of `batch` as
@@ -51,12 +48,9 @@ class AdversarialImitation(LearnedRewardImitation):
     def penalty(self, expert: TransitionBatch, learner: TransitionBatch) -> Tensor:
         """Gradient penalty at `eps * expert + (1 - eps) * learner`, eps ~ U(0, 1) per sample
         (of featurized batches: interpolates of what the discriminator reads)."""
-        n = min(expert.obs.shape[0], learner.obs.shape[0])
-        e = torch.cat([expert.obs[:n], expert.action[:n]], dim=-1)
-        lrn = torch.cat([learner.obs[:n], learner.action[:n]], dim=-1)
-        eps = torch.rand(n, 1, generator=self.generator, device=self.device)
-        mixed = (eps * e + (1.0 - eps) * lrn).requires_grad_(True)
-        return gradient_penalty(mixed, self.penalty_logits(mixed))
+        e = torch.cat([expert.obs, expert.action], dim=-1)
+        lrn = torch.cat([learner.obs, learner.action], dim=-1)
+        return interpolation_penalty(self.penalty_logits, e, lrn, self.generator)
 
     def update_reward(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         """One Adam step on BCE(expert=1, learner=0) (+ gradient_penalty x GP), on randomly

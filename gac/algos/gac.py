@@ -47,7 +47,7 @@ from gac.algos.imitation import LearnedRewardImitation, make_sac, policy_sample
 from gac.algos.reward_normalization import NORMALIZATIONS, RewardStandardizer
 from gac.data.batches import TransitionBatch, concat_batches, first_rows
 from gac.errors import SettingError
-from gac.nn.losses import maxent_irl_direction
+from gac.nn.losses import interpolation_penalty, maxent_irl_direction
 from gac.score.guard import QGradientGuard
 from gac.score.learner import ScoreLearner
 from gac.score.monte_carlo import direction_agreement, discounted_grad_sum
@@ -100,6 +100,12 @@ class GAC(LearnedRewardImitation):
             Eq. 7 with the learner's occupancy replaced by that of all past learners: the reward
             is pushed down wherever any learner has been (on the floor, in a crouch) and not
             only where the current one goes. lambda = 1 weighs it as Eq. 7's own term.
+        reward_gradient_penalty: lambda_gp of a second term beyond the paper (0: none): the
+            reward step also descends lambda_gp / (1 - gamma) grad_theta of the WGAN-GP penalty
+            mean (||grad_(x, a) logit r(x^, a^)|| - 1)^2 at interpolates of demonstration and
+            replay transitions (`gac.nn.losses.interpolation_penalty`, DAC's): the reward's
+            logit rises at unit slope between where the learners have been and where the
+            expert goes, instead of jumping at the demonstrations. States only.
         reward_update_until_step: env step after which the reward is frozen (None: never; the
             authors' GAC stops at 2e6 of 8e6 steps).
         reward_lr_decay: "constant" or "linear" (the reward's lr falls linearly from
@@ -135,6 +141,7 @@ class GAC(LearnedRewardImitation):
         reward_states: str = "initial",
         learner_starts: str = "episodes",
         past_learner_weight: float = 0.0,
+        reward_gradient_penalty: float = 0.0,
         reward_update_until_step: int | None = None,
         reward_lr_decay: str = "constant",
         warmup_updates: int = 0,
@@ -179,6 +186,11 @@ class GAC(LearnedRewardImitation):
                 "sac_reset_clears_replay empties: use one or the other"
             )
         self.past_learner_weight = float(past_learner_weight)
+        if not float(reward_gradient_penalty) >= 0:
+            raise SettingError(
+                f"reward_gradient_penalty must be >= 0; got {reward_gradient_penalty}"
+            )
+        self.reward_gradient_penalty = float(reward_gradient_penalty)
         self.check_schedule(reward_update_until_step, reward_lr_decay, warmup_updates)
         self.reward_update_until_step = (
             None if reward_update_until_step is None else int(reward_update_until_step)
@@ -209,6 +221,11 @@ class GAC(LearnedRewardImitation):
             raise SettingError(
                 "sac_reset_every_steps works on state observations: from pixels the reward reads "
                 "SAC's encoder, which a reset would replace"
+            )
+        if self.reward_gradient_penalty > 0 and self.from_pixels:
+            raise SettingError(
+                "reward_gradient_penalty works on state observations: from pixels the reward "
+                "reads SAC's encoder features"
             )
         self.reward_normalizer = (
             RewardStandardizer(reward_normalization_momentum)
@@ -398,6 +415,12 @@ class GAC(LearnedRewardImitation):
             scale = self.past_learner_weight / (1.0 - self.learners[0].gamma)
             extra["train/past_learner_step_norm"] = float(scale * past.norm())
             direction = direction + scale * past
+        if self.reward_gradient_penalty > 0:
+            penalty, penalty_grad = self.interpolation_penalty_grad(batch)
+            scale = self.reward_gradient_penalty / (1.0 - self.learners[0].gamma)
+            extra["train/gradient_penalty"] = penalty
+            extra["train/gradient_penalty_step_norm"] = float(scale * penalty_grad.norm())
+            direction = direction - scale * penalty_grad
         self.ascend_reward(direction)
         with torch.no_grad():
             r_expert = self.reward_net(expert_x, expert_a).mean()
@@ -423,6 +446,19 @@ class GAC(LearnedRewardImitation):
             self.reward_net, self.features(batch.obs), batch.action, method
         )
         return maxent_irl_direction(expert, learner)
+
+    def interpolation_penalty_grad(self, batch: TransitionBatch) -> tuple[float, Tensor]:
+        """The WGAN-GP penalty at demonstration-replay interpolates (as many demonstration
+        transitions as `batch` has rows) and its gradient in theta `[P]`."""
+        demos = self.sample_expert(batch.obs.shape[0])
+        expert = self.reward_net.inputs(self.features(demos.obs), demos.action)
+        learner = self.reward_net.inputs(self.features(batch.obs), batch.action)
+        penalty = interpolation_penalty(self.reward_net.logit, expert, learner, self.generator)
+        params = list(self.reward_net.parameters())
+        # (the output bias moves no slope: its gradient is zero, not part of the graph)
+        grads = torch.autograd.grad(penalty, params, allow_unused=True)
+        flat = [torch.zeros_like(p) if g is None else g for p, g in zip(params, grads, strict=True)]
+        return float(penalty.detach()), torch.cat([g.reshape(-1) for g in flat])
 
     # ----- diagnostics ------------------------------------------------------------------------
     def check_q_gradients(self, rollouts: list[tuple[Tensor, Tensor]]) -> dict[str, float]:

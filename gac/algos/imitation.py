@@ -160,6 +160,8 @@ class LearnedRewardImitation(Agent):
         self.feature_dim = self.sac.encoder.feature_dim if self.from_pixels else self.obs_shape[0]
         self.sac.reward_fn = self.policy_reward
         self.rng = np.random.default_rng(seed + 1)  # demo sampling, apart from the Workspace's
+        self.generator = torch.Generator(device=self.device)  # gradient-penalty interpolates
+        self.generator.manual_seed(seed + 3)
         self.reward_kwargs = {
             "obs_dim": self.feature_dim,
             "action_dim": self.action_dim,
@@ -291,6 +293,7 @@ class LearnedRewardImitation(Agent):
             "reward_kwargs": dict(self.reward_kwargs),
             "reward_opt": self.reward_opt.state_dict(),
             "rng": self.rng.bit_generator.state,
+            "generator": self.generator.get_state(),
             "num_updates": self.num_updates,
             **self.extra_state(),
         }
@@ -300,5 +303,7 @@ class LearnedRewardImitation(Agent):
         self.reward_net.load_state_dict(state["reward"])
         self.reward_opt.load_state_dict(state["reward_opt"])
         self.rng.bit_generator.state = state["rng"]
+        if "generator" in state:  # (absent from checkpoints made before it was saved)
+            self.generator.set_state(state["generator"])
         self.num_updates = int(state.get("num_updates", 0))
         self.load_extra_state(state)

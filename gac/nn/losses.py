@@ -7,6 +7,7 @@ Each cites the paper it comes from. Shapes: `B` samples, `A` action dims, `P = d
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import torch
 import torch.nn.functional as F
@@ -60,6 +61,20 @@ def gradient_penalty(inputs: Tensor, logits: Tensor) -> Tensor:
     """
     (grad,) = torch.autograd.grad(logits.sum(), inputs, create_graph=True)
     return (grad.norm(dim=-1) - 1.0).pow(2).mean()
+
+
+def interpolation_penalty(
+    logit_of: Callable[[Tensor], Tensor],
+    expert_rows: Tensor,
+    learner_rows: Tensor,
+    generator: torch.Generator,
+) -> Tensor:
+    """`gradient_penalty` of `logit_of` at eps * expert + (1 - eps) * learner rows `[B, F]`,
+    eps ~ U(0, 1) per row drawn from `generator` (the first min(B_E, B_L) rows of each)."""
+    n = min(expert_rows.shape[0], learner_rows.shape[0])
+    eps = torch.rand(n, 1, generator=generator, device=expert_rows.device)
+    mixed = (eps * expert_rows[:n] + (1.0 - eps) * learner_rows[:n]).requires_grad_(True)
+    return gradient_penalty(mixed, logit_of(mixed))
 
 
 def airl_logit(f: Tensor, log_pi: Tensor) -> Tensor:

@@ -17,6 +17,7 @@ GAC_VARIANTS: tuple[tuple[str, Any, str], ...] = (
     ("sac_reset_clears_replay", False, "an empty replay at each reset"),
     ("reward_state_only", False, "a state-only reward"),
     ("past_learner_weight", 0.0, "past-learner negatives x {}"),
+    ("reward_gradient_penalty", 0.0, "gradient penalty x {}"),
 )
 
 

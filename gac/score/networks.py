@@ -63,6 +63,12 @@ class RewardMLP(nn.Module):
     def forward(self, obs: Tensor, action: Tensor) -> Tensor:
         return self.net(self.inputs(obs, action)).squeeze(-1)
 
+    def logit(self, inputs: Tensor) -> Tensor:
+        """The output before the sigmoid (the output itself without one) of MLP inputs
+        `[B, F]` (`inputs(obs, action)`): `[B, 1]`."""
+        last = self.net[-1]
+        return self.net[:-1](inputs) if isinstance(last, nn.Sigmoid) else self.net(inputs)
+
 
 class QGradientNet(nn.Module):
     """g_psi(x, a) ~ grad_theta Q(x, a) in R^{dim theta} (Eq. 4).

@@ -180,6 +180,7 @@ class GACDMCSchema:
     reward_optimizer: str = given()  # adam | sgd (the agent checks the name)
     sac_reset_every_steps: int | None = count()  # null: SAC never restarts
     past_learner_weight: float = nonnegative()
+    reward_gradient_penalty: float = nonnegative()
     sac_reset_clears_replay: bool = given()
     sac: GACSACSchema = section(GACSACSchema)
 

@@ -191,3 +191,58 @@ def test_past_learner_negatives_add_lambda_over_one_minus_gamma_times_demos_minu
         make_gac(past_learner_weight=-1.0)
     with pytest.raises(SettingError, match="sac_reset_clears_replay empties"):
         make_gac(past_learner_weight=1.0, sac_reset_every_steps=100, sac_reset_clears_replay=True)
+
+
+def test_gradient_penalty_descends_lambda_over_one_minus_gamma_times_the_wgan_gp_gradient() -> None:
+    """reward_gradient_penalty (issue 39): the reward step's direction is Eq. 7's minus
+    lambda_gp / (1 - gamma) grad_theta mean (||grad_(x, a) logit r|| - 1)^2 at
+    demonstration-replay interpolates, reproduced by hand with the same draws (SGD)."""
+    from gac.algos.gac import EXPERT, LEARNER
+    from gac.algos.imitation import policy_sample
+    from gac.nn.losses import maxent_irl_direction
+
+    weight, lr = 0.3, 1e-2
+    agent = make_gac(reward_gradient_penalty=weight, reward_optimizer="sgd", reward_lr=lr)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    for step in range(5):
+        agent.update_models(batch, step)
+    sac_gen, gen = agent.sac.generator.get_state(), agent.generator.get_state()
+    rng = agent.rng.bit_generator.state
+    x0 = agent.learner_initial_obs()
+    eq7 = maxent_irl_direction(
+        agent.q_gradient(agent.expert_x0, agent.expert_a0, EXPERT),
+        agent.q_gradient(x0, policy_sample(agent.sac, x0), LEARNER),
+    )
+    demos = agent.sample_expert(64)
+    eps = torch.rand(64, 1, generator=agent.generator)
+    net = agent.reward_net
+    mixed = eps * torch.cat([demos.obs, demos.action], -1) + (1 - eps) * torch.cat(
+        [batch.obs, batch.action], -1
+    )
+    mixed.requires_grad_(True)
+    logit = net.net[:-1](mixed)  # the reward before its sigmoid
+    (slope,) = torch.autograd.grad(logit.sum(), mixed, create_graph=True)
+    penalty = ((slope.norm(dim=-1) - 1) ** 2).mean()
+    grads = torch.autograd.grad(penalty, list(net.parameters()), allow_unused=True)
+    assert grads[-1] is None  # the output bias moves no slope
+    grad = torch.cat([g.reshape(-1) for g in grads[:-1]] + [torch.zeros(1)])
+    expected = eq7 - weight / (1 - SCORE["discount"]) * grad
+    agent.sac.generator.set_state(sac_gen)
+    agent.generator.set_state(gen)
+    agent.rng.bit_generator.state = rng
+    before = reward_vector(agent)
+    metrics = agent.update_reward(batch, 20)
+    torch.testing.assert_close(reward_vector(agent) - before, lr * expected, rtol=1e-4, atol=1e-7)
+    assert metrics["train/gradient_penalty"] == pytest.approx(float(penalty.detach()), rel=1e-5)
+    assert "train/gradient_penalty" not in make_gac().update_reward(batch, 20)
+    with pytest.raises(SettingError, match="reward_gradient_penalty must be >= 0"):
+        make_gac(reward_gradient_penalty=-1.0)
+
+
+def test_the_penalty_generator_round_trips_through_the_agents_state() -> None:
+    agent, other = make_gac(reward_gradient_penalty=1.0), make_gac()
+    torch.rand(3, generator=agent.generator)  # move it off its seed
+    other.load_state_dict(agent.state_dict())
+    assert torch.equal(
+        torch.rand(4, generator=other.generator), torch.rand(4, generator=agent.generator)
+    )
