@@ -1,6 +1,7 @@
-"""`gac-train`'s and `gac-counterfactual`'s check before Hydra starts: compose the requested config (each combination of a
-command-line sweep) and validate it, so that a bad override, an unknown group choice or a bad
-value is one `error:` line (exit 2) and Hydra creates nothing: no run directory, no log.
+"""`gac-train`'s and `gac-counterfactual`'s check before Hydra starts: compose the requested
+config (each combination of a command-line sweep) and validate it, so that a bad override, an
+unknown group choice or a bad value is one `error:` line (exit 2) and Hydra creates nothing: no
+run directory, no log.
 
 Hydra's own messages for these span 5-40 lines (a list of a group's options, a hint about `+`, a
 stack-trace note); `describe_composition_error` turns each into one line naming the key and, for
@@ -64,7 +65,10 @@ def describe_composition_error(exc: BaseException) -> str:
         if moved:
             return f"{key} is now {moved} (GAC's options live under its algorithm): set {moved}=..."
         if "not in struct" in text or "To append to your config" in text:
-            return f"{key}: no such setting (the command's --help lists the groups; docs/runs.md the keys)"
+            return (
+                f"{key}: no such setting (the command's --help lists the groups; docs/runs.md "
+                "the keys)"
+            )
         return f"{key}: {text.splitlines()[-1].strip()}"
     if "full_key:" in text:
         key = re.search(r"full_key:\s*(\S+)", text).group(1)
