@@ -23,6 +23,36 @@ def reward_vector(agent: GAC) -> torch.Tensor:
     return parameters_to_vector(agent.reward_net.parameters()).detach().clone()
 
 
+def eq7_by_hand(agent: GAC) -> tuple:
+    """After five Q-gradient updates on a replay batch: (batch, the agent's random draws before
+    its next reward step, Eq. 7's direction drawn as that step draws it)."""
+    from gac.algos.gac import EXPERT, LEARNER
+    from gac.algos.imitation import policy_sample
+    from gac.nn.losses import maxent_irl_direction
+
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    for step in range(5):
+        agent.update_models(batch, step)
+    draws = (
+        agent.sac.generator.get_state(),
+        agent.generator.get_state(),
+        agent.rng.bit_generator.state,
+    )
+    x0 = agent.learner_initial_obs()
+    eq7 = maxent_irl_direction(
+        agent.q_gradient(agent.expert_x0, agent.expert_a0, EXPERT),
+        agent.q_gradient(x0, policy_sample(agent.sac, x0), LEARNER),
+    )
+    return batch, draws, eq7
+
+
+def restore_draws(agent: GAC, draws: tuple) -> None:
+    """Put the agent's generators back to `draws` (from `eq7_by_hand`)."""
+    agent.sac.generator.set_state(draws[0])
+    agent.generator.set_state(draws[1])
+    agent.rng.bit_generator.state = draws[2]
+
+
 def step_of(agent: GAC, direction: torch.Tensor) -> torch.Tensor:
     """The change of theta by one `ascend_reward(direction)`, the agent left as it was."""
     before = reward_vector(agent)
@@ -155,31 +185,18 @@ def test_past_learner_negatives_add_lambda_over_one_minus_gamma_times_demos_minu
     """past_learner_weight (issue 39): the reward step's direction is Eq. 7's plus
     lambda / (1 - gamma) (mean grad r on demonstrations - mean grad r on the replay batch),
     reproduced by hand with the same random draws (SGD, so theta moves by lr x direction)."""
-    from gac.algos.gac import EXPERT, LEARNER
-    from gac.algos.imitation import policy_sample
-    from gac.nn.losses import maxent_irl_direction
     from gac.score.reward_grad import per_sample_reward_grad
 
     weight, lr = 0.5, 1e-2
     agent = make_gac(past_learner_weight=weight, reward_optimizer="sgd", reward_lr=lr)
     plain = make_gac(reward_optimizer="sgd", reward_lr=lr)
-    batch = random_replay(64).sample(64, np.random.default_rng(0))
-    for step in range(5):
-        agent.update_models(batch, step)
-    sac_gen = agent.sac.generator.get_state()
-    rng = agent.rng.bit_generator.state
-    x0 = agent.learner_initial_obs()
-    eq7 = maxent_irl_direction(
-        agent.q_gradient(agent.expert_x0, agent.expert_a0, EXPERT),
-        agent.q_gradient(x0, policy_sample(agent.sac, x0), LEARNER),
-    )
+    batch, draws, eq7 = eq7_by_hand(agent)
     demos = agent.sample_expert(64)
     past = per_sample_reward_grad(agent.reward_net, demos.obs, demos.action).mean(0) - (
         per_sample_reward_grad(agent.reward_net, batch.obs, batch.action).mean(0)
     )
     expected = eq7 + weight / (1 - SCORE["discount"]) * past
-    agent.sac.generator.set_state(sac_gen)
-    agent.rng.bit_generator.state = rng
+    restore_draws(agent, draws)
     before = reward_vector(agent)
     metrics = agent.update_reward(batch, 20)
     torch.testing.assert_close(reward_vector(agent) - before, lr * expected, rtol=1e-4, atol=1e-7)
@@ -197,22 +214,9 @@ def test_gradient_penalty_descends_lambda_over_one_minus_gamma_times_the_wgan_gp
     """reward_gradient_penalty (issue 39): the reward step's direction is Eq. 7's minus
     lambda_gp / (1 - gamma) grad_theta mean (||grad_(x, a) logit r|| - 1)^2 at
     demonstration-replay interpolates, reproduced by hand with the same draws (SGD)."""
-    from gac.algos.gac import EXPERT, LEARNER
-    from gac.algos.imitation import policy_sample
-    from gac.nn.losses import maxent_irl_direction
-
     weight, lr = 0.3, 1e-2
     agent = make_gac(reward_gradient_penalty=weight, reward_optimizer="sgd", reward_lr=lr)
-    batch = random_replay(64).sample(64, np.random.default_rng(0))
-    for step in range(5):
-        agent.update_models(batch, step)
-    sac_gen, gen = agent.sac.generator.get_state(), agent.generator.get_state()
-    rng = agent.rng.bit_generator.state
-    x0 = agent.learner_initial_obs()
-    eq7 = maxent_irl_direction(
-        agent.q_gradient(agent.expert_x0, agent.expert_a0, EXPERT),
-        agent.q_gradient(x0, policy_sample(agent.sac, x0), LEARNER),
-    )
+    batch, draws, eq7 = eq7_by_hand(agent)
     demos = agent.sample_expert(64)
     eps = torch.rand(64, 1, generator=agent.generator)
     net = agent.reward_net
@@ -227,9 +231,7 @@ def test_gradient_penalty_descends_lambda_over_one_minus_gamma_times_the_wgan_gp
     assert grads[-1] is None  # the output bias moves no slope
     grad = torch.cat([g.reshape(-1) for g in grads[:-1]] + [torch.zeros(1)])
     expected = eq7 - weight / (1 - SCORE["discount"]) * grad
-    agent.sac.generator.set_state(sac_gen)
-    agent.generator.set_state(gen)
-    agent.rng.bit_generator.state = rng
+    restore_draws(agent, draws)
     before = reward_vector(agent)
     metrics = agent.update_reward(batch, 20)
     torch.testing.assert_close(reward_vector(agent) - before, lr * expected, rtol=1e-4, atol=1e-7)
