@@ -7,8 +7,19 @@ eigenvalue 1 belongs to the constant vector). Its residual is available for free
     B - (I - gamma M)(X_k + Z_k / (1 - gamma)) = (Z_{k+1} - gamma Z_k) / (1 - gamma),
 so each step costs one sparse-times-dense product and the error falls like (gamma |lambda_2|)^k,
 not gamma^k as in plain score iteration. Slowly mixing chains go on to a column-batched BiCGSTAB,
-and if that fails, to the LU factorisation. Large products run through torch's multi-threaded
-sparse CSR kernels.
+and if that fails, to the LU factorisation.
+
+Blocks of right-hand sides (the d columns of a Q-gradient) are where the time goes: on a large
+chain every nonzero of M fetches a random row of X, so a product is bound by memory latency, not
+by arithmetic. Two things make it cheaper, measured on the tabular bench's chain (1e7 nonzeros,
+64 columns, one thread): the product runs on *column blocks* of `COLUMN_BLOCK` columns through
+torch's CSR kernel with int32 indices (a block of X then stays in cache while M streams: 1.0 s
+against 2.2 s for the whole block in float64), and the series runs in *mixed precision*, a
+classical iterative refinement: the float32 series (0.5 s a product) solves (I - gamma M) D = R
+for the float64 residual R, X += D in float64, and R = B - (I - gamma M) X is recomputed in
+float64, until every column meets the same float64 residual test as the float64 route (which it
+falls back to). Each round gains what float32 allows (M rounded to float32 leaves a residual of
+about 1e-6 of B), so three rounds reach 1e-12.
 """
 
 from __future__ import annotations
@@ -22,34 +33,47 @@ import torch
 
 DIRECT_MAX_STATES = 400  # LU fill-in on random graphs grows fast; Krylov wins above this
 TORCH_MIN_NNZ = 200_000
-TORCH_MIN_COLUMNS = 4  # for single vectors scipy's matvec is faster than torch's CSR kernel
+TORCH_MIN_COLUMNS = 2  # for single vectors scipy's matvec is as fast as torch's CSR kernel
+COLUMN_BLOCK = 4  # columns per product: 1.0 s (float64) / 0.5 s (float32) against 2.2 s for 64
 NEUMANN_MAX_ITER = 200
+REFINE_MIN_COLUMNS = 2  # mixed precision for blocks; single vectors keep the float64 route
+REFINE_INNER_TOL = 2e-5  # a float32 round's deepest residual target; its rounding floor: ~3e-6
+REFINE_MAX_ROUNDS = 6
 
 
 class SparseProduct:
-    """`M @ X` for a CSR matrix and dense X, via torch's threaded CSR kernels when M is large."""
+    """`M @ X` for a CSR matrix and dense X in float64 (or float32: `dtype=np.float32`). A large M
+    times a block of columns runs through torch's CSR kernel, `COLUMN_BLOCK` columns at a time."""
 
-    def __init__(self, M: sp.csr_matrix) -> None:
-        self.M = M.tocsr()
+    def __init__(self, M: sp.csr_matrix, dtype: type = np.float64) -> None:
+        self.dtype = np.dtype(dtype)
+        self.M = M.tocsr().astype(self.dtype, copy=False)
         self.torch_matrix = None
         if self.M.nnz >= TORCH_MIN_NNZ:
+            if not self.M.has_sorted_indices:  # rows of X fetched in order: fewer cache misses
+                self.M = self.M.sorted_indices()
+            index = np.int32 if self.M.nnz < np.iinfo(np.int32).max else np.int64
             with (
                 warnings.catch_warnings()
             ):  # torch flags sparse CSR as beta; the kernels are stable
                 warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta")
                 self.torch_matrix = torch.sparse_csr_tensor(
-                    torch.from_numpy(self.M.indptr.astype(np.int64)),
-                    torch.from_numpy(self.M.indices.astype(np.int64)),
-                    torch.from_numpy(self.M.data.astype(np.float64)),
+                    torch.from_numpy(self.M.indptr.astype(index)),
+                    torch.from_numpy(self.M.indices.astype(index)),
+                    torch.from_numpy(np.ascontiguousarray(self.M.data)),
                     size=self.M.shape,
                     check_invariants=False,  # built from a valid scipy CSR matrix
                 )
 
     def __matmul__(self, X: np.ndarray) -> np.ndarray:
         wide = X.ndim == 2 and X.shape[1] >= TORCH_MIN_COLUMNS
-        if self.torch_matrix is None or X.dtype != np.float64 or not wide:
+        if self.torch_matrix is None or X.dtype != self.dtype or not wide:
             return np.asarray(self.M @ X)
-        return (self.torch_matrix @ torch.from_numpy(np.ascontiguousarray(X))).numpy()
+        out = np.empty((self.M.shape[0], X.shape[1]), dtype=self.dtype)
+        for j in range(0, X.shape[1], COLUMN_BLOCK):
+            block = torch.from_numpy(np.ascontiguousarray(X[:, j : j + COLUMN_BLOCK]))
+            out[:, j : j + COLUMN_BLOCK] = (self.torch_matrix @ block).numpy()
+        return out
 
 
 def solve_discounted(
@@ -66,7 +90,11 @@ def solve_discounted(
     if M.shape[0] <= DIRECT_MAX_STATES:
         return _direct(M, B2, gamma).reshape(B.shape)
     product = SparseProduct(M)
-    X, converged = _extrapolated_neumann(product, B2, gamma, tol)
+    converged, mixes = False, True
+    if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None:
+        X, converged, mixes = _refined_neumann(M, product, B2, gamma, tol)
+    if not converged and mixes:
+        X, converged = _extrapolated_neumann(product, B2, gamma, tol)
     if not converged:
         X, converged = _bicgstab_block(product, B2, gamma, tol, max_iter, X if X0 is None else X0)
         # the recursive residual can drift from the true one: check the true residual once
@@ -77,13 +105,49 @@ def solve_discounted(
     return X.reshape(B.shape)
 
 
+def _refined_neumann(
+    M: sp.csr_matrix, product: SparseProduct, B: np.ndarray, gamma: float, tol: float
+) -> tuple[np.ndarray, bool, bool]:
+    """Iterative refinement (module docstring): float32 series on the float64 residual R,
+    X += D, until ||R_j|| <= tol ||B_j|| for every column j. Each round asks the float32 series
+    only for what is left (no less than `REFINE_INNER_TOL`, its rounding floor's margin).
+    Returns (X, converged, mixes): `mixes` is False when a float32 series did not converge
+    (a slowly mixing chain, for which the float64 series would not either)."""
+    B = np.asarray(B, dtype=np.float64)
+    low = SparseProduct(M, dtype=np.float32)
+    limit = tol * np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+    X = np.zeros_like(B)
+    R = B
+    for _ in range(REFINE_MAX_ROUNDS):
+        left = np.maximum(np.linalg.norm(R, axis=0), 1e-300)
+        inner_tol = np.clip(0.5 * limit / left, REFINE_INNER_TOL, 0.1)
+        scale = np.maximum(np.abs(R).max(axis=0), 1e-300)  # float32 keeps a tiny residual's digits
+        D, converged = _extrapolated_neumann(
+            low, (R / scale).astype(np.float32), gamma, inner_tol, accumulate=np.float64
+        )
+        if not converged:
+            return X, False, False
+        X += D * scale
+        R = B - (X - gamma * (product @ X))
+        if np.all(np.linalg.norm(R, axis=0) <= limit):
+            return X, True, True
+    return X, False, True
+
+
 def _extrapolated_neumann(
-    product: SparseProduct, B: np.ndarray, gamma: float, tol: float
+    product: SparseProduct,
+    B: np.ndarray,
+    gamma: float,
+    tol: float | np.ndarray,
+    accumulate: type | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """Neumann series with the mixed-tail estimate Z_k / (1 - gamma); see the module docstring."""
+    """Neumann series with the mixed-tail estimate Z_k / (1 - gamma); see the module docstring.
+    The terms Z_j run in B's precision when it is float32 (else float64), the sum X in
+    `accumulate` (default: the terms'); `tol` is one relative residual or one per column."""
+    dtype = np.float32 if B.dtype == np.float32 else np.float64
     limit = (tol * (1.0 - gamma)) ** 2 * np.maximum(np.einsum("ij,ij->j", B, B), 1e-300)
-    X = B.astype(np.float64, copy=True)  # X_1 = Z_0
-    Z = B.astype(np.float64, copy=True)
+    X = B.astype(accumulate or dtype, copy=True)  # X_1 = Z_0
+    Z = B.astype(dtype, copy=True)
     diff = np.empty_like(Z)
     for _ in range(NEUMANN_MAX_ITER):
         Z_next = product @ Z

@@ -5,10 +5,12 @@ import pytest
 import scipy.sparse as sp
 
 from gac.tabular.linalg import (
+    COLUMN_BLOCK,
     SparseProduct,
     _bicgstab_block,
     _direct,
     _extrapolated_neumann,
+    _refined_neumann,
     solve_discounted,
 )
 
@@ -59,3 +61,53 @@ def test_vector_right_hand_side_keeps_its_shape():
     x = solve_discounted(M, b, 0.9)
     assert x.shape == (50,)
     np.testing.assert_allclose(x, 10.0)  # (I - gamma M)^{-1} 1 = 1 / (1 - gamma)
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_blocked_torch_product_matches_scipy(dtype):
+    """Above TORCH_MIN_NNZ the product runs on column blocks through torch (int32 indices):
+    the same numbers as scipy's, for widths that are and are not multiples of the block."""
+    M = chain(25_000, 10, 3)  # 250k nonzeros: the torch route
+    product = SparseProduct(M, dtype=dtype)
+    assert product.torch_matrix is not None
+    rng = np.random.default_rng(4)
+    for width in (2, COLUMN_BLOCK, 2 * COLUMN_BLOCK + 1):
+        X = rng.normal(size=(25_000, width)).astype(dtype)
+        rtol = 1e-5 if dtype == np.float32 else 1e-12
+        np.testing.assert_allclose(product @ X, M.astype(dtype) @ X, rtol=rtol, atol=rtol)
+
+
+def test_mixed_precision_refinement_meets_the_float64_tolerance():
+    """The float32 rounds refined on the float64 residual reach the same 1e-12 residual test as
+    the float64 series and agree with the LU solve, on a chain small enough for LU (600 states)
+    and on one large enough for torch's blocked products (25k states, against the float64
+    series: LU's fill-in on a random chain that size takes minutes)."""
+    gamma = 0.99
+    for M, reference in (
+        (chain(600, 6, 0), lambda M, B: _direct(M, B, gamma)),
+        (
+            chain(25_000, 10, 5),
+            lambda M, B: _extrapolated_neumann(SparseProduct(M), B, gamma, 1e-13)[0],
+        ),
+    ):
+        B = np.random.default_rng(6).normal(size=(M.shape[0], 6))
+        X, converged, mixes = _refined_neumann(M, SparseProduct(M), B, gamma, 1e-12)
+        assert converged and mixes
+        residual = np.linalg.norm(B - (X - gamma * (M @ X)), axis=0)
+        assert np.all(residual <= 1e-12 * np.linalg.norm(B, axis=0))
+        exact = reference(M, B)
+        np.testing.assert_allclose(X, exact, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(solve_discounted(M, B, gamma), exact, rtol=1e-9, atol=1e-9)
+
+
+def test_slowly_mixing_block_goes_to_bicgstab_and_still_solves():
+    """A lazy chain's float32 series does not converge within NEUMANN_MAX_ITER (at lazy 0.97,
+    gamma |lambda_2| ~ 0.96): the refinement says so (mixes=False) and solve_discounted answers
+    through BiCGSTAB or LU. (At lazy 0.9 the rounds, asking only 2e-5 each, still converge.)"""
+    M = chain(600, 6, 0, lazy=0.97)
+    B = np.random.default_rng(1).normal(size=(600, 5))
+    _, converged, mixes = _refined_neumann(M, SparseProduct(M), B, 0.99, 1e-12)
+    assert not converged and not mixes
+    np.testing.assert_allclose(
+        solve_discounted(M, B, 0.99), _direct(M, B, 0.99), rtol=1e-8, atol=1e-8
+    )
