@@ -62,13 +62,16 @@ def vi_iterations_needed() -> int:
     return int(math.ceil(math.log(1e-10 * (1 - GAMMA)) / math.log(GAMMA)))
 
 
-def measure_one(size: int, method: str, full: bool) -> dict:
+def measure_one(size: int, method: str, full: bool, threads: int = 1) -> dict:
+    import torch
+
     import gac.tabular as gt
     from gac.tabular.score import policy_q_gradient
 
     mdp, reward, theta, idx, prob = random_problem(size)
     base_rss = _rss_mb()
-    out: dict = {"size": size, "method": method, "extrapolated": False}
+    torch.set_num_threads(threads)  # torch's CSR products; scipy's are single-threaded
+    out: dict = {"size": size, "method": method, "extrapolated": False, "threads": threads}
     start = time.perf_counter()
     if method == "soft_vi":
         gt.soft_q(mdp, reward, theta)
@@ -155,7 +158,9 @@ def _finite_differences(mdp, reward, theta, full, out, eps: float = 1e-5):
     return _record(out, time.perf_counter() - start, dirs, DIM, np.stack(cols, axis=-1))
 
 
-def run(sizes: list[int], methods: list[str], full_max: int, autograd_full_max: int) -> list[dict]:
+def run(
+    sizes: list[int], methods: list[str], full_max: int, autograd_full_max: int, threads: int = 1
+) -> list[dict]:
     rows = []
     for size in sizes:
         for method in methods:
@@ -165,6 +170,7 @@ def run(sizes: list[int], methods: list[str], full_max: int, autograd_full_max: 
             if method == "autograd" and size > 10**5:
                 continue  # even 50 iterations of jacfwd take over 20 minutes here
             cmd = [sys.executable, "-m", "bench.bench_tabular", "--one", str(size), method]
+            cmd += ["--threads", str(threads)]
             if full:
                 cmd.append("--full")
             res = subprocess.run(cmd, capture_output=True, text=True, cwd=RESULTS.parent.parent)
@@ -180,10 +186,10 @@ def markdown(rows: list[dict]) -> str:
     sizes = sorted({r["size"] for r in rows})
     by = {(r["size"], r["method"]): r for r in rows}
     lines = [
-        "| S*A | soft VI (s) | Q-grad solve (s) | score iteration (s) | autograd (s) | finite diff (s) "
-        "| autograd / solve | iteration / solve | solve peak MB "
+        "| S*A | soft VI (s) | Q-grad solve (s) | solve / soft VI | score iteration (s) | autograd (s) "
+        "| finite diff (s) | autograd / solve | iteration / solve | solve peak MB "
         "| max abs diff vs solve: iteration, autograd, finite diff |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def cell(r):
@@ -200,19 +206,28 @@ def markdown(rows: list[dict]) -> str:
                 return "-"
             return f"{other['seconds'] / solve['seconds']:.0f}x"
 
+        vi = by.get((n, "soft_vi"))
+        over_vi = (
+            f"{solve['seconds'] / vi['seconds']:.1f}x"
+            if solve and vi and "seconds" in solve and "seconds" in vi
+            else "-"
+        )
         diffs = []
         for m in ("iteration", "autograd", "finite_diff"):
             d = by.get((n, m), {}).get("max_abs_diff_vs_solve")
             diffs.append("-" if d is None else f"{d:.1e}")
         lines.append(
-            f"| {n:.0e} | {cell(by.get((n, 'soft_vi')))} | {cell(solve)} | {cell(by.get((n, 'iteration')))} "
+            f"| {n:.0e} | {cell(vi)} | {cell(solve)} | {over_vi} | {cell(by.get((n, 'iteration')))} "
             f"| {cell(by.get((n, 'autograd')))} | {cell(by.get((n, 'finite_diff')))} | {ratio('autograd')} "
             f"| {ratio('iteration')} | {solve['peak_mb'] if solve else 0:.0f} "
             f"| {', '.join(diffs)} |"
         )
+    threads = sorted({r.get("threads", "?") for r in rows}, key=str)
+    cpus = sorted({r.get("cpu", {}).get("model", "?") for r in rows})
     lines.append("")
     lines.append(
         f"A={A}, {SUCCESSORS} successors per state-action, d={DIM}, gamma={GAMMA}; "
+        f"torch threads {', '.join(map(str, threads))}; CPU {', '.join(cpus)}; "
         "times on this machine, each method in its own process; '(extrap.)' = timed on a "
         f"prefix of the {vi_iterations_needed()} iterations (or of the d directions) and "
         "scaled linearly; max abs diff covers the fully-run baselines."
@@ -243,18 +258,19 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--one", nargs=2, metavar=("SIZE", "METHOD"))
     parser.add_argument("--full", action="store_true")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     args = parser.parse_args(
         argv if argv is not None else (sys.argv[1:] if __name__ == "__main__" else [])
     )
     if args.one:
-        print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full)))
+        print(json.dumps(measure_one(int(args.one[0]), args.one[1], args.full, args.threads)))
         return
     from gac.run.provenance import cpu_info  # here: the measured processes stay lean
 
     cpu = cpu_info()
     rows = [
         {**r, "cpu": cpu}
-        for r in run(args.sizes, args.methods, args.full_max, args.autograd_full_max)
+        for r in run(args.sizes, args.methods, args.full_max, args.autograd_full_max, args.threads)
     ]
     existing = RESULTS / "tabular.json"
     if args.merge and existing.exists():

@@ -14,11 +14,11 @@ chain every nonzero of M fetches a random row of X, so a product is bound by mem
 by arithmetic. Two things make it cheaper, measured on the tabular bench's chain (1e7 nonzeros,
 64 columns, one thread): the product runs on *column blocks* of `COLUMN_BLOCK` columns through
 torch's CSR kernel with int32 indices (a block of X then stays in cache while M streams: 1.0 s
-against 2.2 s for the whole block in float64), and the series runs in *mixed precision*, a
-classical iterative refinement: the float32 series (0.5 s a product) solves (I - gamma M) D = R
-for the float64 residual R, X += D in float64, and R = B - (I - gamma M) X is recomputed in
-float64, until every column meets the same float64 residual test as the float64 route (which it
-falls back to). Each round gains what float32 allows (M rounded to float32 leaves a residual of
+against 2.2 s for the whole block in float64), and on such a chain the series runs in *mixed
+precision*, a classical iterative refinement: the float32 series (0.5 s a product) solves
+(I - gamma M) D = R for the float64 residual R, X += D in float64, and R = B - (I - gamma M) X
+is recomputed in float64, until every column meets the same float64 residual test as the
+float64 route (which it falls back to). Each round gains what float32 allows (M rounded to float32 leaves a residual of
 about 1e-6 of B), so three rounds reach 1e-12.
 """
 
@@ -36,7 +36,7 @@ TORCH_MIN_NNZ = 200_000
 TORCH_MIN_COLUMNS = 2  # for single vectors scipy's matvec is as fast as torch's CSR kernel
 COLUMN_BLOCK = 4  # columns per product: 1.0 s (float64) / 0.5 s (float32) against 2.2 s for 64
 NEUMANN_MAX_ITER = 200
-REFINE_MIN_COLUMNS = 2  # mixed precision for blocks; single vectors keep the float64 route
+REFINE_MIN_COLUMNS = 2  # mixed precision for blocks of a large M (torch's products); else float64
 REFINE_INNER_TOL = 2e-5  # a float32 round's deepest residual target; its rounding floor: ~3e-6
 REFINE_MAX_ROUNDS = 6
 
@@ -91,7 +91,7 @@ def solve_discounted(
         return _direct(M, B2, gamma).reshape(B.shape)
     product = SparseProduct(M)
     converged, mixes = False, True
-    if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None:
+    if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None and product.torch_matrix is not None:
         X, converged, mixes = _refined_neumann(M, product, B2, gamma, tol)
     if not converged and mixes:
         X, converged = _extrapolated_neumann(product, B2, gamma, tol)
