@@ -2,7 +2,7 @@
 discounted log-likelihood (GAC, Theorem 2) by its two routes.
 
 `python -m bench.bench_kw [--horizon 50] [--dtype float64]` (or `make bench`; several horizons:
-`--horizon 10 20`) runs each part in a fresh subprocess (so its peak RSS is its own) and writes
+`--horizon 10 20`; BLAS and torch threads: `--threads 1 2`, default 1) runs each part in a fresh subprocess (so its peak RSS is its own) and writes
 bench/results/kw.json and kw.md. Parts:
   - enumerate: the reachable state space;
   - solve: soft backward induction keeping log pi_k for every period (what the occupancy route
@@ -18,7 +18,9 @@ The demonstrations (100 agents) walk uniformly over admissible actions from P_0 
 without an extra solve; the cost does not depend on which paths). CPU and wall seconds, the
 process's peak RSS and its RSS when the timed call starts; the two gradients' relative max-abs
 difference; ns per state and the linear extrapolation to the full model (59,306,140 states).
-Goal for T = 50: the occupancy route under 15 s wall and >= 4x faster than the Q-gradient pass.
+Goal for T = 50: the occupancy route (solve included) <= 1.5x the solve, warm wall.
+Threads are pinned (`gac.run.threads`): OpenBLAS's default (one thread per core) spins against
+other jobs on a shared machine (measured: one T = 35 gradient 172 s against 3.7 s on one thread).
 """
 
 from __future__ import annotations
@@ -76,9 +78,13 @@ def _timed(fn) -> tuple[object, float, float]:
     return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
+def run_part(part: str, horizon: int, dtype: str = "float64", threads: int = 1) -> dict:
     """Time one part in this process (see the module doc): a cold and a warm call."""
     import numpy as np
+
+    from gac.run.threads import set_num_threads
+
+    set_num_threads(threads)
 
     from gac.algos.kw.estimators import KWProblem, gac_exact_objective
     from gac.envs.kw.params import load_params, parameter_scale
@@ -91,6 +97,7 @@ def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
         lambda: KWStateSpace(horizon, params.school_start, params.max_school)
     )
     out = {"part": part, "horizon": horizon, "dtype": dtype, "states": space.num_states()}
+    out["threads"] = threads
     out.update(enumerate_s=enum_s, enumerate_cpu_s=enum_cpu)
     if part != "enumerate":
         model = KWModel(space, params, 2.5, dtype=np.dtype(dtype).type, cache_designs=True)
@@ -121,10 +128,10 @@ def run_part(part: str, horizon: int, dtype: str = "float64") -> dict:
     return out
 
 
-def _subprocess_part(part: str, horizon: int, dtype: str) -> dict:
+def _subprocess_part(part: str, horizon: int, dtype: str, threads: int = 1) -> dict:
     proc = subprocess.run(
         [sys.executable, "-m", "bench.bench_kw", "--part", part, "--horizon", str(horizon),
-         "--dtype", dtype],
+         "--dtype", dtype, "--threads", str(threads)],
         capture_output=True,
         text=True,
         check=True,
@@ -145,9 +152,12 @@ def summarize(rows: list[dict]) -> dict:
     by = {r["part"]: r for r in rows}
     q, o = by["q_gradient"], by["occupancy"]
     n = o["states"]
+    s = by["solve"]
     return {
         "horizon": o["horizon"],
+        "threads": o.get("threads"),
         "states": n,
+        "occupancy_over_solve_wall": o["occupancy_s"] / s["solve_s"],
         "speedup_wall": q["q_gradient_s"] / o["occupancy_s"],
         "speedup_cpu": q["q_gradient_cpu_s"] / o["occupancy_cpu_s"],
         "grad_rel_maxabs_diff": agreement(rows),
@@ -158,29 +168,32 @@ def summarize(rows: list[dict]) -> dict:
 
 def _markdown(rows: list[dict], summaries: list[dict]) -> str:
     lines = [
-        "| part | T | dtype | states | wall s (warm) | CPU s (warm) | ns/state (CPU, warm) | "
+        "| part | T | threads | dtype | states | wall s (warm) | CPU s (warm) | ns/state (CPU, warm) | "
         "CPU s (cold) | peak RSS (GB) | RSS at start (GB) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         p = r["part"]
         wall, cpu = r.get(f"{p}_s", r["enumerate_s"]), r.get(f"{p}_cpu_s", r["enumerate_cpu_s"])
         cold = r.get(f"{p}_cold_cpu_s", cpu)
         lines.append(
-            f"| {p} | {r['horizon']} | {r['dtype']} | {r['states']:,} | {wall:.2f} | {cpu:.2f} | "
+            f"| {p} | {r['horizon']} | {r.get('threads', '-')} | {r['dtype']} | {r['states']:,} "
+            f"| {wall:.2f} | {cpu:.2f} | "
             f"{cpu / r['states'] * 1e9:.0f} | {cold:.2f} | {r['peak_rss_gb']:.2f} | "
             f"{r.get('rss_before_gb', float('nan')):.2f} |"
         )
     lines += [
         "",
-        "| T | occupancy speed-up vs Q-gradient (wall / CPU) | gradient rel. max-abs diff | "
-        "T = 50 linear extrapolation, CPU s: solve / q_gradient / occupancy |",
-        "|---|---|---|---|",
+        "| T | threads | occupancy / solve (wall) | occupancy speed-up vs Q-gradient (wall / CPU) "
+        "| gradient rel. max-abs diff | T = 50 linear extrapolation, CPU s: solve / q_gradient / "
+        "occupancy |",
+        "|---|---|---|---|---|---|",
     ]
     for s in summaries:
         ex = s["extrapolated_T50_cpu_s"]
         lines.append(
-            f"| {s['horizon']} | {s['speedup_wall']:.1f}x / {s['speedup_cpu']:.1f}x | "
+            f"| {s['horizon']} | {s.get('threads', '-')} | {s['occupancy_over_solve_wall']:.2f}x "
+            f"| {s['speedup_wall']:.1f}x / {s['speedup_cpu']:.1f}x | "
             f"{s['grad_rel_maxabs_diff']:.1e} | {ex['solve']:.1f} / {ex['q_gradient']:.1f} / "
             f"{ex['occupancy']:.1f} |"
         )
@@ -197,18 +210,21 @@ def _markdown(rows: list[dict], summaries: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(horizon: int | list[int] = 50, dtype: str = "float64") -> list[dict]:
-    """Run every part at each horizon in subprocesses and write the results files."""
+def main(
+    horizon: int | list[int] = 50, dtype: str = "float64", threads: list[int] | None = None
+) -> list[dict]:
+    """Run every part at each horizon (and thread count) in subprocesses; write the results."""
     horizons = [horizon] if isinstance(horizon, int) else list(horizon)
     rows, summaries = [], []
     for t in horizons:
-        part_rows = [_subprocess_part(p, t, dtype) for p in PARTS]
-        summaries.append(summarize(part_rows))
-        for r in part_rows:
-            r.pop("grad", None)
-            print(r)
-        print(summaries[-1])
-        rows += part_rows
+        for n in threads or [1]:
+            part_rows = [_subprocess_part(p, t, dtype, n) for p in PARTS]
+            summaries.append(summarize(part_rows))
+            for r in part_rows:
+                r.pop("grad", None)
+                print(r)
+            print(summaries[-1])
+            rows += part_rows
     from gac.run import provenance  # here: the parts' processes measure their own memory
 
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -225,8 +241,9 @@ if __name__ == "__main__":
     parser.add_argument("--part", choices=PARTS)
     parser.add_argument("--horizon", type=int, nargs="+", default=[50])
     parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1])
     args = parser.parse_args()
     if args.part:
-        print(json.dumps(run_part(args.part, args.horizon[0], args.dtype)))
+        print(json.dumps(run_part(args.part, args.horizon[0], args.dtype, args.threads[0])))
     else:
-        main(args.horizon, args.dtype)
+        main(args.horizon, args.dtype, args.threads)

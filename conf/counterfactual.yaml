@@ -9,6 +9,7 @@ scenarios: [tuition, military]
 amounts: [2000, 8000]       # dollars per year (the paper's magnitudes), plotted as in Figure 1
 sweep: [250, 500, 1000, 2000, 4000, 8000, 16000]   # sizes for the error-vs-subsidy breakdown
 progress: auto              # a tqdm bar of the model solves: auto (on a terminal) | true | false
+num_threads: 1              # BLAS (and torch) threads: one per job; more spin against other jobs' cores
 env:
   horizon: 30               # ages 16-45 (env.horizon=50 for the full model: about 20 re-solves)
 

@@ -14,7 +14,7 @@ defaults:
 seed: 0                   # seeds Python, NumPy and torch once; same seed, same metrics
 num_steps: ${env.num_steps}   # the run's budget: env steps (RL) or optimisation steps (tabular IRL)
 device: cpu               # torch device for learned components
-num_threads: 1            # torch intra-op threads per job: small networks run fastest on one
+num_threads: 1            # torch and BLAS threads per job (gac.run.threads): small networks run fastest on one
                           # (torch's default count ran gac-transfer 15x slower); raise it for big
                           # ones; null: torch's default (a parallel launcher's share of the cores)
 progress: auto            # tqdm progress bar: auto (on a terminal, off in a log file) | true | false

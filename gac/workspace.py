@@ -48,6 +48,7 @@ from gac.run.preemption import Preempted, PreemptionGuard
 from gac.run.provenance import record_start
 from gac.run.run_dir import FINAL, LATEST, RESOLVED_CONFIG, checkpoint_dir, read_run_config
 from gac.run.run_lock import RunLock
+from gac.run.threads import set_num_threads
 from gac.settings.resolvers import steps_of
 
 # metrics.json's status after an environment fault (a read-only or full disk): resumable.
@@ -205,7 +206,7 @@ class Workspace(ABC):
         self.rng = seed_everything(int(cfg.seed))
         self.device = torch.device(cfg.get("device", "cpu"))
         if cfg.get("num_threads"):  # small networks on a shared CPU lose much to oversubscription
-            torch.set_num_threads(int(cfg.num_threads))
+            set_num_threads(int(cfg.num_threads))  # torch's and the BLAS under numpy/scipy
         self.step = 0
         self.resumed_from: int | None = None  # the checkpoint's step when `prepare` resumed
         self.logger: MetricsLogger | None = None

@@ -201,7 +201,7 @@ class TrainSchema:
     seed: int = count(0)
     num_steps: int = count()  # the run's budget (1e5 is accepted: 100000)
     device: str = given()  # cpu | cuda | cuda:<n> | mps (gac.settings.validation.check_device)
-    num_threads: int | None = count()  # null: torch's default
+    num_threads: int | None = count()  # torch's and the BLAS's (gac.run.threads); null: theirs
     progress: bool | str | None = choice(True, False, "auto")
     demos: str | None = given()
     num_demos: int | None = count()  # null: all
@@ -222,6 +222,7 @@ class CounterfactualSchema:
     amounts: list[float] = given()  # dollars per year
     sweep: list[float] = given()
     progress: bool | str | None = choice(True, False, "auto")
+    num_threads: int | None = count()  # torch's and the BLAS's (gac.run.threads); null: theirs
     env: EnvSchema = section(EnvSchema)
 
 

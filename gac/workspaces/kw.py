@@ -35,6 +35,7 @@ from gac.errors import UserError
 from gac.run.checkpoint import atomic_write_json, atomic_write_text
 from gac.run.logging import show_progress
 from gac.run.run_dir import KW_DEMOS_FILE, RESOLVED_CONFIG, THETA_FILE
+from gac.run.threads import set_num_threads
 from gac.workspace import NotAvailableError, Workspace, algo_section
 
 
@@ -95,6 +96,8 @@ def run_counterfactual(cfg: DictConfig, out_dir: Path, command: str) -> None:
     config; `command` is recorded in the protocol. Prints a line per scenario and amount."""
     from gac.envs.kw.counterfactual import run
 
+    if cfg.get("num_threads"):
+        set_num_threads(int(cfg.num_threads))
     model = model_from_cfg(cfg.env)
     theta = counterfactual_theta(model, cfg)
     atomic_write_text(out_dir / RESOLVED_CONFIG, OmegaConf.to_yaml(cfg, resolve=True))
