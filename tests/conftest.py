@@ -31,6 +31,7 @@ import gac  # noqa: F401  (registers the config resolvers, as gac-train does)
 from gac.data.demos import Demonstrations
 from gac.data.replay import ReplayBuffer
 from gac.run.logging import read_metrics
+from gac.run.threads import set_blas_threads
 
 REPO = Path(__file__).resolve().parent.parent
 CONF_DIR = str(REPO / "conf")
@@ -283,6 +284,14 @@ def _one_torch_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _one_blas_thread():
+    """And one OpenBLAS thread under numpy/scipy (gac.run.threads: its default threads spin
+    against other jobs on a loaded machine)."""
+    set_blas_threads(1)
+    yield
 
 
 @pytest.fixture(autouse=True)
