@@ -111,6 +111,7 @@ ADDED_OPTIONS: dict[str, Any] = {
     "algo.dmc.reward_ensemble_combine": "mean",
     "algo.dmc.reward_scale": 1.0,
     "algo.dmc.reward_shift": 0.0,
+    "algo.dmc.reward_snapshots": "final",
 }
 
 

@@ -102,6 +102,21 @@ def load_source_reward(
     return load_frozen_reward(path, obs_dim, action_dim)
 
 
+def source_reward_snapshots(source: str | Path) -> list[Path]:
+    """The reward snapshots a source run saved (`rewards/reward_<step>.pt`), in step order."""
+    found = (Path(source) / "rewards").glob("reward_*.pt")
+    files = sorted(
+        (p for p in found if p.stem.removeprefix("reward_").isdigit()),
+        key=lambda p: int(p.stem.removeprefix("reward_")),
+    )
+    if not files:
+        raise UserError(
+            f"reward_snapshots=mean: transfer source {source} saved no rewards/reward_<step>.pt "
+            "(train it with rl.reward_snapshot_every_steps=k)"
+        )
+    return files
+
+
 def load_frozen_reward(path: str | Path, obs_dim: int, action_dim: int) -> nn.Module:
     """A state reward file (`reward.pt` format), frozen, checked against the target's dims."""
     net = load_reward_file(path)
@@ -180,6 +195,10 @@ class FrozenRewardSAC(Agent):
         start: "scratch" (fresh networks), or "source": the source's SAC networks and
             temperature (`WARM_START_KEYS`; the same architecture), re-optimised from the
             policy that learned the reward (`algo=transfer_finetune`);
+        reward_snapshots: "final" (the reward the source ended with, or `reward_file`) or
+            "mean": SAC on the mean of every reward snapshot the source saved
+            (`rewards/reward_<step>.pt`), the time-average of the game's rewards, as no-regret
+            IRL plays it (issue 39: measured to re-teach where the final reward does not);
         reward_ensemble: further reward files; SAC maximises the `reward_ensemble_combine`
             ("mean" or "min") of the source's reward and theirs (a diagnostic);
         reward_scale, reward_shift: SAC maximises scale * r + shift (scale > 0: the reward's
@@ -200,6 +219,7 @@ class FrozenRewardSAC(Agent):
         sac: Mapping[str, Any],
         reward_file: str | None = None,
         start: str = "scratch",
+        reward_snapshots: str = "final",
         reward_ensemble: list[str] | None = None,
         reward_ensemble_combine: str = "mean",
         reward_scale: float = 1.0,
@@ -213,7 +233,16 @@ class FrozenRewardSAC(Agent):
         obs_dim = check_state_observations(obs_shape, self.name)
         self.source = str(source)
         self.device = torch.device(device)
+        if reward_snapshots not in ("final", "mean"):
+            raise UserError(f"reward_snapshots must be final or mean; got {reward_snapshots!r}")
+        if reward_snapshots == "mean" and (reward_file is not None or reward_ensemble):
+            raise UserError("reward_snapshots=mean takes every snapshot: it is not combined "
+                            "with reward_file or reward_ensemble")  # fmt: skip
         reward = load_source_reward(source, obs_dim, int(action_dim), reward_file)
+        if reward_snapshots == "mean":
+            snapshots = source_reward_snapshots(source)
+            members = [load_frozen_reward(p, obs_dim, int(action_dim)) for p in snapshots]
+            reward = RewardEnsemble(members, "mean")
         if reward_ensemble:
             others = [load_frozen_reward(p, obs_dim, int(action_dim)) for p in reward_ensemble]
             reward = RewardEnsemble([reward, *others], reward_ensemble_combine)

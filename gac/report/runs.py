@@ -405,8 +405,11 @@ def is_external_reward(cfg) -> bool:
 
 def reoptimiser_diagnostics(cfg) -> list[str]:
     """A transfer run's changes to the frozen reward or to its SAC (issue 39's diagnostics):
-    an ensemble of rewards, a positive affine rescale, demonstrations in the replay."""
+    the mean of the source's snapshots, an ensemble of rewards, a positive affine rescale,
+    demonstrations in the replay."""
     notes = []
+    if OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final") == "mean":
+        notes.append("the mean of the source's reward snapshots")
     ensemble = OmegaConf.select(cfg, "algo.dmc.reward_ensemble", default=None)
     if ensemble:
         combine = OmegaConf.select(cfg, "algo.dmc.reward_ensemble_combine", default="mean")

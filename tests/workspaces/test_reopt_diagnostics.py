@@ -126,3 +126,50 @@ def test_a_reward_from_outside_the_source_is_labelled_external(tmp_path, sources
         json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]["mock_reach"]
     )
     assert labels == {"external reward (reward reward.pt)"}, labels
+
+
+def _source_with_snapshots(sources, tmp_path: Path) -> Path:
+    """gac0's run copied, with two reward snapshots: gac0's reward at 100 and gac1's at 200."""
+    import shutil
+
+    run = tmp_path / "source"
+    shutil.copytree(sources["gac0"], run)
+    (run / "rewards").mkdir(exist_ok=True)
+    shutil.copy(sources["gac0"] / "reward.pt", run / "rewards" / "reward_100.pt")
+    shutil.copy(sources["gac1"] / "reward.pt", run / "rewards" / "reward_200.pt")
+    return run
+
+
+def test_reward_snapshots_mean_is_the_mean_of_every_snapshot(tmp_path, sources) -> None:
+    """reward_snapshots=mean: SAC on the mean of the source's rewards/reward_<step>.pt (the
+    time-average of the game's rewards), labelled in the report; refused without snapshots or
+    beside an explicit reward file or ensemble."""
+    from gac.report import write_report
+
+    source = _source_with_snapshots(sources, tmp_path)
+    cfg = compose_train(
+        [*BASE, "algo=transfer", f"algo.source={source}", "algo.dmc.reward_snapshots=mean"]
+    )
+    ws = make_workspace(cfg, tmp_path / "sweep" / "mean")
+    first, second = (load_reward_file(s / "reward.pt") for s in sources.values())
+    obs, act = _probe()
+    expected = (first(obs, act) + second(obs, act)) / 2
+    torch.testing.assert_close(ws.agent.reward_net(obs, act), expected)
+    ws.cfg.num_steps = 50
+    ws.train()
+    write_report(tmp_path / "sweep")
+    labels = set(
+        json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]["mock_reach"]
+    )
+    assert labels == {"gac reward (the mean of the source's reward snapshots)"}, labels
+    with pytest.raises(UserError, match="saved no rewards/reward_<step>.pt"):
+        _transfer(sources, "algo.dmc.reward_snapshots=mean", run=tmp_path / "none")
+    with pytest.raises(UserError, match="not combined with reward_file or reward_ensemble"):
+        make_workspace(
+            compose_train([*BASE, "algo=transfer", f"algo.source={source}",
+                           "algo.dmc.reward_snapshots=mean",
+                           f"algo.dmc.reward_ensemble=[{source / 'reward.pt'}]"]),
+            tmp_path / "both",
+        )  # fmt: skip
+    with pytest.raises(UserError, match="reward_snapshots must be final or mean"):
+        _transfer(sources, "algo.dmc.reward_snapshots=last", run=tmp_path / "bad")
