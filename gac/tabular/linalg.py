@@ -18,8 +18,8 @@ against 2.2 s for the whole block in float64), and on such a chain the series ru
 precision*, a classical iterative refinement: the float32 series (0.5 s a product) solves
 (I - gamma M) D = R for the float64 residual R, X += D in float64, and R = B - (I - gamma M) X
 is recomputed in float64, until every column meets the same float64 residual test as the
-float64 route (which it falls back to). Each round gains what float32 allows (M rounded to float32 leaves a residual of
-about 1e-6 of B), so three rounds reach 1e-12.
+float64 route (which it falls back to). Each round gains what float32 allows (M rounded to
+float32 leaves a residual of about 1e-6 of B), so three rounds reach 1e-12.
 """
 
 from __future__ import annotations
