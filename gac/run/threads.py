@@ -36,38 +36,35 @@ def loaded_openblas_libraries() -> list[Path]:
     return sorted(paths)
 
 
-def set_blas_threads(num_threads: int) -> int:
-    """Set every loaded OpenBLAS's thread count; returns how many libraries were set."""
+def _openblas_functions(names: tuple[str, ...]) -> list:
+    """For every loaded OpenBLAS, the first of `names` it exports (as a ctypes function)."""
     import numpy  # noqa: F401  (numpy's OpenBLAS is then loaded)
     import scipy.linalg  # noqa: F401  (and scipy's)
 
-    done = 0
+    found = []
     for path in loaded_openblas_libraries():
         try:
-            lib = ctypes.CDLL(str(path))
+            lib = ctypes.CDLL(str(path))  # already mapped: the same library, not a new copy
         except OSError:
             continue
-        setter = next((getattr(lib, s) for s in _SETTERS if hasattr(lib, s)), None)
-        if setter is not None:
-            setter(int(num_threads))
-            done += 1
-    return done
+        name = next((n for n in names if hasattr(lib, n)), None)
+        if name is not None:
+            found.append(getattr(lib, name))
+    return found
+
+
+def set_blas_threads(num_threads: int) -> int:
+    """Set every loaded OpenBLAS's thread count; returns how many libraries were set."""
+    setters = _openblas_functions(_SETTERS)
+    for setter in setters:
+        setter(int(num_threads))
+    return len(setters)
 
 
 def blas_threads() -> list[int]:
     """The thread count of every loaded OpenBLAS that reports one."""
-    out = []
-    for path in loaded_openblas_libraries():
-        try:
-            lib = ctypes.CDLL(str(path))
-        except OSError:
-            continue
-        getter = next(
-            (getattr(lib, s.replace("set", "get")) for s in _SETTERS if hasattr(lib, s)), None
-        )
-        if getter is not None:
-            out.append(int(getter()))
-    return out
+    getters = _openblas_functions(tuple(n.replace("_set_", "_get_") for n in _SETTERS))
+    return [int(getter()) for getter in getters]
 
 
 def set_num_threads(num_threads: int) -> None:
