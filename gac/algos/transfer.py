@@ -238,11 +238,12 @@ class FrozenRewardSAC(Agent):
         if reward_snapshots == "mean" and (reward_file is not None or reward_ensemble):
             raise UserError("reward_snapshots=mean takes every snapshot: it is not combined "
                             "with reward_file or reward_ensemble")  # fmt: skip
-        reward = load_source_reward(source, obs_dim, int(action_dim), reward_file)
         if reward_snapshots == "mean":
             snapshots = source_reward_snapshots(source)
-            members = [load_frozen_reward(p, obs_dim, int(action_dim)) for p in snapshots]
+            members = [load_source_reward(source, obs_dim, int(action_dim), p) for p in snapshots]
             reward = RewardEnsemble(members, "mean")
+        else:
+            reward = load_source_reward(source, obs_dim, int(action_dim), reward_file)
         if reward_ensemble:
             others = [load_frozen_reward(p, obs_dim, int(action_dim)) for p in reward_ensemble]
             reward = RewardEnsemble([reward, *others], reward_ensemble_combine)

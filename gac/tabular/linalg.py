@@ -92,7 +92,7 @@ def solve_discounted(
     product = SparseProduct(M)
     converged, mixes = False, True
     if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None and product.torch_matrix is not None:
-        X, converged, mixes = _refined_neumann(M, product, B2, gamma, tol)
+        X, converged, mixes = _refined_neumann(product, B2, gamma, tol)
     if not converged and mixes:
         X, converged = _extrapolated_neumann(product, B2, gamma, tol)
     if not converged:
@@ -106,7 +106,7 @@ def solve_discounted(
 
 
 def _refined_neumann(
-    M: sp.csr_matrix, product: SparseProduct, B: np.ndarray, gamma: float, tol: float
+    product: SparseProduct, B: np.ndarray, gamma: float, tol: float
 ) -> tuple[np.ndarray, bool, bool]:
     """Iterative refinement (module docstring): float32 series on the float64 residual R,
     X += D, until ||R_j|| <= tol ||B_j|| for every column j. Each round asks the float32 series
@@ -114,7 +114,7 @@ def _refined_neumann(
     Returns (X, converged, mixes): `mixes` is False when a float32 series did not converge
     (a slowly mixing chain, for which the float64 series would not either)."""
     B = np.asarray(B, dtype=np.float64)
-    low = SparseProduct(M, dtype=np.float32)
+    low = SparseProduct(product.M, dtype=np.float32)  # product.M: already index-sorted
     limit = tol * np.maximum(np.linalg.norm(B, axis=0), 1e-300)
     X = np.zeros_like(B)
     R = B

@@ -91,7 +91,7 @@ def test_mixed_precision_refinement_meets_the_float64_tolerance():
         ),
     ):
         B = np.random.default_rng(6).normal(size=(M.shape[0], 6))
-        X, converged, mixes = _refined_neumann(M, SparseProduct(M), B, gamma, 1e-12)
+        X, converged, mixes = _refined_neumann(SparseProduct(M), B, gamma, 1e-12)
         assert converged and mixes
         residual = np.linalg.norm(B - (X - gamma * (M @ X)), axis=0)
         assert np.all(residual <= 1e-12 * np.linalg.norm(B, axis=0))
@@ -106,7 +106,7 @@ def test_slowly_mixing_block_goes_to_bicgstab_and_still_solves():
     through BiCGSTAB or LU. (At lazy 0.9 the rounds, asking only 2e-5 each, still converge.)"""
     M = chain(600, 6, 0, lazy=0.97)
     B = np.random.default_rng(1).normal(size=(600, 5))
-    _, converged, mixes = _refined_neumann(M, SparseProduct(M), B, 0.99, 1e-12)
+    _, converged, mixes = _refined_neumann(SparseProduct(M), B, 0.99, 1e-12)
     assert not converged and not mixes
     np.testing.assert_allclose(
         solve_discounted(M, B, 0.99), _direct(M, B, 0.99), rtol=1e-8, atol=1e-8
