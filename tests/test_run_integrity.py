@@ -5,6 +5,7 @@ KW resumes bit-identically, orphaned .tmp files go, wandb resumes the same run."
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 from pathlib import Path
 
@@ -303,4 +304,7 @@ def test_wandb_resume_continues_the_same_run(tmp_path) -> None:
     )
     ws2.train()
     runs = sorted((tmp_path / "wandb").glob("offline-run-*"))
-    assert runs and all(r.name.endswith(wandb_run_id(tmp_path)) for r in runs)
+    # wandb names a run's directory offline-run-<time>-<id>, adding -<n> when a directory of
+    # the same second already exists (both halves of a fast resume land in one second)
+    same_run = re.compile(rf"offline-run-\d{{8}}_\d{{6}}-{wandb_run_id(tmp_path)}(-\d+)?")
+    assert runs and all(same_run.fullmatch(r.name) for r in runs), [r.name for r in runs]
