@@ -9,11 +9,13 @@ bench/results/kw.json and kw.md. Parts:
     and the likelihood need);
   - q_gradient: `gac_exact_objective(form="q_gradient")`, one call: the fused backward pass with
     exact Q-gradients (Eq. 7) + the demos' reward-gradient sum + the likelihood;
-  - occupancy: `gac_exact_objective(form="occupancy")`, one call: the solve, one forward
-    occupancy pass and one Jacobian contraction per period (Eq. 8) + the same demo terms.
-Each timed part is called twice on a model that caches its designs (as the estimators' runs do):
-the first call ("cold") also builds every period's covariates, the second ("warm") is what each
-further estimation step costs; speed-ups compare warm calls.
+  - occupancy: `gac_exact_objective(form="occupancy")`, one call: the solve (keeping pi itself,
+    the wages and log pi at the demos), one fused forward pass per period (flows, Jacobian
+    contraction, push; Eq. 8) + the same demo terms.
+Each timed part is called on a model that caches its designs (as the estimators' runs do): the
+first call ("cold") also builds every period's covariates; the next `REPEATS` ("warm") are what
+each further estimation step costs, and the best of them is reported (the machine is shared: the
+other jobs' load moves single calls by +-20%); speed-ups compare warm calls.
 The demonstrations (100 agents) walk uniformly over admissible actions from P_0 (valid paths
 without an extra solve; the cost does not depend on which paths). CPU and wall seconds, the
 process's peak RSS and its RSS when the timed call starts; the two gradients' relative max-abs
@@ -38,6 +40,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 PARTS = ("enumerate", "solve", "q_gradient", "occupancy")
 FULL_STATES = 59_306_140  # T = 50, four types
 NUM_DEMOS = 100
+REPEATS = 3  # warm calls per part; the best one is reported (the machine is shared and noisy)
 
 
 def _peak_gb() -> float:
@@ -78,8 +81,11 @@ def _timed(fn) -> tuple[object, float, float]:
     return out, time.perf_counter() - t0, time.process_time() - c0
 
 
-def run_part(part: str, horizon: int, dtype: str = "float64", threads: int = 1) -> dict:
-    """Time one part in this process (see the module doc): a cold and a warm call."""
+def run_part(
+    part: str, horizon: int, dtype: str = "float64", threads: int = 1, repeats: int = REPEATS
+) -> dict:
+    """Time one part in this process (see the module doc): a cold call and `repeats` warm ones
+    (the best of them is reported)."""
     import numpy as np
 
     from gac.run.threads import set_num_threads
@@ -87,6 +93,7 @@ def run_part(part: str, horizon: int, dtype: str = "float64", threads: int = 1) 
     set_num_threads(threads)
 
     from gac.algos.kw.estimators import KWProblem, gac_exact_objective
+    from gac.envs.kw.fast_exp import exp_backend
     from gac.envs.kw.params import load_params, parameter_scale
     from gac.envs.kw.paths import PathRewards
     from gac.envs.kw.solve import KWModel, backward_pass
@@ -117,8 +124,14 @@ def run_part(part: str, horizon: int, dtype: str = "float64", threads: int = 1) 
         first, wall, cpu = _timed(lambda: call(theta))
         del first  # (the solve's log pi: not held twice)
         out.update({f"{part}_cold_s": wall, f"{part}_cold_cpu_s": cpu})
-        res, wall, cpu = _timed(lambda: call(theta))
-        out.update({f"{part}_s": wall, f"{part}_cpu_s": cpu})
+        warm = []
+        for _ in range(repeats):
+            res = None  # the previous call's result (a solve's log pi) is not held during the next
+            res, wall, cpu = _timed(lambda: call(theta))
+            warm.append((wall, cpu))
+        wall, cpu = min(warm)  # the best warm call: the least disturbed by other jobs
+        out.update({f"{part}_s": wall, f"{part}_cpu_s": cpu, "warm_walls_s": [w for w, _ in warm]})
+        out["exp_backend"] = exp_backend()
         if part == "solve":
             out["v0_mean"] = float(res.v0.mean())
         else:
@@ -200,13 +213,16 @@ def _markdown(rows: list[dict], summaries: list[dict]) -> str:
     lines += [
         "",
         f"q_gradient / occupancy: one call of `gac_exact_objective(form=...)` (value and 63-dim "
-        f"gradient of the discounted log-likelihood, {NUM_DEMOS} demos); warm: the second call "
-        "on a model with cached designs (an estimation step), cold: the first (it also builds the "
-        "designs); each part in its own process. Extrapolation = CPU ns/state x 59,306,140: at small T the "
+        f"gradient of the discounted log-likelihood, {NUM_DEMOS} demos); warm: the best of "
+        f"{REPEATS} calls on a model with cached designs (an estimation step), cold: the first (it "
+        "also builds the designs); each part in its own process. Extrapolation = CPU ns/state x 59,306,140: at small T the "
         "per-period Python overhead dominates (T = 10 overstates the occupancy route), while the "
         "Q-gradient pass's ns/state grows with the period size (its (S_k, 63) arrays leave the "
         "cache), so the largest measured T is the better predictor and its speed-up probably a lower bound.",
     ]
+    backends = sorted({r["exp_backend"] for r in rows if "exp_backend" in r})
+    if backends:
+        lines.append(f"\nExponentials by {', '.join(backends)} (`gac.envs.kw.fast_exp`).")
     return "\n".join(lines) + "\n"
 
 

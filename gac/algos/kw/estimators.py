@@ -80,16 +80,20 @@ def _check_form(form: str) -> None:
 
 def occupancy_objective(problem: KWProblem, discounted: bool) -> Objective:
     """The (discounted or plain) per-agent log-likelihood and its exact gradient by the occupancy
-    route: one backward solve without Q-gradients, then `log_likelihood_gradient`."""
+    route: one backward solve without Q-gradients that keeps pi itself (so the forward pass
+    needs no exponentials) and the exact log pi at the demos, then `log_likelihood_gradient`."""
     model, demos = problem.model, problem.demos
     discount = model.delta if discounted else 1.0
     key = "train/discounted_log_likelihood" if discounted else "train/log_likelihood"
+    query = demos.query()
 
     def objective(theta: np.ndarray) -> Step:
-        res = backward_pass(model, theta, keep_policy=True, gradient=False)
+        res = backward_pass(model, theta, query=query, policy_as="probability", keep_wages=True)
+        # the policy is not needed after the gradient: its memory holds the flows
         grad = log_likelihood_gradient(
-            model, theta, res.log_policy, demos, problem.paths, discounted
-        )
+            model, theta, res.policy, demos, problem.paths, discounted,
+            log=False, overwrite=True, wages=res.wages,
+        )  # fmt: skip
         value = log_likelihood(res, demos, discount=discount)
         return Step(value, grad, {key: value})
 

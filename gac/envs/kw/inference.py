@@ -72,8 +72,11 @@ def total_log_likelihood_gradient(
     """Gradient of sum_i sum_k w_k log pi_k(a_ik | s_ik) (w_k = 1, or delta^k with
     `discounted`) by the occupancy route, (d,)."""
     paths = PathRewards(model, demos) if paths is None else paths
-    sol = backward_pass(model, theta, keep_policy=True)
-    grad = log_likelihood_gradient(model, theta, sol.log_policy, demos, paths, discounted)
+    sol = backward_pass(model, theta, policy_as="probability", keep_wages=True)
+    grad = log_likelihood_gradient(
+        model, theta, sol.policy, demos, paths, discounted, log=False, overwrite=True,
+        wages=sol.wages,
+    )  # fmt: skip
     return demos.num_agents * grad
 
 

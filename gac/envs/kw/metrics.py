@@ -22,14 +22,31 @@ def param_mse(theta_true: np.ndarray, theta_hat: np.ndarray) -> float:
 
 
 def log_likelihood(solution: Solution, demos: Demos, discount: float = 1.0) -> float:
-    """Mean over agents of sum_k discount^k log pi_k(a_k | s_k) under `solution`."""
-    if solution.log_policy is None:
-        raise ValueError("log_likelihood needs a solution with log_policy")
+    """Mean over agents of sum_k discount^k log pi_k(a_k | s_k) under `solution`: from its
+    log_policy, or from its query_log_policy when the pass was queried at `demos.query()`
+    (a probability-form solve)."""
     n, t = demos.state.shape
+    if solution.log_policy is None:
+        at = solution.query_log_policy
+        if at is None or at.shape != (n * t,):
+            raise ValueError(
+                "log_likelihood needs a solution with log_policy, or one queried at the demos"
+            )
+        return weighted_log_likelihood(at.reshape(n, t), discount)
+    lp = np.stack(
+        [solution.log_policy[k][demos.type_id, demos.state[:, k], demos.action[:, k]]
+         for k in range(t)],
+        axis=1,
+    )  # fmt: skip
+    return weighted_log_likelihood(lp, discount)
+
+
+def weighted_log_likelihood(log_pi: np.ndarray, discount: float = 1.0) -> float:
+    """Mean over agents of sum_k discount^k log_pi[i, k], log_pi (N, T)."""
+    n, t = log_pi.shape
     total = 0.0
     for k in range(t):
-        lp = solution.log_policy[k][demos.type_id, demos.state[:, k], demos.action[:, k]]
-        total += discount**k * float(np.sum(lp))
+        total += discount**k * float(np.sum(log_pi[:, k]))
     return total / n
 
 

@@ -118,8 +118,31 @@ def test_design_holds_each_distinct_state_covariate_once(model4):
     }
     assert design.rows.shape == (len(rw.row_names), len(states))
     for j, c in enumerate(rw.row_names):
-        np.testing.assert_array_equal(design.rows[j], covariate(c, states, 3))
+        np.testing.assert_array_equal(design.row(j), covariate(c, states, 3))
     np.testing.assert_array_equal(
-        covariate("common_hs_graduate", states, 3), design.rows[rw.row_names.index("hs_graduate")]
+        covariate("common_hs_graduate", states, 3), design.row(rw.row_names.index("hs_graduate"))
     )
+    # stored compactly: exact float32 numerators (exp^2, not exp^2 / 100), float64 products
+    assert design.rows.dtype == np.float32 and design.dtype == np.float64
+    assert design.divisors[rw.row_names.index("exp_white_collar_square")] == 100.0
+    # each kind's covariates are one contiguous slice of the rows
+    for cov, rows in ((rw.wage_cov, rw.wage_rows), (rw.nonpec_cov, rw.nonpec_rows)):
+        used = {c for names in cov for c in names if c not in PERIOD_CONSTANTS}
+        used = {{"common_hs_graduate": "hs_graduate"}.get(c, c) for c in used}
+        used = {{"common_co_graduate": "co_graduate"}.get(c, c) for c in used}
+        assert used == set(rw.row_names[rows])
     assert dict(zip(rw.constant_names, design.constants, strict=True))["period"] == 3.0
+
+
+def test_a_covariate_that_is_not_an_exact_float32_keeps_the_design_in_float64():
+    from gac.envs.kw.reward import Design, _compact
+
+    exact = np.array([[0.0, 3.0, 2500.0]])
+    assert _compact(exact).dtype == np.float32
+    assert _compact(exact + 0.1).dtype == np.float64  # 0.1 is not a float32
+    assert _compact(np.array([[2.0**25]])).dtype == np.float64
+    d = Design(_compact(exact), np.array([100.0]), np.zeros(0), np.dtype(np.float64))
+    np.testing.assert_array_equal(d.row(0), exact[0] / 100.0)
+    blocks = list(d.blocks(chunk=2))
+    assert [(lo, hi) for lo, hi, _ in blocks] == [(0, 2), (2, 3)]
+    assert all(b.dtype == np.float64 for _, _, b in blocks)
