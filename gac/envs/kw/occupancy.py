@@ -95,7 +95,7 @@ def push_forward(model: KWModel, period: int, flow: np.ndarray) -> np.ndarray:
     """Next-period state measure sum_{(s, a) -> s'} flow(tau, a, s), (n_types, S_{k+1}): one
     scatter-add over the cached action-major child indices for all types at once (torch's
     `index_add_` along the state axis: each child index is read once for the four types; 2.3x
-    faster than one `np.bincount` per type, and the same sums in the same order)."""
+    faster than one `np.bincount` per type, the same sums)."""
     child = model.action_major(period)[0].ravel()  # (A * S_k,); 0 where inadmissible (flow 0)
     n_next = len(model.space.periods[period + 1].states)
     flat = np.ascontiguousarray(flow, dtype=np.float64).reshape(flow.shape[0], -1)

@@ -128,7 +128,8 @@ class Design(NamedTuple):
 
 
 def _compact(numerators: np.ndarray) -> np.ndarray:
-    """float32 numerators when exactly representable (integers of magnitude below 2^24)."""
+    """The numerators as float32 when every value is exactly a float32 (as integers of
+    magnitude below 2^24 are), else unchanged."""
     if numerators.size and np.abs(numerators).max() < 2**24:
         as32 = numerators.astype(np.float32)
         if np.array_equal(as32, numerators):
