@@ -12,7 +12,8 @@ side, with a reward step every env step, and with the `algo.dmc.sac.actor_update
 env steps. Hot spots, profiled apart: the per-sample reward Jacobian (closed
 form vs torch.func) and one Eq. 4 step on 128 + 128 rows, at cartpole's dim theta (513), walker_walk's
 (D=24, A=6: 2049) and quadruped_run's (D=78, A=12: 5889), g_psi in float32 and in bf16
-(`score.precision`); and SAC against GAC in both precisions with walker_walk's shapes.
+(`score.precision`); and SAC against GAC in both precisions with walker_walk's shapes, and
+with `score.q_update_every_steps` 2 and 4 (the Eq. 4 step every k env steps).
 Results: bench/results/algos.json and bench/results/algos.md.
 """
 
@@ -78,10 +79,12 @@ def random_replay(obs_dim: int, action_dim: int, num: int = 5000, seed: int = 0)
 
 
 def score_cfg(
-    hidden_dim: int, rows: int = BATCH // 2, precision: str = "float32"
+    hidden_dim: int, rows: int = BATCH // 2, precision: str = "float32", q_every: int = 1
 ) -> dict[str, Any]:
-    """GAC's score group: one indicator network, `rows` learner + `rows` expert rows per step."""
+    """GAC's score group: one indicator network, `rows` learner + `rows` expert rows per step,
+    the Eq. 4 step every `q_every` env steps."""
     return {
+        "q_update_every_steps": q_every,
         "precision": precision,
         "name": "learned",
         "hidden_dim": hidden_dim,
@@ -140,7 +143,8 @@ def make_agents(obs_dim: int, action_dim: int, score_hidden: list[int]) -> dict[
 
 
 def make_walker_agents(obs_dim: int, action_dim: int) -> dict[str, Any]:
-    """SAC and GAC at the cpu preset with walker_walk's shapes, g_psi in float32 and in bf16."""
+    """SAC and GAC at the cpu preset with walker_walk's shapes, g_psi in float32 and in bf16,
+    and with the Eq. 4 step every 2 and every 4 env steps (float32) and every 2 (bf16)."""
     from gac.algos.gac import GAC
     from gac.algos.sac import SAC
 
@@ -150,6 +154,13 @@ def make_walker_agents(obs_dim: int, action_dim: int) -> dict[str, Any]:
         agents[f"gac (g 256x2, 128+128 rows, reward every 20, {precision})"] = GAC(
             shape, action_dim, demos, sac=SAC_CPU, score=score_cfg(256, precision=precision),
             reward_lr=1e-4, reward_update_every_steps=20,
+        )  # fmt: skip
+    # score.q_update_every_steps: an approximation (docs/score.md)
+    for precision, every in (("float32", 2), ("float32", 4), (BF16, 2)):
+        agents[f"gac (g 256x2, 128+128 rows, reward every 20, {precision}, g every {every})"] = GAC(
+            shape, action_dim, demos, sac=SAC_CPU,
+            score=score_cfg(256, precision=precision, q_every=every), reward_lr=1e-4,
+            reward_update_every_steps=20,
         )  # fmt: skip
     return agents
 

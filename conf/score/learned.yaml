@@ -11,6 +11,9 @@ lr_score: 3.0e-4          # eta_omega, Adam step size of s_omega (Eq. 5)
 alpha_g: 0.005            # target Q-gradient mixing rate: bar psi <- (1 - alpha_g) bar psi + alpha_g psi
 target_update_every: 1    # ... applied every this many Eq. 4 steps
 num_q_updates: 1          # N_psi, Eq. 4 steps per score-learning iteration
+q_update_every_steps: 1   # GAC on DMC: those N_psi steps only every k-th env step (k > 1: an approximation,
+                          # g lags the moving target k x longer, for 1/k of the Eq. 4 cost; tracking
+                          # error on the tabular ground truth: docs/score.md)
 batch_size: 256           # transitions per Eq. 4 / Eq. 5 step
 use_score_net: false      # GAC needs only g_psi; true also trains s_omega (Eq. 5, for Eq. 9)
 num_indicators: 0         # > 0: one g_psi with a learner/expert indicator input (2 for GAC)

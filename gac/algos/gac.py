@@ -14,6 +14,11 @@ Q-gradients come from `gac.score.ScoreLearner`, configured by the `score` group
 (`score=learned`): one network with a learner/expert indicator (`num_indicators: 2`, both
 regressions in one batched Eq. 4 step) or two networks (`num_indicators: 0`).
 
+With `score.q_update_every_steps: k` > 1 (an option, not the default) the Eq. 4 steps of 1.
+run only at every k-th env step: g_psi lags the moving reward and policy by ~k times more
+steps, for a GAC step that costs SAC's plus 1/k of the Eq. 4 step (tests/score/
+test_ground_truth.py measures the tracking error on the tabular ground truth at k = 1, 2, 4).
+
 Where this differs from the paper's Algorithm 3:
   - the order inside an iteration is the authors' (Q-gradient steps, the reward step, then the
     SAC step; Algorithm 2 puts the RL step first); Algorithm 3 leaves it implicit;
@@ -165,6 +170,10 @@ class GAC(LearnedRewardImitation):
             )
         if int(score.get("num_q_updates", 1)) < 1:
             raise SettingError(f"score.num_q_updates must be >= 1; got {score['num_q_updates']}")
+        if int(score.get("q_update_every_steps", 1)) < 1:
+            raise SettingError(
+                f"score.q_update_every_steps must be >= 1; got {score['q_update_every_steps']}"
+            )
         self.score_cfg = score
         self.initial_batch_size = int(initial_batch_size)
         self.initial_capacity = int(initial_capacity)
@@ -262,6 +271,8 @@ class GAC(LearnedRewardImitation):
         if not self.one_network:  # g_L, g_E as two networks
             self.learners.append(ScoreLearner(**common, **kwargs, seed=seed + 11))
         self.num_q_updates = int(cfg.get("num_q_updates", 1))
+        self.q_update_every = int(cfg.get("q_update_every_steps", 1))
+        self.last_q_metrics: dict[str, float] = {}
         self.score_batch_size = int(cfg.get("batch_size", 256))
         self.guard = QGradientGuard(**dict(cfg.get("guard") or {}))
         self.reward_grad_method = str(cfg.get("reward_grad", "auto"))
@@ -373,7 +384,12 @@ class GAC(LearnedRewardImitation):
         self.num_initial += 1
 
     def update_models(self, batch: TransitionBatch, step: int) -> dict[str, float]:
-        """N_psi Q-gradient steps (on the same replay batch)."""
+        """N_psi Q-gradient steps (on the same replay batch), at env steps that are multiples
+        of `score.q_update_every_steps` (and at every warm-up update); at the others none, and
+        the last steps' metrics are repeated."""
+        warming_up = self.num_updates <= self.warmup_updates
+        if step % self.q_update_every and not warming_up:
+            return dict(self.last_q_metrics)
         metrics: dict[str, float] = {}
         for _ in range(self.num_q_updates):
             metrics = self.update_q_gradients(batch)
@@ -381,6 +397,7 @@ class GAC(LearnedRewardImitation):
                 max(v for k, v in metrics.items() if k.endswith("q_gradient_loss")),
                 max(v for k, v in metrics.items() if k.endswith("q_gradient_target_norm")),
             )
+        self.last_q_metrics = metrics
         return metrics
 
     # ----- the reward step (Eq. 7) ------------------------------------------------------------

@@ -257,23 +257,30 @@ def score_learning(
     num_q_updates: int = 1,
     reward_grad_method: GradMethod = "auto",
     indicator: int | None = None,
+    update_every: int = 1,
 ) -> dict[str, float]:
     """Algorithm 2 (SCORELEARNING) for `num_steps` iterations; returns the last metrics.
 
     Each iteration: `rl_step()` (the policy update, skipped when None); `num_q_updates` (N_psi)
     Eq. 4 steps on fresh batches, with a' from `policy(x')` or, when `policy` is None, from the
     buffer; one Eq. 5 step with contrast a' from `policy(x)` (skipped without a policy or a
-    score network). The reward theta is held fixed. `indicator` picks the Q-gradient of a
-    shared g_psi (e.g. 0 = learner, 1 = expert).
+    score network). `rl_step` may move the reward too (`reward_net` is read at every Eq. 4
+    step). `indicator` picks the Q-gradient of a shared g_psi (e.g. 0 = learner, 1 = expert).
+    `update_every` > 1 (an approximation, GAC's `score.q_update_every_steps`): the Eq. 4 and
+    Eq. 5 steps run only at every `update_every`-th iteration (the first included), the RL step
+    at every one.
     """
-    if num_steps < 0 or num_q_updates < 1:
+    if num_steps < 0 or num_q_updates < 1 or update_every < 1:
         raise ValueError(
-            f"need num_steps >= 0 and num_q_updates >= 1; got {num_steps}, {num_q_updates}"
+            f"need num_steps >= 0, num_q_updates >= 1 and update_every >= 1; got {num_steps}, "
+            f"{num_q_updates}, {update_every}"
         )
     metrics: dict[str, float] = {}
-    for _ in range(num_steps):
+    for iteration in range(num_steps):
         if rl_step is not None:
             metrics.update(rl_step())
+        if iteration % update_every:
+            continue
         for _ in range(num_q_updates):
             batch = buffer_sampler()
             if policy is None:

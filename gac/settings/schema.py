@@ -119,6 +119,7 @@ class ScoreSchema:
     alpha_g: float = rate()  # target Q-gradient mixing rate
     target_update_every: int = count()
     num_q_updates: int = count()  # N_psi
+    q_update_every_steps: int = count()  # GAC on DMC: the N_psi Eq. 4 steps every k env steps
     batch_size: int = count()  # transitions per Eq. 4 / Eq. 5 step
     use_score_net: bool = given()
     num_indicators: int = count(0)

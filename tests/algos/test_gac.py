@@ -135,6 +135,26 @@ def test_gac_errors_name_the_problem() -> None:
         GAC([2], 1, demos, sac=SAC_SMALL, score={"name": "exact", "method": "solve"})
     with pytest.raises(ValueError, match="num_indicators must be 0"):
         GAC([2], 1, demos, sac=SAC_SMALL, score={**SCORE, "num_indicators": 3})
+    with pytest.raises(ValueError, match="q_update_every_steps must be >= 1"):
+        GAC([2], 1, demos, sac=SAC_SMALL, score={**SCORE, "q_update_every_steps": 0})
+
+
+def test_q_update_every_steps_runs_eq4_at_every_kth_env_step_and_every_warmup_update() -> None:
+    """score.q_update_every_steps = 3 with 2 warm-up updates: Eq. 4 at the two warm-up
+    updates, then only at env steps 3, 6, 9 of 2..10; between them the last metrics repeat
+    and the reward and SAC steps still run at every step."""
+    score = {**SCORE, "q_update_every_steps": 3}
+    agent = GAC([2], 1, reach_demonstrations(1), sac=SAC_SMALL, score=score, warmup_updates=2)
+    batch = random_replay(64).sample(64, np.random.default_rng(0))
+    learner = agent.learners[0]
+    counts, sac_steps = [], []
+    for step in range(0, 11):
+        metrics = agent.update(batch, step)
+        counts.append(learner.num_q_updates)
+        sac_steps.append("train/critic_loss" in metrics)
+    assert counts == [1, 2, 2, 3, 3, 3, 4, 4, 4, 5, 5]
+    assert sac_steps == [False, False] + [True] * 9
+    assert "train/q_gradient_loss" in agent.update(batch, 11)  # repeated from step 9
 
 
 def test_the_score_groups_values_build_the_q_gradient_networks() -> None:

@@ -6,6 +6,7 @@ independent of both gac.score and gac.tabular (test_ground_truth checks it again
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -98,10 +99,17 @@ def soft_optimal_policy(transitions: np.ndarray, r: np.ndarray, gamma: float) ->
 
 def exact_q_gradient(problem: TabularProblem, policy: np.ndarray) -> np.ndarray:
     """G [S, A, P] solving G = grad r + gamma P_pi G by a dense solve of (I - gamma P_pi)."""
-    S, A = problem.num_states, problem.num_actions
-    p_pi = np.einsum("xay,yb->xayb", problem.transitions, policy).reshape(S * A, S * A)
-    jac = problem.jacobian.reshape(S * A, -1)
-    return np.linalg.solve(np.eye(S * A) - problem.gamma * p_pi, jac).reshape(S, A, -1)
+    return solve_q_gradient(problem.transitions, problem.gamma, problem.jacobian, policy)
+
+
+def solve_q_gradient(
+    transitions: np.ndarray, gamma: float, jacobian: np.ndarray, policy: np.ndarray
+) -> np.ndarray:
+    """G [S, A, P] of reward Jacobian `jacobian` [S, A, P] under `policy` [S, A] (dense solve)."""
+    S, A = policy.shape
+    p_pi = np.einsum("xay,yb->xayb", transitions, policy).reshape(S * A, S * A)
+    jac = jacobian.reshape(S * A, -1)
+    return np.linalg.solve(np.eye(S * A) - gamma * p_pi, jac).reshape(S, A, -1)
 
 
 def relative_error(g: np.ndarray, exact: np.ndarray) -> float:
@@ -244,3 +252,77 @@ def make_run(
         return {"train/policy_gap": float(np.abs(pi - problem.soft_optimal).max())}
 
     return Run(learner, sampler, expected_policy(pi), rl_step, exact, problem.soft_optimal)
+
+
+class TrackingRun(NamedTuple):
+    """A moving target for g_psi: the reward drifts and the policy follows it (GAC's setting)."""
+
+    learner: ScoreLearner
+    sampler: Callable[[], TransitionBatch]
+    policy: Callable  # the current pi, in exact expectation
+    rl_step: Callable[[], dict[str, float]]  # moves the reward (every `reward_every`), then pi
+    reward: RewardMLP  # the moving reward (a copy of the problem's)
+    exact_now: Callable[[], np.ndarray]  # [S, A, P], the Q-gradient of the current (r, pi)
+
+
+def make_tracking_run(
+    problem: TabularProblem,
+    buffer: Buffer,
+    seed: int = 0,
+    reward_every: int = 20,
+    drift: float = 0.02,
+    alpha_g: float = 0.2,
+) -> TrackingRun:
+    """g_psi chasing GAC's moving target on the tabular problem: every `reward_every` iterations
+    theta steps `drift` along a fixed random unit direction (the reward step of Algorithm 3,
+    every N_theta env steps), and every iteration pi = softmax(Q) after one soft Bellman
+    backup of Q under the current reward (the RL step), from uniform. `exact_now()` is the
+    Q-gradient g_psi should track: that of the current reward and policy (a dense solve)."""
+    S, A = problem.num_states, problem.num_actions
+    reward = copy.deepcopy(problem.reward)
+    gen = torch.Generator().manual_seed(seed + 7)
+    direction = torch.randn(num_params(reward), generator=gen, dtype=torch.float64)
+    direction /= direction.norm()
+    learner = ScoreLearner(
+        S,
+        A,
+        num_params(reward),
+        problem.gamma,
+        hidden_dim=128,
+        hidden_depth=2,
+        use_score_net=False,
+        lr_q_gradient=1e-3,
+        alpha_g=alpha_g,
+        seed=seed,
+    )
+    q = np.zeros((S, A))
+    pi = softmax(q)
+    iteration = [0]
+
+    def reward_table() -> np.ndarray:
+        with torch.no_grad():
+            return reward(*all_pairs(S, A)).double().numpy().reshape(S, A)
+
+    r = reward_table()
+
+    def rl_step() -> dict[str, float]:
+        nonlocal r
+        if iteration[0] % reward_every == 0 and iteration[0] > 0:
+            with torch.no_grad():
+                offset = 0
+                for p in reward.parameters():
+                    n = p.numel()
+                    p.add_(drift * direction[offset : offset + n].view_as(p).to(p.dtype))
+                    offset += n
+            r = reward_table()
+        iteration[0] += 1
+        q[:] = soft_backup(problem.transitions, r, problem.gamma, q)
+        pi[:] = softmax(q)
+        return {}
+
+    def exact_now() -> np.ndarray:
+        jacobian = autograd_jacobian(reward, S, A)
+        return solve_q_gradient(problem.transitions, problem.gamma, jacobian, pi)
+
+    sampler = make_sampler(problem, buffer, 256, seed + 2)
+    return TrackingRun(learner, sampler, expected_policy(pi), rl_step, reward, exact_now)

@@ -24,10 +24,12 @@ from tests.score.tabular_problem import (
     learned_table,
     make_problem,
     make_run,
+    make_tracking_run,
     relative_error,
 )
 
 NUM_STEPS = 1500
+TRACKING_STEPS, BOUND_TRACKING = 3200, 0.08
 BOUND_EXPECTED, BOUND_SAMPLED, BOUND_SCORE = 0.05, 0.15, 0.2
 
 
@@ -119,3 +121,30 @@ def test_error_curves_decrease(tmp_path) -> None:
         assert errors[:, -1].max() < bound, mode
         assert (errors[:, 0] > 5 * errors[:, -1]).all(), mode
         assert (errors[:, 4] > errors[:, -1]).all(), mode  # errors[:, 4] is step 500
+
+
+@pytest.mark.integration  # three 3200-iteration runs
+@pytest.mark.parametrize("update_every", [1, 2, 4])
+def test_tracks_a_moving_reward_with_sparser_eq4_steps(problem, buffer, update_every) -> None:
+    """GAC's moving target: theta drifts every 20 iterations (the exact Q-gradient moves 0.35
+    relative over the run at seed 0, 0.6 at seed 1), pi follows by one soft backup per iteration. g_psi with Eq. 4 steps
+    at every `update_every`-th iteration only (`score.q_update_every_steps`) still tracks it
+    (measured at the end, seeds 0/1: 0.023/0.023 at 1, 0.040/0.035 at 2, 0.055/0.042 at 4;
+    0.070/0.065 at 8; with a 2.5x faster drift 0.056/0.028, 0.063/0.044, 0.087/0.056, and
+    0.137/0.116 at 8: docs/score.md)."""
+    run = make_tracking_run(problem, buffer, seed=0, drift=0.02)
+    start = run.exact_now()
+    score_learning(
+        run.reward,
+        run.learner,
+        run.sampler,
+        TRACKING_STEPS,
+        policy=run.policy,
+        rl_step=run.rl_step,
+        update_every=update_every,
+    )
+    exact = run.exact_now()
+    assert relative_error(start, exact) > 0.3  # the target did move (0.35; 0.6 at seed 1)
+    assert run.learner.num_q_updates == -(-TRACKING_STEPS // update_every)
+    g = learned_table(run.learner, problem.num_states, problem.num_actions)
+    assert relative_error(g, exact) < BOUND_TRACKING
