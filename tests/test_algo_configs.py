@@ -96,6 +96,24 @@ def test_the_authors_cpu_preset_has_the_authors_rates_at_cpu_widths() -> None:
     assert cfg.algo.dmc.sac.lr == 1e-4 and cfg.algo.dmc.sac.init_temperature == 0.01
 
 
+def test_every_learner_cpu_is_the_neg1_sources_command() -> None:
+    """experiment=every_learner_cpu (issue 39's best-known walker source) composes to the
+    settings of the committed neg1 sources (docs/results/runs/reward_reopt_walker/sources/
+    wk150_reset60k_neg1_s*: table3_sources_cpu with num_steps=150000 and the reward learned to
+    the end), the source whose snapshot mean re-teaches."""
+    cfg = compose_train(["experiment=every_learner_cpu", "env=walker_walk", "algo=gac"])
+    ref = compose_train(
+        ["experiment=table3_sources_cpu", "env=walker_walk", "algo=gac", "num_steps=150000"]
+        + [f"algo.dmc.{k}={v}" for k, v in (("reward_update_until", 1.0),
+           ("sac_reset_every_steps", 60000), ("past_learner_weight", 1.0))]
+    )  # fmt: skip
+    assert cfg.num_steps == 150000 and cfg.rl.reward_snapshot_every_steps == 15000
+    for part in ("rl", "score", "algo"):
+        assert OmegaConf.to_container(cfg[part], resolve=True) == OmegaConf.to_container(
+            ref[part], resolve=True
+        ), part
+
+
 def test_every_gac_option_has_one_home_under_its_algorithm() -> None:
     """Issue 41: GAC's DMC options are algo.dmc.<key>, declared in conf/algo/gac.yaml; the rl
     presets' files in conf/algo/gac_presets and an experiment's in conf/algo/gac_protocols set

@@ -59,3 +59,26 @@ def test_inputs_are_not_mutated():
     TabularMDP(P, np.full(4, 0.25), 0.9)
     np.testing.assert_array_equal(P.indices, before[0])
     np.testing.assert_array_equal(P.data, before[1])
+
+
+def test_next_expectation_of_many_columns_on_a_large_mdp_equals_scipys_product() -> None:
+    """Above TORCH_MIN_NNZ a block of columns goes through SparseProduct (built once, kept on
+    the MDP): the same numbers as scipy's P @ v; a single vector stays on scipy's route."""
+    from gac.tabular.linalg import TORCH_MIN_NNZ
+
+    rng = np.random.default_rng(0)
+    S, A, k = 12_000, 2, 10
+    indices = rng.integers(S, size=(S * A, k))
+    probs = rng.random((S * A, k))
+    probs /= probs.sum(axis=1, keepdims=True)
+    P = sp.csr_matrix(
+        (probs.ravel(), indices.ravel(), np.arange(0, S * A * k + 1, k)), shape=(S * A, S)
+    )
+    mdp = TabularMDP(P, np.full(S, 1.0 / S), 0.9)
+    assert mdp.P.nnz >= TORCH_MIN_NNZ
+    values = rng.normal(size=(S, 5))
+    expected = (mdp.P @ values).reshape(S, A, 5)
+    np.testing.assert_allclose(mdp.next_expectation(values), expected, rtol=1e-12, atol=1e-12)
+    assert mdp._wide_product is not None
+    vector = values[:, 0]
+    np.testing.assert_allclose(mdp.next_expectation(vector), expected[..., 0], rtol=1e-12)
