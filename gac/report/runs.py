@@ -3,6 +3,7 @@ curves, exclusions and protocol that the report shows (its format: `gac.report.t
 
 from __future__ import annotations
 
+import re
 from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -371,13 +372,15 @@ def column_label(
         reward_file = OmegaConf.select(cfg, "algo.reward_file", default=None)
         if reward_step is None and reward_file is not None:
             reward_step = snapshot_step(str(cfg.algo.source), reward_file)
-        if reward_file is not None and reward_step is None and is_external_reward(cfg):
+        external = reward_file is not None and reward_step is None and is_external_reward(cfg)
+        if external:
             source_algo, source_variant = "external", ""  # the source lends only its settings
         notes = [source_variant] if source_variant else []
         if reward_step is not None:
             notes.append(f"at step {step_label(int(reward_step))}")
         elif reward_file is not None:
-            notes.append(f"reward {Path(str(reward_file)).name}")
+            name = Path(str(reward_file)).name
+            notes.append(f"reward {reward_set_name(name) if external else name}")
         notes += ["from its policy"] if start == "source" else []
         temperature = OmegaConf.select(cfg, "algo.dmc.sac.init_temperature", default=None)
         if temperature is not None:  # null: the source's (each reward at its own temperature)
@@ -391,6 +394,15 @@ def column_label(
         variant = gac_variant(cfg)
         return f"gac ({cfg.score.name}{', ' + variant if variant else ''})"
     return algo
+
+
+def reward_set_name(file_name: str) -> str:
+    """An external reward file's name in the report: a trailing `_<digits>` index (one file of a
+    released set, `authors_walker_walk_0.pt`) written `_*` (`authors_walker_walk_*.pt`), so the
+    set's files pool in one column as the source seeds of a learned reward do."""
+    stem, dot, suffix = file_name.rpartition(".")
+    match = re.fullmatch(r"(.+)_\d+", stem) if dot else None
+    return f"{match.group(1)}_*.{suffix}" if match else file_name
 
 
 def is_external_reward(cfg) -> bool:

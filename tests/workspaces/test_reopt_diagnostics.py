@@ -128,6 +128,29 @@ def test_a_reward_from_outside_the_source_is_labelled_external(tmp_path, sources
     assert labels == {"external reward (reward reward.pt)"}, labels
 
 
+def test_a_released_set_of_external_rewards_pools_in_one_column(tmp_path, sources) -> None:
+    """External rewards named `<set>_<i>.pt` (one file each of a released set, as the authors'
+    walker_walk_0..2) are one column, `reward <set>_*.pt`, as a learned reward's source seeds
+    are one column; a lone file keeps its name."""
+    import shutil
+
+    from gac.report import write_report
+    from gac.report.runs import reward_set_name
+
+    assert reward_set_name("authors_walker_walk_0.pt") == "authors_walker_walk_*.pt"
+    assert reward_set_name("reward.pt") == "reward.pt" and reward_set_name("run_2") == "run_2"
+    for i in (0, 1):
+        released = tmp_path / "released" / f"set_{i}.pt"
+        released.parent.mkdir(exist_ok=True)
+        shutil.copy(sources[f"gac{i}"] / "reward.pt", released)
+        run = tmp_path / "sweep" / f"set_{i}"
+        _transfer(sources, f"algo.reward_file={released}", "num_steps=50", run=run).train()
+    write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    assert set(doc["results"]["mock_reach"]) == {"external reward (reward set_*.pt)"}
+    assert len(doc["results"]["mock_reach"]["external reward (reward set_*.pt)"]) == 2
+
+
 def _source_with_snapshots(sources, tmp_path: Path) -> Path:
     """gac0's run copied, with two reward snapshots: gac0's reward at 100 and gac1's at 200."""
     import shutil
