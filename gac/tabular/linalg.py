@@ -127,8 +127,12 @@ def _refined_neumann(
         )
         if not converged:
             return X, False, False
-        X += D * scale
-        R = B - (X - gamma * (product @ X))
+        D *= scale
+        X += D
+        R = product @ X  # R = B - (X - gamma M X), in place of three temporaries
+        R *= gamma
+        R -= X
+        R += B
         if np.all(np.linalg.norm(R, axis=0) <= limit):
             return X, True, True
     return X, False, True

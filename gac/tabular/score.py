@@ -63,7 +63,10 @@ def policy_q_gradient(
     if method == "solve":
         jbar = np.einsum("sa,sad->sd", policy, jac)
         gbar = solve_discounted(mdp.state_transition(policy), jbar, mdp.gamma)
-        return jac + mdp.gamma * mdp.next_expectation(gbar)
+        g = mdp.next_expectation(gbar)  # a fresh (S, A, d) array: built up in place
+        g *= mdp.gamma
+        g += jac
+        return g
     if method == "iteration":
         g = jac.copy()
         for _ in range(max_iter):
