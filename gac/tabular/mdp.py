@@ -113,8 +113,8 @@ class TabularMDP:
     def next_expectation(self, state_values: np.ndarray) -> np.ndarray:
         """E_{x' ~ P(.|x, a)}[v(x')] for `v` of shape (S, ...); returns (S, A, ...). Many
         columns at once (a Q-gradient's d) go through `gac.tabular.linalg.SparseProduct`'s
-        column blocks, built once per MDP (0.36 s against 0.03 s for scipy's product of 64
-        columns on the tabular bench's 1e5 state-actions)."""
+        column blocks, built once per MDP (64 columns on the tabular bench's 1e6 state-actions:
+        1.6-2.1 s against scipy's 2.9-5.2 s, the same numbers)."""
         flat = state_values.reshape(self.num_states, -1)
         if flat.shape[1] >= TORCH_MIN_COLUMNS and self.P.nnz >= TORCH_MIN_NNZ:
             if self._wide_product is None:
@@ -123,6 +123,10 @@ class TabularMDP:
         else:
             out = self.P @ flat
         return np.asarray(out).reshape(self.num_states, self.num_actions, *state_values.shape[1:])
+
+    def __getstate__(self) -> dict:
+        """Pickled (or deep-copied) without the cached product: it is rebuilt on first use."""
+        return {**self.__dict__, "_wide_product": None}
 
     def policy_matrix(self, policy: np.ndarray) -> sp.csr_matrix:
         """The (S, S*A) sparse matrix Pi with Pi[x, x*A + a] = pi(a|x)."""

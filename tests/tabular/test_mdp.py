@@ -80,5 +80,11 @@ def test_next_expectation_of_many_columns_on_a_large_mdp_equals_scipys_product()
     expected = (mdp.P @ values).reshape(S, A, 5)
     np.testing.assert_allclose(mdp.next_expectation(values), expected, rtol=1e-12, atol=1e-12)
     assert mdp._wide_product is not None
+    import copy
+    import pickle
+
+    for clone in (pickle.loads(pickle.dumps(mdp)), copy.deepcopy(mdp)):  # the cache is dropped
+        assert clone._wide_product is None
+        np.testing.assert_allclose(clone.next_expectation(values), expected, rtol=1e-12)
     vector = values[:, 0]
     np.testing.assert_allclose(mdp.next_expectation(vector), expected[..., 0], rtol=1e-12)
