@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gac.algos.transfer import source_reward_snapshots
 from gac.data.demos import DemonstrationsError
 from gac.errors import UserError, warn
 from gac.experts import (
@@ -421,7 +422,10 @@ def reoptimiser_diagnostics(cfg) -> list[str]:
     demonstrations in the replay."""
     notes = []
     if OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final") == "mean":
-        notes.append("the mean of the source's reward snapshots")
+        try:  # labelled as the explicit ensemble of the same files is, so that the two pool
+            notes.append(f"mean of {len(source_reward_snapshots(str(cfg.algo.source)))} rewards")
+        except UserError:  # the source is gone
+            notes.append("the mean of the source's reward snapshots")
     ensemble = OmegaConf.select(cfg, "algo.dmc.reward_ensemble", default=None)
     if ensemble:
         combine = OmegaConf.select(cfg, "algo.dmc.reward_ensemble_combine", default="mean")

@@ -184,7 +184,17 @@ def test_reward_snapshots_mean_is_the_mean_of_every_snapshot(tmp_path, sources) 
     labels = set(
         json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]["mock_reach"]
     )
-    assert labels == {"gac reward (the mean of the source's reward snapshots)"}, labels
+    assert labels == {"gac reward (mean of 2 rewards)"}, labels
+    # the explicit ensemble of the same rewards (the final reward.pt is gac0's, as reward_100)
+    explicit = f"algo.dmc.reward_ensemble=[{source / 'rewards' / 'reward_200.pt'}]"
+    cfg = compose_train([*BASE, "algo=transfer", f"algo.source={source}", explicit])
+    ws = make_workspace(cfg, tmp_path / "sweep" / "explicit")
+    torch.testing.assert_close(ws.agent.reward_net(obs, act), expected)
+    ws.cfg.num_steps = 50
+    ws.train()
+    write_report(tmp_path / "sweep")
+    results = json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]
+    assert len(results["mock_reach"]["gac reward (mean of 2 rewards)"]) == 2  # one column
     with pytest.raises(UserError, match="saved no rewards/reward_<step>.pt"):
         _transfer(sources, "algo.dmc.reward_snapshots=mean", run=tmp_path / "none")
     with pytest.raises(UserError, match="not combined with reward_file or reward_ensemble"):
