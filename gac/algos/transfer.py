@@ -43,7 +43,13 @@ from gac.experts import (
 )
 from gac.nn.nets import Actor, mean_action
 from gac.run.checkpoint import load_checkpoint
-from gac.run.run_dir import REWARD_FILE, checkpoint_path, run_config_dict
+from gac.run.run_dir import (
+    REWARD_FILE,
+    checkpoint_path,
+    reward_snapshot_path,
+    reward_snapshot_steps,
+    run_config_dict,
+)
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
@@ -104,11 +110,7 @@ def load_source_reward(
 
 def source_reward_snapshots(source: str | Path) -> list[Path]:
     """The reward snapshots a source run saved (`rewards/reward_<step>.pt`), in step order."""
-    found = (Path(source) / "rewards").glob("reward_*.pt")
-    files = sorted(
-        (p for p in found if p.stem.removeprefix("reward_").isdigit()),
-        key=lambda p: int(p.stem.removeprefix("reward_")),
-    )
+    files = [reward_snapshot_path(source, step) for step in reward_snapshot_steps(source)]
     if not files:
         raise UserError(
             f"reward_snapshots=mean: transfer source {source} saved no rewards/reward_<step>.pt "

@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gac.algos.transfer import source_reward_snapshots
 from gac.data.demos import DemonstrationsError
 from gac.errors import UserError, warn
 from gac.experts import (
@@ -37,6 +36,7 @@ from gac.run.run_dir import (
     SOURCE_FILE,
     WANDB_DIR,
     read_run_config,
+    reward_snapshot_steps,
 )
 from gac.run.variants import gac_variant, step_label
 
@@ -422,10 +422,9 @@ def reoptimiser_diagnostics(cfg) -> list[str]:
     demonstrations in the replay."""
     notes = []
     if OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final") == "mean":
-        try:  # labelled as the explicit ensemble of the same files is, so that the two pool
-            notes.append(f"mean of {len(source_reward_snapshots(str(cfg.algo.source)))} rewards")
-        except UserError:  # the source is gone
-            notes.append("the mean of the source's reward snapshots")
+        count = len(reward_snapshot_steps(str(cfg.algo.source)))
+        # labelled as the explicit ensemble of the same files is, so that the two pool
+        notes.append(f"mean of {count} rewards" if count else "the mean of the source's snapshots")
     ensemble = OmegaConf.select(cfg, "algo.dmc.reward_ensemble", default=None)
     if ensemble:
         combine = OmegaConf.select(cfg, "algo.dmc.reward_ensemble_combine", default="mean")
