@@ -297,7 +297,7 @@ def make_tracking_run(
     )
     q = np.zeros((S, A))
     pi = softmax(q)
-    iteration = [0]
+    iteration = 0
 
     def reward_table() -> np.ndarray:
         with torch.no_grad():
@@ -306,8 +306,8 @@ def make_tracking_run(
     r = reward_table()
 
     def rl_step() -> dict[str, float]:
-        nonlocal r
-        if iteration[0] % reward_every == 0 and iteration[0] > 0:
+        nonlocal r, iteration
+        if iteration % reward_every == 0 and iteration > 0:
             with torch.no_grad():
                 offset = 0
                 for p in reward.parameters():
@@ -315,7 +315,7 @@ def make_tracking_run(
                     p.add_(drift * direction[offset : offset + n].view_as(p).to(p.dtype))
                     offset += n
             r = reward_table()
-        iteration[0] += 1
+        iteration += 1
         q[:] = soft_backup(problem.transitions, r, problem.gamma, q)
         pi[:] = softmax(q)
         return {}

@@ -127,9 +127,9 @@ def test_error_curves_decrease(tmp_path) -> None:
 @pytest.mark.parametrize("update_every", [1, 2, 4])
 def test_tracks_a_moving_reward_with_sparser_eq4_steps(problem, buffer, update_every) -> None:
     """GAC's moving target: theta drifts every 20 iterations (the exact Q-gradient moves 0.35
-    relative over the run at seed 0, 0.6 at seed 1), pi follows by one soft backup per iteration. g_psi with Eq. 4 steps
-    at every `update_every`-th iteration only (`score.q_update_every_steps`) still tracks it
-    (measured at the end, seeds 0/1: 0.023/0.023 at 1, 0.040/0.035 at 2, 0.055/0.042 at 4;
+    relative over the run at seed 0, 0.6 at seed 1) and pi follows by one soft backup per
+    iteration. g_psi with Eq. 4 steps at every `update_every`-th iteration only
+    (`score.q_update_every_steps`) still tracks it (measured at the end, seeds 0/1: 0.023/0.023 at 1, 0.040/0.035 at 2, 0.055/0.042 at 4;
     0.070/0.065 at 8; with a 2.5x faster drift 0.056/0.028, 0.063/0.044, 0.087/0.056, and
     0.137/0.116 at 8: docs/score.md)."""
     run = make_tracking_run(problem, buffer, seed=0, drift=0.02)

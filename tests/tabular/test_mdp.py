@@ -1,3 +1,6 @@
+import copy
+import pickle
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -80,9 +83,6 @@ def test_next_expectation_of_many_columns_on_a_large_mdp_equals_scipys_product()
     expected = (mdp.P @ values).reshape(S, A, 5)
     np.testing.assert_allclose(mdp.next_expectation(values), expected, rtol=1e-12, atol=1e-12)
     assert mdp._wide_product is not None
-    import copy
-    import pickle
-
     for clone in (pickle.loads(pickle.dumps(mdp)), copy.deepcopy(mdp)):  # the cache is dropped
         assert clone._wide_product is None
         np.testing.assert_allclose(clone.next_expectation(values), expected, rtol=1e-12)
