@@ -1,25 +1,37 @@
 """Linear solves of the discounted chain, (I - gamma M) X = B, for many right-hand sides at once.
 
-M is row-stochastic (M 1 = 1). Small systems use a sparse LU factorisation. Large ones first try
-the *extrapolated Neumann series*: X_k = sum_{j<k} Z_j with Z_j = (gamma M)^j B, plus the tail
-estimate Z_k / (1 - gamma), which is exact once M^k B has mixed to a constant per column (M's
-eigenvalue 1 belongs to the constant vector). Its residual is available for free,
-    B - (I - gamma M)(X_k + Z_k / (1 - gamma)) = (Z_{k+1} - gamma Z_k) / (1 - gamma),
-so each step costs one sparse-times-dense product and the error falls like (gamma |lambda_2|)^k,
-not gamma^k as in plain score iteration. Slowly mixing chains go on to a column-batched BiCGSTAB,
-and if that fails, to the LU factorisation.
+M is a chain's transition matrix (row-stochastic, M 1 = 1) or its transpose (an occupancy's).
+Small systems use a sparse LU factorisation. Large ones first try the *extrapolated Neumann
+series*: X_k = sum_{j<k} Z_j with Z_j = (gamma M)^j B, for which (I - gamma M) X_k = B - Z_k,
+plus a tail estimate that is exact once M^k B has settled on the eigenvector of eigenvalue 1.
+Each step costs one sparse-times-dense product, the residual comes for free, and the error falls
+like (gamma |lambda_2|)^k, not gamma^k as in plain score iteration. Two tails:
+- the *constant tail* (M row-stochastic, blocks of columns): X_k + a_k 1 / (1 - gamma), residual
+      B - (I - gamma M)(X_k + a_k 1 / (1 - gamma)) = Z_k - a_k 1
+  exact for any level; with a_k = mu . Z_k and weights mu summing to one it falls with the
+  unmixed part of Z_k. mu estimates M's stationary distribution (`stationary_weights`, a few
+  single-vector products), so the residual has almost no component along the slow direction
+  and the error is about the residual;
+- the *general tail* (single vectors, as soft VI's Newton steps; any M, as an occupancy's M^T):
+  X_k + gamma Z_{k-1} / (1 - gamma), residual (Z_k - gamma Z_{k-1}) / (1 - gamma), which carries
+  the unmixed part divided by 1 - gamma: at the same k about 1 / (1 - gamma) times the constant
+  tail's, three more products a round on the tabular bench's chain (gamma |lambda_2| ~ 0.23).
+Slowly mixing chains go on to a column-batched BiCGSTAB, and if that fails, to the LU
+factorisation.
 
 Blocks of right-hand sides (the d columns of a Q-gradient) are where the time goes: on a large
 chain every nonzero of M fetches a random row of X, so a product is bound by memory latency, not
-by arithmetic. Two things make it cheaper, measured on the tabular bench's chain (1e7 nonzeros,
-64 columns, one thread): the product runs on *column blocks* of `COLUMN_BLOCK` columns through
-torch's CSR kernel with int32 indices (a block of X then stays in cache while M streams: 1.0 s
-against 2.2 s for the whole block in float64), and on such a chain the series runs in *mixed
-precision*, a classical iterative refinement: the float32 series (0.5 s a product) solves
-(I - gamma M) D = R for the float64 residual R, X += D in float64, and R = B - (I - gamma M) X
-is recomputed in float64, until every column meets the same float64 residual test as the
-float64 route (which it falls back to). Each round gains what float32 allows (M rounded to
-float32 leaves a residual of about 1e-6 of B), so three rounds reach 1e-12.
+by arithmetic. Three things make it cheaper, measured on the tabular bench's chain (1e7
+nonzeros, 64 columns, one thread): the product runs on *column blocks* of `COLUMN_BLOCK` columns
+through torch's CSR kernel with int32 indices (a block of X then stays in cache while M streams:
+1.0 s against 2.2 s for the whole block in float64), the blocks laid out contiguously for the
+whole series (`to_column_blocks`: no strided copy in or out of a product); the constant tail; and
+on such a chain the series runs in *mixed precision*, a classical iterative refinement: the
+float32 series (0.5 s a product) solves (I - gamma M) D = R for the float64 residual R, X += D in
+float64, and R = B - (I - gamma M) X is recomputed in float64, until every column meets the same
+float64 residual test as the float64 route (which it falls back to). Each round gains what
+float32 allows (M rounded to float32 leaves a residual of about 1e-6 of B), so three rounds
+reach 1e-12.
 """
 
 from __future__ import annotations
@@ -66,6 +78,8 @@ class SparseProduct:
                 )
 
     def __matmul__(self, X: np.ndarray) -> np.ndarray:
+        if X.ndim == 3:
+            return self._blocked(X)
         wide = X.ndim == 2 and X.shape[1] >= TORCH_MIN_COLUMNS
         if self.torch_matrix is None or X.dtype != self.dtype or not wide:
             return np.asarray(self.M @ X)
@@ -74,6 +88,46 @@ class SparseProduct:
             block = torch.from_numpy(np.ascontiguousarray(X[:, j : j + COLUMN_BLOCK]))
             out[:, j : j + COLUMN_BLOCK] = (self.torch_matrix @ block).numpy()
         return out
+
+    def _blocked(self, X: np.ndarray) -> np.ndarray:
+        """`M @ X[b]` for each block of a column-blocked X, (blocks, n, width) (`to_column_blocks`):
+        every block is already contiguous, so nothing is gathered in or scattered out."""
+        out = np.empty((X.shape[0], self.M.shape[0], X.shape[2]), dtype=self.dtype)
+        if self.torch_matrix is None or X.dtype != self.dtype:
+            for b in range(X.shape[0]):
+                out[b] = self.M @ X[b]
+            return out
+        target = torch.from_numpy(out)
+        for b in range(X.shape[0]):
+            torch.mm(self.torch_matrix, torch.from_numpy(np.ascontiguousarray(X[b])), out=target[b])
+        return out
+
+
+def to_column_blocks(X: np.ndarray, width: int = COLUMN_BLOCK) -> np.ndarray:
+    """(n, d) -> (ceil(d / width), n, width), zero columns padding the last block: the layout in
+    which a series of blocked products runs without a strided copy per product."""
+    n, d = X.shape
+    blocks = -(-d // width)
+    out = np.zeros((blocks, n, width), dtype=X.dtype)
+    full = d // width
+    out[:full] = X[:, : full * width].reshape(n, full, width).transpose(1, 0, 2)
+    if full < blocks:
+        out[full, :, : d - full * width] = X[:, full * width :]
+    return out
+
+
+def from_column_blocks(X: np.ndarray, columns: int) -> np.ndarray:
+    """The inverse of `to_column_blocks`: (blocks, n, width) -> (n, columns)."""
+    blocks, n, width = X.shape
+    return X.transpose(1, 0, 2).reshape(n, blocks * width)[:, :columns].copy()
+
+
+def _column_squares(X: np.ndarray) -> np.ndarray:
+    """Squared norm of every column of an (n, d) or column-blocked (blocks, n, width) array, flat
+    in column order (a blocked array's padding columns last)."""
+    if X.ndim == 3:
+        return np.einsum("bic,bic->bc", X, X).reshape(-1)
+    return np.einsum("ij,ij->j", X, X)
 
 
 def solve_discounted(
@@ -94,7 +148,9 @@ def solve_discounted(
     if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None and product.torch_matrix is not None:
         X, converged, mixes = _refined_neumann(product, B2, gamma, tol)
     if not converged and mixes:
-        X, converged = _extrapolated_neumann(product, B2, gamma, tol)
+        wide = B2.shape[1] >= REFINE_MIN_COLUMNS  # single vectors: not worth the weights' steps
+        weights = constant_tail_weights(product.M) if wide else None
+        X, converged = _extrapolated_neumann(product, B2, gamma, tol, weights=weights)
     if not converged:
         X, converged = _bicgstab_block(product, B2, gamma, tol, max_iter, X if X0 is None else X0)
         # the recursive residual can drift from the true one: check the true residual once
@@ -113,29 +169,72 @@ def _refined_neumann(
     only for what is left (no less than `REFINE_INNER_TOL`, its rounding floor's margin).
     Returns (X, converged, mixes): `mixes` is False when a float32 series did not converge
     (a slowly mixing chain, for which the float64 series would not either)."""
-    B = np.asarray(B, dtype=np.float64)
+    columns = B.shape[1]
+    B = to_column_blocks(np.asarray(B, dtype=np.float64))  # every product below: block by block
     low = SparseProduct(product.M, dtype=np.float32)  # product.M: already index-sorted
-    limit = tol * np.maximum(np.linalg.norm(B, axis=0), 1e-300)
+    weights = constant_tail_weights(product.M)
+    limit = tol * np.maximum(np.sqrt(_column_squares(B)), 1e-300)
     X = np.zeros_like(B)
     R = B
-    for _ in range(REFINE_MAX_ROUNDS):
-        left = np.maximum(np.linalg.norm(R, axis=0), 1e-300)
+    for round_ in range(REFINE_MAX_ROUNDS):
+        left = np.maximum(np.sqrt(_column_squares(R)), 1e-300)
         inner_tol = np.clip(0.5 * limit / left, REFINE_INNER_TOL, 0.1)
-        scale = np.maximum(np.abs(R).max(axis=0), 1e-300)  # float32 keeps a tiny residual's digits
+        # per-column scale: float32 keeps a tiny residual's digits
+        scale = np.maximum(R.max(axis=1, keepdims=True), -R.min(axis=1, keepdims=True))
+        np.maximum(scale, 1e-300, out=scale)
+        scaled = np.divide(R, scale, out=np.empty(R.shape, np.float32), casting="same_kind")
         D, converged = _extrapolated_neumann(
-            low, (R / scale).astype(np.float32), gamma, inner_tol, accumulate=np.float64
+            low,
+            scaled,
+            gamma,
+            inner_tol,
+            accumulate=np.float64,
+            weights=weights,
         )
         if not converged:
-            return X, False, False
+            return from_column_blocks(X, columns), False, False
         D *= scale
-        X += D
+        if round_ == 0:
+            X = D  # X was zero
+        else:
+            X += D
         R = product @ X  # R = B - (X - gamma M X), in place of three temporaries
         R *= gamma
         R -= X
         R += B
-        if np.all(np.linalg.norm(R, axis=0) <= limit):
-            return X, True, True
-    return X, False, True
+        if np.all(np.sqrt(_column_squares(R)) <= limit):
+            return from_column_blocks(X, columns), True, True
+    return from_column_blocks(X, columns), False, True
+
+
+def constant_tail_weights(M: sp.csr_matrix) -> np.ndarray | None:
+    """The constant tail's weights (`stationary_weights`) when M is row-stochastic, else None:
+    the general tail (module docstring)."""
+    if np.abs(np.asarray(M.sum(axis=1)).ravel() - 1.0).max() > 1e-9:
+        return None
+    return stationary_weights(M)
+
+
+def stationary_weights(M: sp.csr_matrix, tol: float = 1e-4, max_iter: int = 50) -> np.ndarray:
+    """An estimate of the row-stochastic M's stationary distribution mu (mu M = mu, sum 1) by
+    power iteration from uniform, to an L1 change of `tol` or `max_iter` steps. The series' tail
+    is valid with any weights summing to one; closer to mu, its error is closer to its residual."""
+    mu = np.full(M.shape[0], 1.0 / M.shape[0])
+    for _ in range(max_iter):
+        nxt = np.asarray(mu @ M).ravel()
+        nxt /= nxt.sum()
+        done = np.abs(nxt - mu).sum() <= tol
+        mu = nxt
+        if done:
+            break
+    return mu
+
+
+def _weighted_column_means(weights: np.ndarray, Z: np.ndarray) -> np.ndarray:
+    """weights . Z[:, j] for every column, shaped to broadcast against Z ((n, d) or blocked)."""
+    if Z.ndim == 3:
+        return np.einsum("i,bic->bc", weights, Z)[:, None, :]
+    return (weights @ Z)[None, :]
 
 
 def _extrapolated_neumann(
@@ -144,27 +243,42 @@ def _extrapolated_neumann(
     gamma: float,
     tol: float | np.ndarray,
     accumulate: type | None = None,
+    weights: np.ndarray | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """Neumann series with the mixed-tail estimate Z_k / (1 - gamma); see the module docstring.
-    The terms Z_j run in B's precision when it is float32 (else float64), the sum X in
-    `accumulate` (default: the terms'); `tol` is one relative residual or one per column."""
+    """Neumann series with a tail estimate (module docstring). With `weights` (M row-stochastic;
+    its stationary distribution or an estimate: `constant_tail_weights`), the constant tail
+    (w . Z_k) 1 / (1 - gamma); without, the general tail gamma Z_{k-1} / (1 - gamma), exact
+    for any M whose Z_k settles on an eigenvector of eigenvalue 1 (an occupancy's M^T) but with a
+    residual 1 / (1 - gamma) times the unmixed part. The terms Z_j run in B's precision when it
+    is float32 (else float64), the sum X in `accumulate` (default: the terms'); `tol` is one
+    relative residual or one per column. B is (n, d) or column-blocked (`to_column_blocks`), and
+    X comes back in B's layout."""
     dtype = np.float32 if B.dtype == np.float32 else np.float64
-    limit = (tol * (1.0 - gamma)) ** 2 * np.maximum(np.einsum("ij,ij->j", B, B), 1e-300)
+    limit = tol**2 * np.maximum(_column_squares(B), 1e-300)
+    if weights is None:
+        limit *= (1.0 - gamma) ** 2  # the test below is on (1 - gamma) times the residual
+    else:
+        weights = weights.astype(dtype, copy=False)
     X = B.astype(accumulate or dtype, copy=True)  # X_1 = Z_0
-    Z = B.astype(dtype, copy=True)
-    diff = np.empty_like(Z)
+    Z = B.astype(dtype, copy=False)  # never written: each step makes a new Z
+    residual = np.empty_like(Z)
     for _ in range(NEUMANN_MAX_ITER):
-        Z_next = product @ Z
-        Z_next *= gamma
-        np.multiply(Z, gamma, out=diff)
-        np.subtract(Z_next, diff, out=diff)  # (1 - gamma) * residual of the estimate
-        if np.all(np.einsum("ij,ij->j", diff, diff) <= limit):
-            X -= Z
-            Z *= 1.0 / (1.0 - gamma)
-            X += Z  # X_k + Z_k / (1 - gamma), with X_k = X - Z
+        previous, Z = Z, product @ Z
+        Z *= gamma  # Z_k, with X = X_k: (I - gamma M) X_k = B - Z_k
+        if weights is None:  # X_k + gamma Z_{k-1} / (1 - gamma); (1 - gamma) residual:
+            np.multiply(previous, gamma, out=residual)
+            np.subtract(Z, residual, out=residual)  # Z_k - gamma Z_{k-1}
+        else:  # X_k + level 1 / (1 - gamma): residual Z_k - level 1
+            level = _weighted_column_means(weights, Z)
+            np.subtract(Z, level, out=residual)
+        if np.all(_column_squares(residual) <= limit):
+            if weights is None:
+                previous = previous * (gamma / (1.0 - gamma))
+                X += previous
+            else:
+                X += level * (1.0 / (1.0 - gamma))
             return X, True
-        X += Z_next
-        Z = Z_next
+        X += Z
     return X, False
 
 

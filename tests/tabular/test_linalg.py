@@ -11,7 +11,11 @@ from gac.tabular.linalg import (
     _direct,
     _extrapolated_neumann,
     _refined_neumann,
+    constant_tail_weights,
+    from_column_blocks,
     solve_discounted,
+    stationary_weights,
+    to_column_blocks,
 )
 
 
@@ -110,4 +114,53 @@ def test_slowly_mixing_block_goes_to_bicgstab_and_still_solves():
     assert not converged and not mixes
     np.testing.assert_allclose(
         solve_discounted(M, B, 0.99), _direct(M, B, 0.99), rtol=1e-8, atol=1e-8
+    )
+
+
+@pytest.mark.parametrize("width", [1, COLUMN_BLOCK, 2 * COLUMN_BLOCK + 1])
+def test_column_blocks_round_trip_and_multiply_as_the_columns_do(width):
+    """The refinement's layout, (blocks, n, COLUMN_BLOCK) with zero padding: back to the same
+    columns, and a blocked product is the product of the columns (torch's route and scipy's)."""
+    rng = np.random.default_rng(7)
+    X = rng.normal(size=(25_000, width))
+    blocks = to_column_blocks(X)
+    assert blocks.shape == (-(-width // COLUMN_BLOCK), 25_000, COLUMN_BLOCK)
+    np.testing.assert_array_equal(from_column_blocks(blocks, width), X)
+    for M in (chain(25_000, 10, 3), chain(300, 4, 3)):  # torch's CSR kernel / scipy's
+        Y = rng.normal(size=(M.shape[0], width))
+        product = SparseProduct(M)
+        np.testing.assert_allclose(
+            from_column_blocks(product @ to_column_blocks(Y), width), M @ Y, rtol=1e-12, atol=1e-12
+        )
+
+
+def test_stationary_weights_are_the_chains_stationary_distribution():
+    M = chain(600, 6, 0)
+    mu = stationary_weights(M, tol=1e-12, max_iter=500)
+    assert mu.sum() == pytest.approx(1.0) and mu.min() > 0
+    np.testing.assert_allclose(mu @ M, mu, atol=1e-12)
+
+
+def test_series_tail_is_exact_with_any_weights_summing_to_one():
+    """The constant tail's residual Z_k - (w . Z_k) 1 is exact for any weights w with sum 1:
+    uniform weights instead of the stationary ones still reach the LU answer (the stationary
+    ones make the error about the residual)."""
+    M = chain(600, 6, 0)
+    B = np.random.default_rng(1).normal(size=(600, 5))
+    exact = _direct(M, B, 0.99)
+    for weights in (np.full(600, 1 / 600), stationary_weights(M)):
+        X, ok = _extrapolated_neumann(SparseProduct(M), B, 0.99, 1e-12, weights=weights)
+        assert ok
+        np.testing.assert_allclose(X, exact, rtol=1e-8, atol=1e-8)
+
+
+def test_the_constant_tail_only_for_row_stochastic_chains():
+    """An occupancy solves with M^T (columns sum to one): no constant tail there, and
+    solve_discounted still answers through the general one."""
+    M = chain(600, 6, 0)
+    assert constant_tail_weights(M) is not None
+    assert constant_tail_weights(M.T.tocsr()) is None
+    B = np.random.default_rng(2).normal(size=(600, 3))
+    np.testing.assert_allclose(
+        solve_discounted(M.T.tocsr(), B, 0.99), _direct(M.T.tocsr(), B, 0.99), rtol=1e-8, atol=1e-8
     )
