@@ -19,10 +19,10 @@ from gac.experts import (
 )
 from tests.conftest import compose_train
 
-SHIPPED = ["cartpole_swingup", "ball_in_cup_catch", "walker_walk"]
+SHIPPED = ["cartpole_swingup", "ball_in_cup_catch", "walker_walk", "cheetah_run"]
 
 
-def test_the_three_first_tasks_ship_an_expert() -> None:
+def test_the_four_tasks_ship_an_expert() -> None:
     assert set(SHIPPED) <= set(shipped_envs())
 
 
