@@ -210,5 +210,5 @@ def test_the_console_script_reports_a_mistake_in_one_line(console_script) -> Non
     assert out.returncode == 2 and "Traceback" not in out.stderr
     assert out.stderr.strip().splitlines() == [
         "error: no shipped expert for 'fish_swim'; shipped: "
-        "ball_in_cup_catch, cartpole_swingup, walker_walk"
+        "ball_in_cup_catch, cartpole_swingup, cheetah_run, walker_walk"
     ]
