@@ -55,33 +55,45 @@ REFINE_MAX_ROUNDS = 6
 
 class SparseProduct:
     """`M @ X` for a CSR matrix and dense X in float64 (or float32: `dtype=np.float32`). A large M
-    times a block of columns runs through torch's CSR kernel, `COLUMN_BLOCK` columns at a time."""
+    times a block of columns runs through torch's CSR kernel, `COLUMN_BLOCK` columns at a time;
+    that kernel's copy of M (index-sorted, int32) is built on the first such product, so a
+    product that only ever meets single vectors (soft VI's Newton steps) never pays for it."""
 
     def __init__(self, M: sp.csr_matrix, dtype: type = np.float64) -> None:
         self.dtype = np.dtype(dtype)
         self.M = M.tocsr().astype(self.dtype, copy=False)
-        self.torch_matrix = None
-        if self.M.nnz >= TORCH_MIN_NNZ:
-            if not self.M.has_sorted_indices:  # rows of X fetched in order: fewer cache misses
-                self.M = self.M.sorted_indices()
-            index = np.int32 if self.M.nnz < np.iinfo(np.int32).max else np.int64
-            with (
-                warnings.catch_warnings()
-            ):  # torch flags sparse CSR as beta; the kernels are stable
-                warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta")
-                self.torch_matrix = torch.sparse_csr_tensor(
-                    torch.from_numpy(self.M.indptr.astype(index)),
-                    torch.from_numpy(self.M.indices.astype(index)),
-                    torch.from_numpy(np.ascontiguousarray(self.M.data)),
-                    size=self.M.shape,
-                    check_invariants=False,  # built from a valid scipy CSR matrix
-                )
+        self.uses_torch = self.M.nnz >= TORCH_MIN_NNZ  # for blocks of columns
+        self._torch_matrix = None
+
+    @property
+    def torch_matrix(self) -> torch.Tensor | None:
+        """torch's CSR copy of M (None below `TORCH_MIN_NNZ` nonzeros), built on first use."""
+        if not self.uses_torch or self._torch_matrix is not None:
+            return self._torch_matrix
+        self.sort_indices()  # rows of X fetched in order: fewer cache misses
+        index = np.int32 if self.M.nnz < np.iinfo(np.int32).max else np.int64
+        with warnings.catch_warnings():  # torch flags sparse CSR as beta; the kernels are stable
+            warnings.filterwarnings("ignore", message="Sparse CSR tensor support is in beta")
+            self._torch_matrix = torch.sparse_csr_tensor(
+                torch.from_numpy(self.M.indptr.astype(index)),
+                torch.from_numpy(self.M.indices.astype(index)),
+                torch.from_numpy(np.ascontiguousarray(self.M.data)),
+                size=self.M.shape,
+                check_invariants=False,  # built from a valid scipy CSR matrix
+            )
+        return self._torch_matrix
+
+    def sort_indices(self) -> sp.csr_matrix:
+        """M with its column indices sorted within each row (a sorted copy, once); returns it."""
+        if not self.M.has_sorted_indices:
+            self.M = self.M.sorted_indices()
+        return self.M
 
     def __matmul__(self, X: np.ndarray) -> np.ndarray:
         if X.ndim == 3:
             return self._blocked(X)
         wide = X.ndim == 2 and X.shape[1] >= TORCH_MIN_COLUMNS
-        if self.torch_matrix is None or X.dtype != self.dtype or not wide:
+        if not self.uses_torch or X.dtype != self.dtype or not wide:
             return np.asarray(self.M @ X)
         out = np.empty((self.M.shape[0], X.shape[1]), dtype=self.dtype)
         for j in range(0, X.shape[1], COLUMN_BLOCK):
@@ -93,7 +105,7 @@ class SparseProduct:
         """`M @ X[b]` for each block of a column-blocked X, (blocks, n, width) (`to_column_blocks`):
         every block is already contiguous, so nothing is gathered in or scattered out."""
         out = np.empty((X.shape[0], self.M.shape[0], X.shape[2]), dtype=self.dtype)
-        if self.torch_matrix is None or X.dtype != self.dtype:
+        if not self.uses_torch or X.dtype != self.dtype:
             for b in range(X.shape[0]):
                 out[b] = self.M @ X[b]
             return out
@@ -145,7 +157,7 @@ def solve_discounted(
         return _direct(M, B2, gamma).reshape(B.shape)
     product = SparseProduct(M)
     converged, mixes = False, True
-    if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None and product.torch_matrix is not None:
+    if B2.shape[1] >= REFINE_MIN_COLUMNS and X0 is None and product.uses_torch:
         X, converged, mixes = _refined_neumann(product, B2, gamma, tol)
     if not converged and mixes:
         wide = B2.shape[1] >= REFINE_MIN_COLUMNS  # single vectors: not worth the weights' steps
@@ -171,7 +183,7 @@ def _refined_neumann(
     (a slowly mixing chain, for which the float64 series would not either)."""
     columns = B.shape[1]
     B = to_column_blocks(np.asarray(B, dtype=np.float64))  # every product below: block by block
-    low = SparseProduct(product.M, dtype=np.float32)  # product.M: already index-sorted
+    low = SparseProduct(product.sort_indices(), dtype=np.float32)  # sorted once, for both
     weights = constant_tail_weights(product.M)
     limit = tol * np.maximum(np.sqrt(_column_squares(B)), 1e-300)
     X = np.zeros_like(B)

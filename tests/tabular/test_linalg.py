@@ -73,8 +73,11 @@ def test_blocked_torch_product_matches_scipy(dtype):
     the same numbers as scipy's, for widths that are and are not multiples of the block."""
     M = chain(25_000, 10, 3)  # 250k nonzeros: the torch route
     product = SparseProduct(M, dtype=dtype)
-    assert product.torch_matrix is not None
     rng = np.random.default_rng(4)
+    x = rng.normal(size=25_000).astype(dtype)  # a single vector: scipy's, no torch copy of M
+    np.testing.assert_allclose(product @ x, M.astype(dtype) @ x, rtol=1e-12)
+    assert product.uses_torch and product._torch_matrix is None
+    assert product.torch_matrix is not None
     for width in (2, COLUMN_BLOCK, 2 * COLUMN_BLOCK + 1):
         X = rng.normal(size=(25_000, width)).astype(dtype)
         rtol = 1e-5 if dtype == np.float32 else 1e-12
