@@ -150,7 +150,10 @@ def solve_discounted(
     max_iter: int = 1000,
     x0: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Solve (I - gamma M) X = B for X with the shape of B ((S,) or (S, k))."""
+    """Solve (I - gamma M) X = B for X with the shape of B ((S,) or (S, k)), to a residual of
+    `tol` times ||B|| per column. `x0`, a guess (soft VI's previous value), starts the series
+    from its residual R0 = B - (I - gamma M) x0: the correction then needs only a residual of
+    tol ||B|| / ||R0||, so a close guess costs a few products instead of a whole solve."""
     B2 = B.reshape(B.shape[0], -1)
     X0 = None if x0 is None else x0.reshape(B2.shape)
     if M.shape[0] <= DIRECT_MAX_STATES:
@@ -162,7 +165,10 @@ def solve_discounted(
     if not converged and mixes:
         wide = B2.shape[1] >= REFINE_MIN_COLUMNS  # single vectors: not worth the weights' steps
         weights = constant_tail_weights(product.M) if wide else None
-        X, converged = _extrapolated_neumann(product, B2, gamma, tol, weights=weights)
+        if X0 is None:
+            X, converged = _extrapolated_neumann(product, B2, gamma, tol, weights=weights)
+        else:
+            X, converged = _warm_neumann(product, B2, gamma, tol, X0, weights)
     if not converged:
         X, converged = _bicgstab_block(product, B2, gamma, tol, max_iter, X if X0 is None else X0)
         # the recursive residual can drift from the true one: check the true residual once
@@ -171,6 +177,28 @@ def solve_discounted(
         if not converged or np.any(true_res > limit):
             X = _direct(M, B2, gamma)
     return X.reshape(B.shape)
+
+
+def _warm_neumann(
+    product: SparseProduct,
+    B: np.ndarray,
+    gamma: float,
+    tol: float,
+    X0: np.ndarray,
+    weights: np.ndarray | None,
+) -> tuple[np.ndarray, bool]:
+    """The series from a guess: X0 + D with (I - gamma M) D = R0 = B - (I - gamma M) X0 solved
+    to tol ||B_j|| / ||R0_j||, so that the answer meets the same test as a cold solve."""
+    X0 = np.asarray(X0, dtype=np.float64)
+    R0 = B - (X0 - gamma * (product @ X0))
+    target = tol * np.maximum(np.sqrt(_column_squares(B)), 1e-300)
+    left = np.sqrt(_column_squares(R0))
+    if np.all(left <= target):
+        return X0.copy(), True
+    D, converged = _extrapolated_neumann(
+        product, R0, gamma, np.minimum(target / np.maximum(left, 1e-300), 1.0), weights=weights
+    )
+    return X0 + D, converged
 
 
 def _refined_neumann(

@@ -167,3 +167,20 @@ def test_the_constant_tail_only_for_row_stochastic_chains():
     np.testing.assert_allclose(
         solve_discounted(M.T.tocsr(), B, 0.99), _direct(M.T.tocsr(), B, 0.99), rtol=1e-8, atol=1e-8
     )
+
+
+def test_a_warm_start_meets_the_cold_solves_residual_test():
+    """x0 starts the series from its residual: a perturbed guess and a far one come back with
+    residual <= tol ||B|| and the LU answer; a guess that already meets the test comes back as it
+    is (soft VI's last Newton steps)."""
+    M = chain(600, 6, 0)
+    b = np.random.default_rng(3).normal(size=600)
+    exact = _direct(M, b[:, None], 0.99)[:, 0]
+    rng = np.random.default_rng(4)
+    for x0 in (exact + 1e-6 * rng.normal(size=600), np.zeros(600)):
+        x = solve_discounted(M, b, 0.99, x0=x0)
+        residual = np.linalg.norm(b - (x - 0.99 * (M @ x)))
+        assert residual <= 1e-12 * np.linalg.norm(b)
+        np.testing.assert_allclose(x, exact, rtol=1e-8, atol=1e-8)
+    cold = solve_discounted(M, b, 0.99)
+    np.testing.assert_array_equal(solve_discounted(M, b, 0.99, x0=cold), cold)
