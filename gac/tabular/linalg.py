@@ -22,12 +22,13 @@ factorisation.
 Blocks of right-hand sides (the d columns of a Q-gradient) are where the time goes: on a large
 chain every nonzero of M fetches a random row of X, so a product is bound by memory latency, not
 by arithmetic. Three things make it cheaper, measured on the tabular bench's chain (1e7
-nonzeros, 64 columns, one thread): the product runs on *column blocks* of `COLUMN_BLOCK` columns
-through torch's CSR kernel with int32 indices (a block of X then stays in cache while M streams:
-1.0 s against 2.2 s for the whole block in float64), the blocks laid out contiguously for the
-whole series (`to_column_blocks`: no strided copy in or out of a product); the constant tail; and
-on such a chain the series runs in *mixed precision*, a classical iterative refinement: the
-float32 series (0.5 s a product) solves (I - gamma M) D = R for the float64 residual R, X += D in
+nonzeros, 64 columns, one thread, a training job on the other core): the product runs on
+*column blocks* through torch's CSR kernel with int32 indices, which is fastest on rows of 32
+bytes of X (`kernel_width`: 64 float32 columns in slices of 8 take 0.14 s, of 4 0.24 s, of 32
+0.45 s; 64 float64 columns in slices of 4 0.35 s, of 8 0.77 s), the blocks of `COLUMN_BLOCK`
+columns laid out contiguously for the whole series (`to_column_blocks`: no strided copy in or
+out of a float32 product); the constant tail; and on such a chain the series runs in *mixed
+precision*, a classical iterative refinement: the float32 series solves (I - gamma M) D = R for the float64 residual R, X += D in
 float64, and R = B - (I - gamma M) X is recomputed in float64, until every column meets the same
 float64 residual test as the float64 route (which it falls back to). Each round gains what
 float32 allows (M rounded to float32 leaves a residual of about 1e-6 of B), so three rounds
@@ -46,23 +47,33 @@ import torch
 DIRECT_MAX_STATES = 400  # LU fill-in on random graphs grows fast; Krylov wins above this
 TORCH_MIN_NNZ = 200_000
 TORCH_MIN_COLUMNS = 2  # for single vectors scipy's matvec is as fast as torch's CSR kernel
-COLUMN_BLOCK = 4  # columns per product: 1.0 s (float64) / 0.5 s (float32) against 2.2 s for 64
+COLUMN_BLOCK = 8  # columns per block of the blocked layout (`to_column_blocks`)
+KERNEL_ROW_BYTES = (
+    32  # torch's CSR kernel is fastest on rows of 32 bytes of X: 8 float32, 4 float64
+)
 NEUMANN_MAX_ITER = 200
 REFINE_MIN_COLUMNS = 2  # mixed precision for blocks of a large M (torch's products); else float64
 REFINE_INNER_TOL = 2e-5  # a float32 round's deepest residual target; its rounding floor: ~3e-6
 REFINE_MAX_ROUNDS = 6
 
 
+def kernel_width(dtype: type) -> int:
+    """Columns of X per call of torch's CSR kernel for this dtype (`KERNEL_ROW_BYTES` a row)."""
+    return max(1, KERNEL_ROW_BYTES // np.dtype(dtype).itemsize)
+
+
 class SparseProduct:
     """`M @ X` for a CSR matrix and dense X in float64 (or float32: `dtype=np.float32`). A large M
-    times a block of columns runs through torch's CSR kernel, `COLUMN_BLOCK` columns at a time;
-    that kernel's copy of M (index-sorted, int32) is built on the first such product, so a
-    product that only ever meets single vectors (soft VI's Newton steps) never pays for it."""
+    times a block of columns runs through torch's CSR kernel, `kernel_width(dtype)` columns at a
+    time (8 in float32, 4 in float64); that kernel's copy of M (index-sorted, int32) is built on
+    the first such product, so a product that only ever meets single vectors (soft VI's Newton
+    steps) never pays for it."""
 
     def __init__(self, M: sp.csr_matrix, dtype: type = np.float64) -> None:
         self.dtype = np.dtype(dtype)
         self.M = M.tocsr().astype(self.dtype, copy=False)
         self.uses_torch = self.M.nnz >= TORCH_MIN_NNZ  # for blocks of columns
+        self.width = kernel_width(self.dtype)
         self._torch_matrix = None
 
     @property
@@ -96,14 +107,17 @@ class SparseProduct:
         if not self.uses_torch or X.dtype != self.dtype or not wide:
             return np.asarray(self.M @ X)
         out = np.empty((self.M.shape[0], X.shape[1]), dtype=self.dtype)
-        for j in range(0, X.shape[1], COLUMN_BLOCK):
-            block = torch.from_numpy(np.ascontiguousarray(X[:, j : j + COLUMN_BLOCK]))
-            out[:, j : j + COLUMN_BLOCK] = (self.torch_matrix @ block).numpy()
+        for j in range(0, X.shape[1], self.width):
+            block = torch.from_numpy(np.ascontiguousarray(X[:, j : j + self.width]))
+            out[:, j : j + self.width] = (self.torch_matrix @ block).numpy()
         return out
 
     def _blocked(self, X: np.ndarray) -> np.ndarray:
-        """`M @ X[b]` for each block of a column-blocked X, (blocks, n, width) (`to_column_blocks`):
-        every block is already contiguous, so nothing is gathered in or scattered out."""
+        """`M @ X[b]` for each block of a column-blocked X, (blocks, n, width) (`to_column_blocks`).
+        A block as wide as the kernel's rows goes in and comes out as it is; a wider one (a
+        float64 product of the float32 layout) is copied in slices of the kernel's width, which
+        costs far less than the kernel on rows wider than it likes (bench: 0.35 s against 0.77 s
+        for 64 float64 columns in slices of 4 or blocks of 8)."""
         out = np.empty((X.shape[0], self.M.shape[0], X.shape[2]), dtype=self.dtype)
         if not self.uses_torch or X.dtype != self.dtype:
             for b in range(X.shape[0]):
@@ -111,7 +125,13 @@ class SparseProduct:
             return out
         target = torch.from_numpy(out)
         for b in range(X.shape[0]):
-            torch.mm(self.torch_matrix, torch.from_numpy(np.ascontiguousarray(X[b])), out=target[b])
+            if X.shape[2] <= self.width:
+                block = torch.from_numpy(np.ascontiguousarray(X[b]))
+                torch.mm(self.torch_matrix, block, out=target[b])
+                continue
+            for j in range(0, X.shape[2], self.width):
+                part = torch.from_numpy(np.ascontiguousarray(X[b, :, j : j + self.width]))
+                target[b, :, j : j + self.width] = self.torch_matrix @ part
         return out
 
 

@@ -13,6 +13,7 @@ from gac.tabular.linalg import (
     _refined_neumann,
     constant_tail_weights,
     from_column_blocks,
+    kernel_width,
     solve_discounted,
     stationary_weights,
     to_column_blocks,
@@ -134,6 +135,26 @@ def test_column_blocks_round_trip_and_multiply_as_the_columns_do(width):
         product = SparseProduct(M)
         np.testing.assert_allclose(
             from_column_blocks(product @ to_column_blocks(Y), width), M @ Y, rtol=1e-12, atol=1e-12
+        )
+
+
+def test_blocked_products_slice_blocks_wider_than_the_kernel():
+    """The layout is 8 columns wide; torch's kernel takes rows of 32 bytes (8 float32, 4
+    float64): a float32 block goes in whole, a float64 one in two slices, both equal to scipy's
+    product of the same columns."""
+    assert kernel_width(np.float32) == COLUMN_BLOCK == 2 * kernel_width(np.float64)
+    M = chain(25_000, 10, 3)
+    Y = np.random.default_rng(8).normal(size=(25_000, 2 * COLUMN_BLOCK + 3))
+    for dtype, rtol in ((np.float32, 1e-5), (np.float64, 1e-12)):
+        product = SparseProduct(M, dtype=dtype)
+        assert product.width == kernel_width(dtype)
+        blocked = product @ to_column_blocks(Y.astype(dtype))
+        assert blocked.dtype == dtype
+        np.testing.assert_allclose(
+            from_column_blocks(blocked, Y.shape[1]),
+            M.astype(dtype) @ Y.astype(dtype),
+            rtol=rtol,
+            atol=rtol,
         )
 
 
