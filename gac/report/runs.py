@@ -608,9 +608,22 @@ def described_source(run: Run) -> dict[str, Any]:
     return describe_source(source, OmegaConf.select(run.cfg, "algo.reward_file", default=None))
 
 
+def reward_name(source: str, described: dict[str, Any]) -> str:
+    """Which reward a transfer run re-optimised, as a row of the by-seed table: an external
+    reward's file name (`authors_walker_walk_0.pt`), else its source run's folder name (so a
+    source re-optimised from its committed summary and from its outputs/ folder is one row),
+    with `@<step>` for one of its snapshots."""
+    if described.get("external_reward") and described.get("reward_file"):
+        return Path(str(described["reward_file"])).name
+    name = Path(source).name
+    step = described.get("reward_step")
+    return name if step is None else f"{name}@{int(step)}"
+
+
 def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
-    """A transfer run's `{"run", "source", "reward_sha256", "reward_step", "source_env", "source_return",
-    "return", "return_over_source", "corr_demos", "corr_replay"}`: its true return `value`
+    """A transfer run's `{"run", "source", "reward", "seed", "reward_sha256", "reward_step",
+    "source_env", "source_return", "return", "return_over_source", "corr_demos", "corr_replay"}`
+    (`reward`: `reward_name`; `seed`: the re-optimisation's): its true return `value`
     beside the source run's own and the frozen reward's correlation with the true one on the
     source's demonstrations and on this run's replay (None for other runs); `reward_sha256`
     names the reward itself (`gac.experts.reward_digest`; None when it cannot be read), so
@@ -627,6 +640,8 @@ def reward_quality(run: Run, value: float) -> dict[str, Any] | None:
     entry: dict[str, Any] = {
         "run": run.path.name,
         "source": source,
+        "reward": reward_name(source, described),
+        "seed": int(OmegaConf.select(run.cfg, "seed", default=0)),
         "reward_sha256": digest,
         "reward_step": described.get("reward_step"),
         "source_env": described.get("env"),

@@ -36,6 +36,8 @@ also a Markdown table), `reward_quality` (only with transfer runs: `{env: {algo:
 taught a fresh SAC beside the source's own return, and the reward's correlation with the true
 one on the demonstrations and the re-optimised replay; a Markdown table, and for a source whose
 snapshots were re-optimised at several steps a "Reward along its run" table and PNG),
+`reward_quality_by_seed` (beside it: `{env: [{"column", "reward", "values": {seed: [final
+return]}, "mean"}]}`, each re-optimised reward's runs by re-optimisation seed, also a table),
 `expert_returns` (`{env: [true return per demonstration]}`, beside
 `expert`), `included` (only with `include=`: the earlier report JSONs whose cells were merged
 in, `gac.report.include`) and `estimates` (only when counted runs' theta.json carry standard
@@ -279,6 +281,58 @@ def reward_quality_markdown(summary: Summary) -> str:
     return "\n".join(lines) + "\n"
 
 
+def reward_by_seed(summary: Summary) -> dict[str, list[dict[str, Any]]]:
+    """Per env, a row per (transfer column, re-optimised reward): `{"column", "reward",
+    "values": {seed: [final return per counted run at that re-optimisation seed]}, "mean"}`
+    (`mean` over every run of the row), rows in column then reward order; {} without
+    transfer cells. The grid behind "reward X at seeds 0-4 against reward Y at the same seeds"."""
+    by_env: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for (env, algo), entries in sorted(summary.reward_quality.items()):
+        rows: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+        for e in entries:
+            seed = "-" if e.get("seed") is None else str(e["seed"])  # "-": a run of before seeds
+            rows[str(e.get("reward") or e["source"])][seed].append(float(e["return"]))
+        for reward, seeds in sorted(rows.items()):
+            values = [v for runs in seeds.values() for v in runs]
+            by_env[env].append(
+                {
+                    "column": algo,
+                    "reward": reward,
+                    "values": {seed: seeds[seed] for seed in sorted(seeds, key=_seed_order)},
+                    "mean": float(np.mean(values)),
+                }
+            )
+    return dict(by_env)
+
+
+def _seed_order(seed: str) -> tuple[int, int]:
+    return (0, int(seed)) if seed.lstrip("-").isdigit() else (1, 0)
+
+
+def reward_by_seed_markdown(by_seed: dict[str, list[dict[str, Any]]]) -> str:
+    """`reward_by_seed` as one table per env: a row per reward, a column per re-optimisation
+    seed (runs at one seed joined by ' / '), and the row's mean ("" without rows)."""
+    parts = []
+    for env, rows in sorted(by_seed.items()):
+        seeds = sorted({seed for row in rows for seed in row["values"]}, key=_seed_order)
+        parts += [
+            f"Reward quality by re-optimisation seed ({env}; final return of each run, the "
+            "row's mean over its runs):",
+            "",
+            "| column | reward | " + " | ".join(f"seed {s}" for s in seeds) + " | mean |",
+            "|---|---|" + "---|" * (len(seeds) + 1),
+        ]
+        for row in rows:
+            cells = [" / ".join(number(v) for v in row["values"].get(seed, [])) for seed in seeds]
+            parts.append(
+                f"| {row['column']} | {row['reward']} | "
+                + " | ".join(cells)
+                + f" | {number(row['mean'])} |"
+            )
+        parts.append("")
+    return "\n".join(parts)
+
+
 def reward_along_runs(summary: Summary) -> dict[tuple[str, str], dict[int, list[dict[str, Any]]]]:
     """The reward-quality entries of reward snapshots (`gac-transfer reward=<step>`), by (env,
     source run) and then by snapshot step; only sources with snapshots at two steps or more."""
@@ -380,6 +434,7 @@ def report_json(
         for (env, algo), entries in sorted(summary.reward_quality.items()):
             quality[env][algo] = entries
         doc["reward_quality"] = dict(quality)
+        doc["reward_quality_by_seed"] = reward_by_seed(summary)
     if summary.diagnostics:  # {key: {env: {algo: {"mean", "min", "last": [per run]}}}}
         diagnostics: dict[str, dict[str, dict[str, Any]]] = defaultdict(lambda: defaultdict(dict))
         for (trace, env, algo), per_run in sorted(summary.diagnostics.items()):
@@ -454,6 +509,8 @@ def write_report(
         text += "\n" + sources
     if quality := reward_quality_markdown(summary):
         text += "\n" + quality
+    if quality_by_seed := reward_by_seed_markdown(reward_by_seed(summary)):
+        text += "\n" + quality_by_seed
     along_runs = reward_along_runs(summary)
     if along := reward_along_runs_markdown(along_runs):
         text += "\n" + along

@@ -151,6 +151,43 @@ def test_a_released_set_of_external_rewards_pools_in_one_column(tmp_path, source
     assert len(doc["results"]["mock_reach"]["external reward (reward set_*.pt)"]) == 2
 
 
+def test_the_report_grids_each_reward_by_re_optimisation_seed(tmp_path, sources) -> None:
+    """`reward_quality_by_seed`: a row per re-optimised reward (its source run's name, or an
+    external file's), a value per re-optimisation seed, the row's mean; the same numbers as
+    each run's final return."""
+    from gac.report import write_report
+
+    runs = {
+        "own_s0": ["seed=0"],
+        "own_s1": ["seed=1"],
+        "ext_s1": ["seed=1", f"algo.reward_file={sources['gac1'] / 'reward.pt'}"],
+    }
+    for name, extra in runs.items():
+        _transfer(sources, *extra, "num_steps=50", run=tmp_path / "sweep" / name).train()
+    out = write_report(tmp_path / "sweep")
+    doc = json.loads((tmp_path / "sweep" / "report.json").read_text())
+    final = {
+        name: json.loads((tmp_path / "sweep" / name / "metrics.json").read_text())[
+            "eval/episode_reward"
+        ]
+        for name in runs
+    }
+    rows = {(r["column"], r["reward"]): r for r in doc["reward_quality_by_seed"]["mock_reach"]}
+    assert set(rows) == {
+        ("gac reward", "gac0"),
+        ("external reward (reward reward.pt)", "reward.pt"),
+    }, rows
+    own = rows[("gac reward", "gac0")]
+    assert own["values"] == {"0": [final["own_s0"]], "1": [final["own_s1"]]}
+    assert own["mean"] == pytest.approx((final["own_s0"] + final["own_s1"]) / 2)
+    assert rows[("external reward (reward reward.pt)", "reward.pt")]["values"] == {
+        "1": [final["ext_s1"]]
+    }
+    text = out.read_text()
+    assert "Reward quality by re-optimisation seed (mock_reach" in text
+    assert "| column | reward | seed 0 | seed 1 | mean |" in text
+
+
 def _source_with_snapshots(sources, tmp_path: Path) -> Path:
     """gac0's run copied, with two reward snapshots: gac0's reward at 100 and gac1's at 200."""
     import shutil
