@@ -13,6 +13,7 @@ dmc:
   source: ${algo.source}
   reward_file: ${algo.reward_file}
   reward_snapshots: final     # final | mean: SAC on the mean of every rewards/reward_<step>.pt the source saved (the time-average of the game's rewards)
+                              # | running_mean: at step t the mean of the snapshots saved by the source's step t (the whole mean after the last)
   reward_ensemble: null       # diagnostics (issue 39): [reward files]: SAC on the combine of the source's reward and these
   reward_ensemble_combine: mean  # mean | min
   reward_scale: 1.0           # SAC maximises reward_scale * r + reward_shift (scale > 0)

@@ -31,7 +31,7 @@ from torch import Tensor, nn
 from gac.algos.agent import Agent
 from gac.algos.imitation import check_state_observations, make_sac, reward_for_critic
 from gac.algos.reward_file import load_reward_file
-from gac.algos.reward_transforms import AffineReward, RewardEnsemble
+from gac.algos.reward_transforms import AffineReward, RewardEnsemble, RunningMeanReward
 from gac.data.batches import TransitionBatch
 from gac.data.demos import Demonstrations
 from gac.errors import UserError, warn
@@ -53,6 +53,8 @@ from gac.run.run_dir import (
 
 # Algorithms whose saved reward is a reward (Table 3's rows); DAC's is a discriminator logit.
 TRANSFERABLE = ("gac", "gcl", "airl")
+# Which of a source's rewards SAC maximises (FrozenRewardSAC's `reward_snapshots`).
+SNAPSHOT_MODES = ("final", "mean", "running_mean")
 
 
 def source_config(source: str | Path) -> dict[str, Any]:
@@ -113,7 +115,7 @@ def source_reward_snapshots(source: str | Path) -> list[Path]:
     files = [reward_snapshot_path(source, step) for step in reward_snapshot_steps(source)]
     if not files:
         raise UserError(
-            f"reward_snapshots=mean: transfer source {source} saved no rewards/reward_<step>.pt "
+            f"reward_snapshots: transfer source {source} saved no rewards/reward_<step>.pt "
             "(train it with rl.reward_snapshot_every_steps=k)"
         )
     return files
@@ -201,6 +203,9 @@ class FrozenRewardSAC(Agent):
             "mean": SAC on the mean of every reward snapshot the source saved
             (`rewards/reward_<step>.pt`), the time-average of the game's rewards, as no-regret
             IRL plays it (issue 39: measured to re-teach where the final reward does not);
+            "running_mean": at step t the mean of the snapshots the source had saved by its
+            own step t (`RunningMeanReward`; the whole mean after the last), the learner led
+            along the sequence of averaged rewards the source's game produced;
         reward_ensemble: further reward files; SAC maximises the `reward_ensemble_combine`
             ("mean" or "min") of the source's reward and theirs (a diagnostic);
         reward_scale, reward_shift: SAC maximises scale * r + shift (scale > 0: the reward's
@@ -235,15 +240,24 @@ class FrozenRewardSAC(Agent):
         obs_dim = check_state_observations(obs_shape, self.name)
         self.source = str(source)
         self.device = torch.device(device)
-        if reward_snapshots not in ("final", "mean"):
-            raise UserError(f"reward_snapshots must be final or mean; got {reward_snapshots!r}")
-        if reward_snapshots == "mean" and (reward_file is not None or reward_ensemble):
-            raise UserError("reward_snapshots=mean takes every snapshot: it is not combined "
-                            "with reward_file or reward_ensemble")  # fmt: skip
-        if reward_snapshots == "mean":
+        if reward_snapshots not in SNAPSHOT_MODES:
+            raise UserError(
+                f"reward_snapshots must be one of {', '.join(SNAPSHOT_MODES)}; got "
+                f"{reward_snapshots!r}"
+            )
+        if reward_snapshots != "final" and (reward_file is not None or reward_ensemble):
+            raise UserError(f"reward_snapshots={reward_snapshots} takes every snapshot: it is "
+                            "not combined with reward_file or reward_ensemble")  # fmt: skip
+        self.reward_clock: RunningMeanReward | None = None
+        if reward_snapshots != "final":
             snapshots = source_reward_snapshots(source)
             members = [load_source_reward(source, obs_dim, int(action_dim), p) for p in snapshots]
-            reward = RewardEnsemble(members, "mean")
+            if reward_snapshots == "mean":
+                reward = RewardEnsemble(members, "mean")
+            else:
+                reward = self.reward_clock = RunningMeanReward(
+                    members, reward_snapshot_steps(source)
+                )
         else:
             reward = load_source_reward(source, obs_dim, int(action_dim), reward_file)
         if reward_ensemble:
@@ -292,6 +306,11 @@ class FrozenRewardSAC(Agent):
         return self.sac.act(obs, eval_mode)
 
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
+        if self.reward_clock is not None:  # reward_snapshots=running_mean
+            self.reward_clock.set_step(step)
+            metrics = self.sac.update(batch, step)
+            metrics["train/reward_snapshots_averaged"] = float(self.reward_clock.active)
+            return metrics
         return self.sac.update(batch, step)
 
     def replay_prefill(self) -> Demonstrations | None:

@@ -418,13 +418,17 @@ def is_external_reward(cfg) -> bool:
 
 def reoptimiser_diagnostics(cfg) -> list[str]:
     """A transfer run's changes to the frozen reward or to its SAC (issue 39's diagnostics):
-    the mean of the source's snapshots, an ensemble of rewards, a positive affine rescale,
+    the (running) mean of the source's snapshots, an ensemble of rewards, a positive affine rescale,
     demonstrations in the replay."""
     notes = []
-    if OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final") == "mean":
+    snapshots = OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final")
+    if snapshots in ("mean", "running_mean"):
         count = len(reward_snapshot_steps(str(cfg.algo.source)))
         # labelled as the explicit ensemble of the same files is, so that the two pool
-        notes.append(f"mean of {count} rewards" if count else "the mean of the source's snapshots")
+        mean = "mean" if snapshots == "mean" else "running mean"
+        notes.append(
+            f"{mean} of {count} rewards" if count else f"the {mean} of the source's snapshots"
+        )
     ensemble = OmegaConf.select(cfg, "algo.dmc.reward_ensemble", default=None)
     if ensemble:
         combine = OmegaConf.select(cfg, "algo.dmc.reward_ensemble_combine", default="mean")

@@ -241,5 +241,53 @@ def test_reward_snapshots_mean_is_the_mean_of_every_snapshot(tmp_path, sources) 
                            f"algo.dmc.reward_ensemble=[{source / 'reward.pt'}]"]),
             tmp_path / "both",
         )  # fmt: skip
-    with pytest.raises(UserError, match="reward_snapshots must be final or mean"):
+    with pytest.raises(UserError, match="reward_snapshots must be one of final, mean"):
         _transfer(sources, "algo.dmc.reward_snapshots=last", run=tmp_path / "bad")
+
+
+def test_reward_snapshots_running_mean_follows_the_sources_clock(tmp_path, sources) -> None:
+    """reward_snapshots=running_mean: at step t SAC's critic sees the mean of the snapshots
+    saved by step t (the first alone before its step), the whole mean after the last; the
+    clock survives a checkpoint, the count is logged and the report labels the column."""
+    from gac.algos.reward_transforms import RunningMeanReward
+    from gac.report import write_report
+
+    source = _source_with_snapshots(sources, tmp_path)  # gac0's reward at 100, gac1's at 200
+    cfg = compose_train(
+        [*BASE, "algo=transfer", f"algo.source={source}", "algo.dmc.reward_snapshots=running_mean"]
+    )
+    ws = make_workspace(cfg, tmp_path / "sweep" / "running")
+    first, second = (load_reward_file(s / "reward.pt") for s in sources.values())
+    obs, act = _probe()
+    agent = ws.agent
+    for step, expected in (
+        (0, first(obs, act)),
+        (150, first(obs, act)),
+        (200, (first(obs, act) + second(obs, act)) / 2),
+        (10_000, (first(obs, act) + second(obs, act)) / 2),
+    ):
+        agent.reward_clock.set_step(step)
+        torch.testing.assert_close(agent.reward_net(obs, act), expected)
+        torch.testing.assert_close(
+            agent.policy_reward(obs, act, obs).squeeze(-1), expected
+        )  # what SAC's critic target reads
+    agent.reward_clock.set_step(150)
+    restored = make_workspace(cfg, tmp_path / "restored").agent
+    restored.load_state_dict(agent.state_dict())
+    assert int(restored.reward_clock.active) == 1
+    ws.cfg.num_steps = 250
+    ws.train()
+    records = [
+        json.loads(line)
+        for line in (tmp_path / "sweep" / "running" / "metrics.jsonl").read_text().splitlines()
+    ]
+    averaged = [r["train/reward_snapshots_averaged"] for r in records if
+                "train/reward_snapshots_averaged" in r]  # fmt: skip
+    assert averaged and averaged[-1] == 2.0, averaged
+    write_report(tmp_path / "sweep")
+    labels = set(
+        json.loads((tmp_path / "sweep" / "report.json").read_text())["results"]["mock_reach"]
+    )
+    assert labels == {"gac reward (running mean of 2 rewards)"}, labels
+    with pytest.raises(UserError, match="steps must increase"):
+        RunningMeanReward([first, second], [200, 100])
