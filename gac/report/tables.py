@@ -288,25 +288,20 @@ def reward_by_seed(summary: Summary) -> dict[str, list[dict[str, Any]]]:
     transfer cells. The grid behind "reward X at seeds 0-4 against reward Y at the same seeds"."""
     by_env: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for (env, algo), entries in sorted(summary.reward_quality.items()):
-        rows: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+        rows: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
         for e in entries:
-            seed = "-" if e.get("seed") is None else str(e["seed"])  # "-": a run of before seeds
-            rows[str(e.get("reward") or e["source"])][seed].append(float(e["return"]))
+            rows[e["reward"]][int(e["seed"])].append(float(e["return"]))
         for reward, seeds in sorted(rows.items()):
             values = [v for runs in seeds.values() for v in runs]
             by_env[env].append(
                 {
                     "column": algo,
                     "reward": reward,
-                    "values": {seed: seeds[seed] for seed in sorted(seeds, key=_seed_order)},
+                    "values": {str(seed): seeds[seed] for seed in sorted(seeds)},
                     "mean": float(np.mean(values)),
                 }
             )
     return dict(by_env)
-
-
-def _seed_order(seed: str) -> tuple[int, int]:
-    return (0, int(seed)) if seed.lstrip("-").isdigit() else (1, 0)
 
 
 def reward_by_seed_markdown(by_seed: dict[str, list[dict[str, Any]]]) -> str:
@@ -314,7 +309,7 @@ def reward_by_seed_markdown(by_seed: dict[str, list[dict[str, Any]]]) -> str:
     seed (runs at one seed joined by ' / '), and the row's mean ("" without rows)."""
     parts = []
     for env, rows in sorted(by_seed.items()):
-        seeds = sorted({seed for row in rows for seed in row["values"]}, key=_seed_order)
+        seeds = sorted({seed for row in rows for seed in row["values"]}, key=int)
         parts += [
             f"Reward quality by re-optimisation seed ({env}; final return of each run, the "
             "row's mean over its runs):",
