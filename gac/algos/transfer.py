@@ -308,10 +308,10 @@ class FrozenRewardSAC(Agent):
     def update(self, batch: TransitionBatch, step: int) -> dict[str, float]:
         if self.reward_clock is not None:  # reward_snapshots=running_mean
             self.reward_clock.set_step(step)
-            metrics = self.sac.update(batch, step)
+        metrics = self.sac.update(batch, step)
+        if self.reward_clock is not None:
             metrics["train/reward_snapshots_averaged"] = float(self.reward_clock.active)
-            return metrics
-        return self.sac.update(batch, step)
+        return metrics
 
     def replay_prefill(self) -> Demonstrations | None:
         """The source's demonstrations with `demos_in_replay`, else None."""
