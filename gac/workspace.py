@@ -112,6 +112,8 @@ ADDED_OPTIONS: dict[str, Any] = {
     "algo.dmc.reward_scale": 1.0,
     "algo.dmc.reward_shift": 0.0,
     "algo.dmc.reward_snapshots": "final",
+    "rl.learn_temperature": True,
+    "algo.dmc.sac.learn_temperature": True,
 }
 
 

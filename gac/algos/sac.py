@@ -1,7 +1,7 @@
 """Soft Actor-Critic (Haarnoja et al., 2018), the RL step every later algorithm reuses.
 
 Tanh-squashed Gaussian actor, double-Q critic with a Polyak-averaged target network and a
-learnable temperature alpha, as in pytorch_sac (Yarats & Kostrikov, 2020) which the paper builds
+learnable temperature alpha (or a fixed one: `learn_temperature=False`), as in pytorch_sac (Yarats & Kostrikov, 2020) which the paper builds
 on. The paper's Algorithm 3 line "RL: one policy update step" is `SAC.update`.
 
 The reward in the critic target comes from `reward_fn(obs, action, next_obs) -> [B, 1]`; by
@@ -85,6 +85,7 @@ class SAC(Agent):
         hidden_depth: int = 2,
         lr: float = 3e-4,
         init_temperature: float = 0.1,
+        learn_temperature: bool = True,
         tau: float = 0.005,
         target_update_every_steps: int = 2,
         actor_update_every_steps: int = 1,
@@ -111,6 +112,7 @@ class SAC(Agent):
         self.last_actor_metrics: dict[str, float] = {}  # repeated on steps without an actor step
         self.target_entropy = -float(self.action_dim)
         self.reward_fn = reward_fn
+        self.learn_temperature = bool(learn_temperature)
 
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
@@ -201,7 +203,8 @@ class SAC(Agent):
     def update_actor_and_temperature(self, obs: torch.Tensor) -> dict[str, float]:
         """One step on the actor, `E[alpha log pi(a|x) - min Q(x, a)]`, then on alpha.
 
-        Temperature loss `E[-alpha (log pi(a|x) + target_entropy)]`, target entropy `-A`.
+        Temperature loss `E[-alpha (log pi(a|x) + target_entropy)]`, target entropy `-A`; with
+        `learn_temperature=False` it is logged and alpha stays at `init_temperature`.
         """
         features = self.encoder(obs).detach()
         mu, log_std = self.actor(features)
@@ -215,9 +218,10 @@ class SAC(Agent):
         self.actor_opt.step()
 
         alpha_loss = (self.alpha * (-log_prob.detach() - self.target_entropy)).mean()
-        self.alpha_opt.zero_grad(set_to_none=True)
-        alpha_loss.backward()
-        self.alpha_opt.step()
+        if self.learn_temperature:
+            self.alpha_opt.zero_grad(set_to_none=True)
+            alpha_loss.backward()
+            self.alpha_opt.step()
         return {
             "train/actor_loss": float(actor_loss.detach()),
             "train/alpha_loss": float(alpha_loss.detach()),

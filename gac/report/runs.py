@@ -419,7 +419,7 @@ def is_external_reward(cfg) -> bool:
 def reoptimiser_diagnostics(cfg) -> list[str]:
     """A transfer run's changes to the frozen reward or to its SAC (issue 39's diagnostics):
     the (running) mean of the source's snapshots, an ensemble of rewards, a positive affine rescale,
-    demonstrations in the replay."""
+    demonstrations in the replay, a fixed SAC temperature."""
     notes = []
     snapshots = OmegaConf.select(cfg, "algo.dmc.reward_snapshots", default="final")
     if snapshots in ("mean", "running_mean"):
@@ -439,6 +439,8 @@ def reoptimiser_diagnostics(cfg) -> list[str]:
         notes.append(f"x {scale:g} {'+' if shift >= 0 else '-'} {abs(shift):g}")
     if OmegaConf.select(cfg, "algo.dmc.demos_in_replay", default=False):
         notes.append("demos in replay")
+    if OmegaConf.select(cfg, "algo.dmc.sac.learn_temperature", default=True) is False:
+        notes.append("temperature fixed")
     return notes
 
 

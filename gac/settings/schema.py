@@ -77,6 +77,7 @@ class RLSchema:
     batch_size: int = count()  # replay transitions per update
     lr: float = positive()  # actor, critic and temperature step size
     init_temperature: float = positive()  # SAC's initial alpha
+    learn_temperature: bool = given()  # false: alpha fixed at init_temperature
     seed_steps: int = count(0)  # uniform-random steps before the first update
     tau: float = rate()  # target critic mixing rate
     target_update_every_steps: int = count()

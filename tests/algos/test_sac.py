@@ -125,6 +125,23 @@ def test_temperature_starts_at_init_temperature_and_actor_raises_q() -> None:
     assert last < first
 
 
+def test_a_fixed_temperature_stays_at_init_temperature_while_a_learned_one_moves() -> None:
+    batch = _batch()
+    learned = SAC((4,), 2, hidden_dim=32, init_temperature=0.1, seed=0)
+    fixed = SAC((4,), 2, hidden_dim=32, init_temperature=0.1, learn_temperature=False, seed=0)
+    first = [agent.update(batch, 1) for agent in (learned, fixed)]
+    # one step at the same alpha: the actor and critic steps are the same, only alpha differs
+    assert first[0]["train/actor_loss"] == first[1]["train/actor_loss"]
+    torch.testing.assert_close(learned.actor.state_dict(), fixed.actor.state_dict())
+    for step in range(2, 21):
+        learned.update(batch, step)
+        metrics = fixed.update(batch, step)
+    assert float(fixed.alpha.detach()) == pytest.approx(0.1, abs=1e-7)
+    assert metrics["train/alpha"] == pytest.approx(0.1, abs=1e-7)
+    assert "train/alpha_loss" in metrics  # still logged
+    assert abs(float(learned.alpha.detach()) - 0.1) > 1e-4
+
+
 def test_same_seed_same_actions_and_save_load_round_trip() -> None:
     a, b = SAC((4,), 2, hidden_dim=32, seed=3), SAC((4,), 2, hidden_dim=32, seed=3)
     obs = np.linspace(-1, 1, 4).astype(np.float32)

@@ -1,5 +1,6 @@
 """The re-optimisation diagnostics of issue 39 (algo=transfer): a positive affine rescale of the
-frozen reward, an ensemble (mean or min) of several frozen rewards, and a replay that starts with
+frozen reward (at a fixed SAC temperature, so that the rescale is not undone by the temperature's
+own tuning), an ensemble (mean or min) of several frozen rewards, and a replay that starts with
 the source's demonstrations; each checked against the reward by hand, and labelled in the
 report."""
 
@@ -58,6 +59,17 @@ def test_the_rescaled_reward_is_scale_r_plus_shift(tmp_path, sources) -> None:
         AffineReward(raw, scale=-1.0)
 
 
+def test_a_fixed_temperature_stays_at_the_sources_temperature(tmp_path, sources) -> None:
+    ws = _transfer(sources, "rl.learn_temperature=false", "algo.dmc.reward_scale=10", run=tmp_path)
+    source_temperature = compose_train([*BASE, "algo=gac"]).algo.dmc.sac.init_temperature
+    assert ws.agent.sac.learn_temperature is False
+    ws.train()
+    assert float(ws.agent.sac.alpha) == pytest.approx(source_temperature, rel=1e-6)
+    logged = [json.loads(line) for line in (tmp_path / "metrics.jsonl").read_text().splitlines()]
+    alphas = {row["train/alpha"] for row in logged if "train/alpha" in row}
+    assert alphas and all(a == pytest.approx(source_temperature, rel=1e-6) for a in alphas)
+
+
 @pytest.mark.parametrize("combine", ["mean", "min"])
 def test_the_ensemble_is_the_mean_or_min_of_its_rewards(tmp_path, sources, combine) -> None:
     other = sources["gac1"] / "reward.pt"
@@ -100,6 +112,7 @@ def test_the_report_names_each_diagnostic(tmp_path, sources) -> None:
         "scaled": ["algo.dmc.reward_scale=10"],
         "ensemble": [f"algo.dmc.reward_ensemble=[{other}]", "algo.dmc.reward_ensemble_combine=min"],
         "demos": ["algo.dmc.demos_in_replay=true"],
+        "fixed": ["rl.learn_temperature=false", "algo.dmc.reward_scale=10"],
     }
     for name, extra in variants.items():
         _transfer(sources, *extra, "num_steps=50", run=tmp_path / "sweep" / name).train()
@@ -108,6 +121,7 @@ def test_the_report_names_each_diagnostic(tmp_path, sources) -> None:
     labels = set(doc["results"]["mock_reach"])
     assert {"gac reward (x 10 + 0)", "gac reward (min of 2 rewards)"} <= labels, labels
     assert "gac reward (demos in replay)" in labels, labels
+    assert "gac reward (x 10 + 0, temperature fixed)" in labels, labels
 
 
 def test_a_reward_from_outside_the_source_is_labelled_external(tmp_path, sources) -> None:

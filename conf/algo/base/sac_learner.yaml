@@ -7,6 +7,7 @@ hidden_dim: ${rl.hidden_dim}
 hidden_depth: ${rl.hidden_depth}
 lr: ${rl.lr}
 init_temperature: ${rl.init_temperature}
+learn_temperature: ${rl.learn_temperature}
 tau: ${rl.tau}
 target_update_every_steps: ${rl.target_update_every_steps}
 actor_update_every_steps: ${rl.actor_update_every_steps}

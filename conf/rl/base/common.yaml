@@ -3,6 +3,7 @@
 # (network widths, batch, rates, seed steps, GAC's rates and schedule).
 # Types and ranges: gac.settings.schema.RLSchema.
 hidden_depth: 2
+learn_temperature: true       # false: SAC's alpha stays at init_temperature (a fixed temperature)
 tau: 0.005
 target_update_every_steps: 2
 actor_update_every_steps: 1
