@@ -109,11 +109,12 @@ def test_with_rl_step_tracks_the_improving_policy(problem, buffer) -> None:
 
 @pytest.mark.slow
 def test_error_curves_decrease(tmp_path) -> None:
-    """The curve script (docs/score.md), 2 seeds x 4 modes x 2000 steps: the error falls 5x+
-    from step 100 to 2000 and keeps falling after step 500."""
+    """The curve script (docs/score.md), one seed x 4 modes x 2000 steps (the modes' other
+    seeds are the convergence tests above): the error falls 5x+ from step 100 to 2000 and keeps
+    falling after step 500."""
     from tests.score.ground_truth_curve import main
 
-    results = main(["--steps", "2000", "--every", "100", "--seeds", "2", "--out", str(tmp_path)])
+    results = main(["--steps", "2000", "--every", "100", "--seeds", "1", "--out", str(tmp_path)])
     assert (tmp_path / "score_ground_truth.png").stat().st_size > 10_000
     for mode, data in results["modes"].items():
         errors = np.asarray(data["errors"])
