@@ -2,7 +2,8 @@
 
 Tanh-squashed Gaussian actor, double-Q critic with a Polyak-averaged target network and a
 learnable temperature alpha (or a fixed one: `learn_temperature=False`), as in pytorch_sac
-(Yarats & Kostrikov, 2020) which the paper builds on. The paper's Algorithm 3 line "RL: one policy update step" is `SAC.update`.
+(Yarats & Kostrikov, 2020) which the paper builds on. The paper's Algorithm 3 line "RL: one
+policy update step" is `SAC.update`.
 
 The reward in the critic target comes from `reward_fn(obs, action, next_obs) -> [B, 1]`; by
 default it is the batch's environment reward. An imitation/IRL algorithm wraps a `SAC` and sets
