@@ -15,6 +15,7 @@ import torch
 
 from gac.algos.reward_file import load_reward_file
 from gac.algos.reward_transforms import AffineReward, RewardEnsemble
+from gac.algos.transfer import source_config, source_sac_config
 from gac.errors import UserError
 from gac.workspace import make_workspace
 from tests.conftest import compose_train
@@ -61,7 +62,7 @@ def test_the_rescaled_reward_is_scale_r_plus_shift(tmp_path, sources) -> None:
 
 def test_a_fixed_temperature_stays_at_the_sources_temperature(tmp_path, sources) -> None:
     ws = _transfer(sources, "rl.learn_temperature=false", "algo.dmc.reward_scale=10", run=tmp_path)
-    source_temperature = compose_train([*BASE, "algo=gac"]).algo.dmc.sac.init_temperature
+    source_temperature = source_sac_config(source_config(sources["gac0"]))["init_temperature"]
     assert ws.agent.sac.learn_temperature is False
     ws.train()
     assert float(ws.agent.sac.alpha) == pytest.approx(source_temperature, rel=1e-6)
