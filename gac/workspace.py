@@ -113,7 +113,8 @@ ADDED_OPTIONS: dict[str, Any] = {
     "algo.dmc.reward_shift": 0.0,
     "algo.dmc.reward_snapshots": "final",
     "rl.learn_temperature": True,
-    "algo.dmc.sac.learn_temperature": True,
+    "algo.dmc.sac.learn_temperature": True,  # the SAC learner inside GAC, DAC, AIRL, GCL
+    "algo.dmc.learn_temperature": True,  # algo=sac, whose dmc section is the SAC learner itself
 }
 
 
@@ -124,8 +125,8 @@ def _differs(saved: Mapping[str, Any], requested: Mapping[str, Any], key: str) -
     if key in saved and key in requested:
         return saved[key] != requested[key]
     value = saved[key] if key in saved else requested[key]
-    if key in ADDED_OPTIONS and value == ADDED_OPTIONS[key]:
-        return False
+    if key in ADDED_OPTIONS:  # absent means the value the run ran with, which may be true
+        return value != ADDED_OPTIONS[key]
     return not (value is None or value is False)
 
 

@@ -308,3 +308,23 @@ def test_wandb_resume_continues_the_same_run(tmp_path) -> None:
     # the same second already exists (both halves of a fast resume land in one second)
     same_run = re.compile(rf"offline-run-\d{{8}}_\d{{6}}-{wandb_run_id(tmp_path)}(-\d+)?")
     assert runs and all(same_run.fullmatch(r.name) for r in runs), [r.name for r in runs]
+
+
+@pytest.mark.parametrize("algo", ["sac", "gac"])
+def test_a_run_from_before_learn_temperature_resumes_under_every_algorithm(algo: str) -> None:
+    """The SAC learner's options sit at algo.dmc (algo=sac) or algo.dmc.sac (the IRL methods):
+    a run saved before rl.learn_temperature existed resumes under either, and a fixed
+    temperature does not."""
+    from omegaconf import OmegaConf
+
+    now = OmegaConf.to_container(compose_train([f"algo={algo}", "env=cheetah_run"]), resolve=True)
+    saved = OmegaConf.to_container(compose_train([f"algo={algo}", "env=cheetah_run"]), resolve=True)
+    saved["rl"].pop("learn_temperature")
+    learner = saved["algo"]["dmc"] if algo == "sac" else saved["algo"]["dmc"]["sac"]
+    learner.pop("learn_temperature")
+    assert config_differences(saved, now) == []
+    fixed = OmegaConf.to_container(
+        compose_train([f"algo={algo}", "env=cheetah_run", "rl.learn_temperature=false"]),
+        resolve=True,
+    )
+    assert config_differences(saved, fixed) != []
