@@ -8,7 +8,11 @@ per method:
   - the Q-gradient by the sparse linear solve (`method="solve"`);
   - score iteration (Algorithm 1, to max-change 1e-12);
   - torch autograd (forward mode, jacfwd) through soft value iteration run to convergence;
-  - central finite differences through soft VI (2d solves).
+  - central finite differences through soft VI (2d solves);
+  - `products`: one sparse product of the chain M_pi (1e7 nonzeros at 1e6) with a float64 vector,
+    64 float32 columns and 64 float64 columns. With the number of each that soft VI and the solve
+    make (counted in their own processes), the solve's products alone give a floor on solve /
+    soft VI for a solver that makes the same products (the table's last columns).
 Costly baselines above `--full-max` state-actions are timed on a prefix of their iterations (or
 directions) and extrapolated linearly; the table marks those "(extrap.)". Results:
 bench/results/tabular.json and bench/results/tabular.md.
@@ -23,6 +27,8 @@ import resource
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +37,7 @@ import scipy.sparse as sp
 RESULTS = Path(__file__).resolve().parent / "results"
 A, SUCCESSORS, DIM, GAMMA = 4, 10, 64, 0.99
 VI_TOL = 1e-10
-METHODS = ["soft_vi", "solve", "iteration", "autograd", "finite_diff"]
+METHODS = ["soft_vi", "solve", "iteration", "autograd", "finite_diff", "products"]
 
 
 def random_problem(num_state_actions: int, seed: int = 0):
@@ -72,34 +78,103 @@ def measure_one(size: int, method: str, full: bool, threads: int = 1) -> dict:
     base_rss = _rss_mb()
     torch.set_num_threads(threads)  # torch's CSR products; scipy's are single-threaded
     out: dict = {"size": size, "method": method, "extrapolated": False, "threads": threads}
-    start = time.perf_counter()
-    if method == "soft_vi":
-        gt.soft_q(mdp, reward, theta)
-    else:
-        q = gt.soft_q(mdp, reward, theta)
-        policy = gt.soft_policy(q)
-        jac = reward.jacobian(theta)
-        reference_needed = method in ("iteration", "autograd", "finite_diff")
-        if reference_needed:
-            ref = policy_q_gradient(mdp, jac, policy, method="solve")
-        base_rss = _rss_mb()
+    if method == "products":
+        return {**out, **_time_products(mdp, gt.soft_policy(gt.soft_q(mdp, reward, theta)))}
+    with counted_products() as counts:
         start = time.perf_counter()
-        if method == "solve":
-            g = policy_q_gradient(mdp, jac, policy, method="solve")
-        elif method == "iteration":
-            if full:
-                g = policy_q_gradient(mdp, jac, policy, method="iteration", tol=1e-12)
-            else:
-                g = _extrapolate_iteration(mdp, jac, policy, out)
-        elif method == "autograd":
-            g = _autograd(reward.features, theta, idx, prob, mdp, full, out)
-        elif method == "finite_diff":
-            g = _finite_differences(mdp, reward, theta, full, out)
-        if reference_needed and g is not None:
-            out["max_abs_diff_vs_solve"] = float(np.max(np.abs(g - ref)))
+        if method == "soft_vi":
+            gt.soft_q(mdp, reward, theta)
+        else:
+            q = gt.soft_q(mdp, reward, theta)
+            policy = gt.soft_policy(q)
+            jac = reward.jacobian(theta)
+            reference_needed = method in ("iteration", "autograd", "finite_diff")
+            if reference_needed:
+                ref = policy_q_gradient(mdp, jac, policy, method="solve")
+            base_rss = _rss_mb()
+            counts.clear()  # only the measured method's products
+            start = time.perf_counter()
+            if method == "solve":
+                g = policy_q_gradient(mdp, jac, policy, method="solve")
+            elif method == "iteration":
+                if full:
+                    g = policy_q_gradient(mdp, jac, policy, method="iteration", tol=1e-12)
+                else:
+                    g = _extrapolate_iteration(mdp, jac, policy, out)
+            elif method == "autograd":
+                g = _autograd(reward.features, theta, idx, prob, mdp, full, out)
+            elif method == "finite_diff":
+                g = _finite_differences(mdp, reward, theta, full, out)
+            if reference_needed and g is not None:
+                out["max_abs_diff_vs_solve"] = float(np.max(np.abs(g - ref)))
+    out["products"] = dict(counts)
     out["seconds"] = time.perf_counter() - start if "seconds" not in out else out["seconds"]
     out["peak_mb"] = max(_rss_mb() - base_rss, 0.0)
     return out
+
+
+def _product_kind(dtype: np.dtype, X: np.ndarray) -> str:
+    """'float64 x1', 'float32 x64', ...: a product's precision and number of columns."""
+    columns = X.shape[0] * X.shape[2] if X.ndim == 3 else (X.shape[1] if X.ndim == 2 else 1)
+    return f"{np.dtype(dtype).name} x{columns}"
+
+
+@contextmanager
+def counted_products() -> Iterator[dict[str, int]]:
+    """Count every `SparseProduct` product made inside the block by kind (`_product_kind`);
+    yields the live counts. Soft VI's single-vector products of P (its `next_expectation`) go
+    through scipy directly and are not counted: the floor is a floor."""
+    from gac.tabular.linalg import SparseProduct
+
+    counts: dict[str, int] = {}
+    product = SparseProduct.__matmul__
+
+    def counted(self, X):
+        kind = _product_kind(self.dtype, X)
+        counts[kind] = counts.get(kind, 0) + 1
+        return product(self, X)
+
+    SparseProduct.__matmul__ = counted
+    try:
+        yield counts
+    finally:
+        SparseProduct.__matmul__ = product
+
+
+def _time_products(mdp, policy, repeats: int = 3) -> dict:
+    """Seconds of one product of M_pi of each kind the solvers use (the best of `repeats`)."""
+    from gac.tabular.linalg import SparseProduct, to_column_blocks
+
+    rng = np.random.default_rng(0)
+    chain = SparseProduct(mdp.state_transition(policy))
+    low = SparseProduct(chain.sort_indices(), dtype=np.float32)
+    n = chain.M.shape[0]
+    operands = {
+        "float64 x1": (chain, rng.random(n)),
+        f"float32 x{DIM}": (low, to_column_blocks(rng.random((n, DIM)).astype(np.float32))),
+        f"float64 x{DIM}": (chain, to_column_blocks(rng.random((n, DIM)))),
+    }
+    seconds = {}
+    for kind, (product, X) in operands.items():
+        product @ X  # the lazy torch copy of M is built here, not timed
+        best = math.inf
+        for _ in range(repeats):
+            start = time.perf_counter()
+            product @ X
+            best = min(best, time.perf_counter() - start)
+        seconds[kind] = best
+    return {"product_seconds": seconds, "seconds": sum(seconds.values()), "nnz": chain.M.nnz}
+
+
+def product_floor(solve: dict, soft_vi: dict, products: dict) -> float | None:
+    """The solve's products' time (its counts x one product's seconds) over soft VI's measured
+    time: solve / soft VI cannot fall below it with the same products. None if a count's kind
+    was not timed."""
+    seconds = products.get("product_seconds", {})
+    counts = solve.get("products", {})
+    if not counts or any(kind not in seconds for kind in counts) or not soft_vi.get("seconds"):
+        return None
+    return sum(n * seconds[kind] for kind, n in counts.items()) / soft_vi["seconds"]
 
 
 def _record(out: dict, elapsed: float, done: int, total: int, result):
@@ -222,6 +297,7 @@ def markdown(rows: list[dict]) -> str:
             f"| {ratio('iteration')} | {solve['peak_mb'] if solve else 0:.0f} "
             f"| {', '.join(diffs)} |"
         )
+    lines += ["", *_floor_table(sizes, by)]
     threads = sorted({r.get("threads", "?") for r in rows}, key=str)
     cpus = sorted({r.get("cpu", {}).get("model", "?") for r in rows})
     lines.append("")
@@ -233,6 +309,42 @@ def markdown(rows: list[dict]) -> str:
         "scaled linearly; max abs diff covers the fully-run baselines."
     )
     return "\n".join(lines) + "\n"
+
+
+def _floor_table(sizes: list[int], by: dict) -> list[str]:
+    """Markdown lines: each size's product counts, one product's time and the floor they put
+    on solve / soft VI (`product_floor`), beside the measured ratio."""
+    lines = [
+        "| S*A | soft VI's products | the solve's products | one product of M_pi (ms): "
+        "float64 x1, float32 x64, float64 x64 | floor of solve / soft VI | measured |",
+        "|---|---|---|---|---|---|",
+    ]
+    kinds = ("float64 x1", f"float32 x{DIM}", f"float64 x{DIM}")
+    for n in sizes:
+        vi, solve, products = (by.get((n, m), {}) for m in ("soft_vi", "solve", "products"))
+        if not products.get("product_seconds"):
+            continue
+        seconds = products["product_seconds"]
+
+        def counts(r: dict) -> str:
+            return ", ".join(f"{k}: {v}" for k, v in sorted(r.get("products", {}).items())) or "-"
+
+        floor = product_floor(solve, vi, products)
+        measured = solve.get("seconds", 0) / vi["seconds"] if vi.get("seconds") else None
+        lines.append(
+            f"| {n:.0e} | {counts(vi)} | {counts(solve)} "
+            f"| {', '.join(f'{1e3 * seconds[k]:.3g}' for k in kinds if k in seconds)} "
+            f"| {'-' if floor is None else f'{floor:.1f}x'} "
+            f"| {'-' if measured is None else f'{measured:.1f}x'} |"
+        )
+    lines += [
+        "",
+        "The floor: the solve's products alone (counts x one product's best of three, timed in "
+        "the `products` process), over soft VI's whole measured time; soft VI's products of P "
+        "through scipy are not counted. A block of 64 columns costs far fewer than 64 vectors, "
+        "but the solve makes ~20 of them to soft VI's single vectors.",
+    ]
+    return lines
 
 
 def main(argv: list[str] | None = None) -> None:
