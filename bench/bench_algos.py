@@ -23,6 +23,7 @@ import argparse
 import json
 import platform
 import time
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -224,6 +225,7 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
         row: dict[str, Any] = {"task": task, "dim_theta": num_params(net)}
         row["jacobian_closed_ms"] = 1e3 * best_of(partial(per_sample_reward_grad, net, obs, action))
         row["jacobian_func_ms"] = 1e3 * best_of(partial(func_per_sample_grad, net, obs, action))
+        row.update(head_floor(row["dim_theta"], 256, best_of))
         grad = per_sample_reward_grad(net, obs, action)
         from gac.data.batches import TransitionBatch
 
@@ -241,6 +243,23 @@ def hot_spots(repeats: int = 20) -> list[dict[str, Any]]:
                 )
         rows.append(row)
     return rows
+
+
+def head_floor(dim_theta: int, width: int, best_of: Callable[[Callable], float]) -> dict:
+    """The float32 matmuls an Eq. 4 step cannot skip at its dim-theta output layer, timed alone
+    (best of the repeats): the online and target forward passes (rows x width @ width x dim
+    theta) and the backward pass's weight and input gradients. Their sum is a floor on the
+    step; GAC per env step cannot cost less than SAC's step plus it."""
+    hidden, weight = torch.randn(BATCH, width), torch.randn(width, dim_theta)
+    upstream = torch.randn(BATCH, dim_theta)
+    forward = best_of(lambda: hidden @ weight)
+    weight_grad = best_of(lambda: hidden.T @ upstream)
+    input_grad = best_of(lambda: upstream @ weight.T)
+    seconds = 2 * forward + weight_grad + input_grad
+    return {
+        f"eq4_head_floor_{width}_ms": 1e3 * seconds,
+        "matmul_gflops": 4 * 2 * BATCH * width * dim_theta / seconds / 1e9,
+    }
 
 
 def step_table(title: str, per_step: dict[str, float]) -> list[str]:
@@ -263,17 +282,36 @@ def markdown(
         "Jacobian and one Eq. 4 step of the indicator Q-gradient network",
         "",
         "| task | dim theta | Jacobian closed form ms | Jacobian torch.func ms "
-        "| Eq. 4 step 256x2 ms | bf16 | Eq. 4 step 1024x2 ms | bf16 |",
-        "|---|---|---|---|---|---|---|---|",
+        "| Eq. 4 step 256x2 ms | its output layer's matmuls alone ms (GFLOP/s) | bf16 "
+        "| Eq. 4 step 1024x2 ms | bf16 |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in spots:
+        floor = r.get("eq4_head_floor_256_ms")
         lines.append(
             f"| {r['task']} | {r['dim_theta']} | {r['jacobian_closed_ms']:.2f} | "
             f"{r['jacobian_func_ms']:.2f} | {r['eq4_step_256_ms']:.2f} | "
-            f"{r['eq4_step_256_ms_bf16']:.2f} | {r['eq4_step_1024_ms']:.2f} | "
+            + ("-" if floor is None else f"{floor:.2f} ({r['matmul_gflops']:.0f})")
+            + f" | {r['eq4_step_256_ms_bf16']:.2f} | {r['eq4_step_1024_ms']:.2f} | "
             f"{r['eq4_step_1024_ms_bf16']:.2f} |"
         )
+    lines += ["", *gac_floor_lines(walker, spots)]
     return "\n".join(lines) + "\n"
+
+
+def gac_floor_lines(walker: dict[str, float], spots: list[dict[str, Any]]) -> list[str]:
+    """The floor of float32 GAC / SAC per step on walker: (SAC's step + the Eq. 4 output
+    layer's matmuls alone) / SAC's step, one Eq. 4 step per env step, as GAC takes it."""
+    spot = next((r for r in spots if r["task"] == "walker_walk"), None)
+    if spot is None or "eq4_head_floor_256_ms" not in spot or "sac" not in walker:
+        return []
+    sac_ms = 1e3 * walker["sac"]
+    floor = (sac_ms + spot["eq4_head_floor_256_ms"]) / sac_ms
+    return [
+        f"Floor on walker, float32, g 256 wide: SAC's {sac_ms:.2f} ms + the Eq. 4 output layer's "
+        f"matmuls alone {spot['eq4_head_floor_256_ms']:.2f} ms = **{floor:.2f}x SAC** per env "
+        "step for any GAC that computes the same Eq. 4 step every env step in float32 here."
+    ]
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
