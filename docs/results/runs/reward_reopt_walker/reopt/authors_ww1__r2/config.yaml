@@ -1,0 +1,106 @@
+score:
+  name: learned
+  preset: cpu
+  hidden_dim: 256
+  hidden_depth: 2
+  lr_q_gradient: 0.0003
+  lr_score: 0.0003
+  alpha_g: 0.2
+  target_update_every: 1
+  num_q_updates: 1
+  q_update_every_steps: 1
+  batch_size: 128
+  use_score_net: false
+  num_indicators: 2
+  precision: float32
+  reward_grad: auto
+  discount: 0.99
+  guard:
+    factor: 20.0
+    patience: 250
+    window: 2000
+    min_history: 500
+env:
+  family: dmc
+  workspace: gac.workspaces.dmc.DMCWorkspace
+  from_pixels: false
+  action_repeat: 1
+  num_steps: 1000000
+  name: walker_walk
+  domain: walker
+  task: walk
+algo:
+  dmc:
+    obs_shape: ???
+    action_dim: ???
+    device: cpu
+    seed: 2
+    sac:
+      hidden_dim: 256
+      hidden_depth: 2
+      lr: 0.0003
+      init_temperature: null
+      learn_temperature: true
+      tau: 0.005
+      target_update_every_steps: 2
+      actor_update_every_steps: 1
+      discount: 0.99
+      log_std_bounds:
+      - -5.0
+      - 2.0
+      augment_pad: 0
+    _target_: gac.algos.transfer.FrozenRewardSAC
+    source: docs/results/runs/reward_reopt_walker/sources/wk_reset60k_s0
+    reward_file: outputs/r41/authors/authors_walker_walk_1.pt
+    reward_snapshots: final
+    reward_ensemble: null
+    reward_ensemble_combine: mean
+    reward_scale: 1.0
+    reward_shift: 0.0
+    demos_in_replay: false
+  name: transfer
+  source: docs/results/runs/reward_reopt_walker/sources/wk_reset60k_s0
+  reward_file: outputs/r41/authors/authors_walker_walk_1.pt
+rl:
+  hidden_depth: 2
+  learn_temperature: true
+  tau: 0.005
+  target_update_every_steps: 2
+  actor_update_every_steps: 1
+  replay_capacity: 1000000
+  discount: 0.99
+  log_std_bounds:
+  - -5.0
+  - 2.0
+  eval_every_steps: 15000
+  num_eval_episodes: 10
+  num_final_eval_episodes: 20
+  log_every_steps: 1000
+  checkpoint_every_steps: 10000
+  save_replay: true
+  reward_snapshot_every_steps: null
+  q_gradient_check_rollouts: 0
+  name: cpu
+  hidden_dim: 256
+  batch_size: 256
+  lr: 0.0003
+  init_temperature: 0.1
+  seed_steps: 1000
+logger:
+  wandb: false
+  console: false
+seed: 2
+num_steps: 150000
+device: cpu
+num_threads: 1
+progress: auto
+demos: null
+num_demos: null
+demo_selection: first
+protocol:
+  name: reward_reopt_cpu
+  budgets:
+    cartpole_swingup: 50000
+    ball_in_cup_catch: 80000
+    walker_walk: 150000
+  default_budget: 150000
