@@ -341,7 +341,7 @@ def _floor_table(sizes: list[int], by: dict) -> list[str]:
         "",
         "The floor: the solve's products alone (counts x one product's best of three, timed in "
         "the `products` process), over soft VI's whole measured time; soft VI's products of P "
-        "through scipy are not counted. A block of 64 columns costs far fewer than 64 vectors, "
+        "through scipy are not counted. A block of 64 columns costs less than 64 vectors, "
         "but the solve makes ~20 of them to soft VI's single vectors.",
     ]
     return lines
