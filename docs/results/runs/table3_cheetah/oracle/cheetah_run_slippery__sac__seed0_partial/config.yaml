@@ -41,6 +41,7 @@ algo:
     hidden_depth: 2
     lr: 0.0003
     init_temperature: 0.1
+    learn_temperature: true
     tau: 0.005
     target_update_every_steps: 2
     actor_update_every_steps: 1
@@ -53,6 +54,7 @@ algo:
   name: sac
 rl:
   hidden_depth: 2
+  learn_temperature: true
   tau: 0.005
   target_update_every_steps: 2
   actor_update_every_steps: 1
