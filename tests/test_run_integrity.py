@@ -327,4 +327,4 @@ def test_a_run_from_before_learn_temperature_resumes_under_every_algorithm(algo:
         compose_train([f"algo={algo}", "env=cheetah_run", "rl.learn_temperature=false"]),
         resolve=True,
     )
-    assert config_differences(saved, fixed) != []
+    assert "rl.learn_temperature" in config_differences(saved, fixed)
